@@ -1,0 +1,57 @@
+; Kitchen domain of Points2Plans (Huang et al. 2024): the predicate vocabulary of the paper's prompts
+; (On, Inside, Blocking, Opened, Closed) plus what the actions need (holding, hand-empty, movable).
+; (blocking ?a ?b): ?a blocks ?b, so ?b cannot be picked while ?a is where it is.
+(define (domain kitchen)
+  (:requirements :typing :negative-preconditions :disjunctive-preconditions
+                 :universal-preconditions :conditional-effects :equality)
+  (:types
+    movable fixed - object   ; movable objects vs environment parts (shelves, table, ground)
+    drawer bin - fixed)
+  (:predicates
+    (on ?a - movable ?b - object)
+    (inside ?a - movable ?b - object)
+    (blocking ?a - movable ?b - movable)
+    (opened ?d - object)   ; drawers only; typed object so Pick/Place can test any source
+    (closed ?d - object)
+    (container ?b - object)   ; placing into ?b gives inside, not on (drawers, bins, bowls)
+    (holding ?a - movable)
+    (hand-empty))
+
+  ; Cannot Pick while holding something, an object that is blocked or has something on it, or out of
+  ; a closed drawer.
+  (:action pick
+    :parameters (?a - movable ?b - object)
+    :precondition (and (hand-empty)
+                       (or (on ?a ?b) (inside ?a ?b))
+                       (not (closed ?b))
+                       (forall (?c - movable)
+                         (imply (not (= ?c ?a)) (and (not (blocking ?c ?a)) (not (on ?c ?a))))))
+    :effect (and (holding ?a) (not (hand-empty))
+                 (not (on ?a ?b)) (not (inside ?a ?b))
+                 ; once picked, ?a no longer blocks what it blocked
+                 (forall (?c - movable) (when (not (= ?a ?c)) (not (blocking ?a ?c))))))
+
+  ; Can only Place what is held.
+  (:action place
+    :parameters (?a - movable ?b - object)
+    :precondition (and (holding ?a) (not (= ?a ?b)) (not (closed ?b)))
+    :effect (and (hand-empty) (not (holding ?a))
+                 (when (container ?b) (inside ?a ?b))
+                 (when (not (container ?b)) (on ?a ?b))))
+
+  (:action toss
+    :parameters (?a - movable ?b - bin)
+    :precondition (holding ?a)
+    :effect (and (hand-empty) (not (holding ?a)) (inside ?a ?b)))
+
+  ; Cannot Open or Close while holding something.
+  (:action open
+    :parameters (?d - drawer)
+    :precondition (and (hand-empty) (closed ?d))
+    :effect (and (opened ?d) (not (closed ?d))))
+
+  (:action close
+    :parameters (?d - drawer)
+    :precondition (and (hand-empty) (opened ?d))
+    :effect (and (closed ?d) (not (opened ?d))))
+)

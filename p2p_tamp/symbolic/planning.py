@@ -1,0 +1,157 @@
+"""Symbolic planning with unified-planning engines, in a killable worker process.
+
+Why a worker process: unified-planning's Fast Downward engine runs the planner as a subprocess and
+does not reliably stop it when a timeout fires, and pyperplan runs in-process with no timeout at all.
+Each solve therefore runs in a forked child that leads its own process group; on timeout we kill the
+whole group, so no planner process outlives the call.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import multiprocessing.connection
+import os
+import signal
+import time
+from collections.abc import Callable
+
+import unified_planning.model as up_model
+from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
+from unified_planning.plans import ActionInstance, SequentialPlan
+from unified_planning.shortcuts import Compiler, OneshotPlanner, PlanValidator
+
+from p2p_tamp.symbolic.pddl import PddlTask
+from p2p_tamp.symbolic.records import GroundAction, PlanStatus, Skeleton, SymbolicPlanResult
+
+PLANNERS = ("fast-downward", "pyperplan")
+
+# pyperplan handles typed STRIPS only; these compilations (in order) bring richer PDDL down to that.
+_STRIPS_COMPILATIONS = (
+    CompilationKind.QUANTIFIERS_REMOVING,
+    CompilationKind.GROUNDING,
+    CompilationKind.CONDITIONAL_EFFECTS_REMOVING,
+    CompilationKind.DISJUNCTIVE_CONDITIONS_REMOVING,
+    CompilationKind.NEGATIVE_CONDITIONS_REMOVING,
+)
+_COMPILATIONS = {"fast-downward": (), "pyperplan": _STRIPS_COMPILATIONS}
+
+_SOLVED = {
+    PlanGenerationResultStatus.SOLVED_SATISFICING,
+    PlanGenerationResultStatus.SOLVED_OPTIMALLY,
+}
+_INFEASIBLE = {
+    PlanGenerationResultStatus.UNSOLVABLE_PROVEN,
+    PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY,
+}
+
+
+def compile_problem(
+    problem: up_model.Problem, kinds: tuple[CompilationKind, ...]
+) -> tuple[up_model.Problem, Callable[[ActionInstance], ActionInstance | None]]:
+    """Apply compilations that the problem needs; return it and a map back to original actions."""
+    maps: list[Callable[[ActionInstance], ActionInstance | None]] = []
+    for kind in kinds:
+        # unified-planning's own grounder: the Fast Downward one emits clashing action names
+        # for actions whose grounding splits (seen with imply/forall preconditions).
+        name = "up_grounder" if kind == CompilationKind.GROUNDING else None
+        with Compiler(name=name, problem_kind=problem.kind, compilation_kind=kind) as compiler:
+            result = compiler.compile(problem, kind)
+        assert result.problem is not None and result.map_back_action_instance is not None
+        problem = result.problem
+        maps.append(result.map_back_action_instance)
+
+    def map_back(action: ActionInstance) -> ActionInstance | None:
+        current: ActionInstance | None = action
+        for step in reversed(maps):
+            if current is None:
+                return None
+            current = step(current)
+        return current
+
+    return problem, map_back
+
+
+def _to_ground(action: ActionInstance) -> GroundAction:
+    return GroundAction(action.action.name, tuple(str(p) for p in action.actual_parameters))
+
+
+def _solve_in_child(
+    task: PddlTask, planner: str, send: multiprocessing.connection.Connection
+) -> None:
+    os.setsid()  # lead a new process group so the parent can kill the planner's children too
+    try:
+        problem = task.problem
+        map_back: Callable[[ActionInstance], ActionInstance | None] = lambda a: a  # noqa: E731
+        with OneshotPlanner(name=planner) as engine:
+            if not engine.supports(problem.kind):
+                problem, map_back = compile_problem(problem, _COMPILATIONS[planner])
+            result = engine.solve(problem)
+        if result.status in _SOLVED:
+            assert isinstance(result.plan, SequentialPlan)
+            actions = []
+            for instance in result.plan.actions:
+                original = map_back(instance)
+                if original is not None:
+                    actions.append(_to_ground(original))
+            send.send(("solved", actions, ""))
+        elif result.status in _INFEASIBLE:
+            send.send(("infeasible", [], str(result.status.name)))
+        else:
+            send.send(("error", [], f"planner returned {result.status.name}"))
+    except Exception as error:  # report, never hang the parent
+        send.send(("error", [], f"{type(error).__name__}: {error}"))
+    finally:
+        send.close()
+
+
+def _kill_group(pid: int) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(pid, signal.SIGKILL)
+
+
+def validate(task: PddlTask, skeleton: Skeleton) -> tuple[bool, str]:
+    """Check a plan with unified-planning's sequential plan validator: (valid, reason)."""
+    try:
+        plan = SequentialPlan([task.action_instance(a) for a in skeleton.actions])
+    except ValueError as error:
+        return False, str(error)
+    with PlanValidator(problem_kind=task.problem.kind, plan_kind=plan.kind) as validator:
+        result = validator.validate(task.problem, plan)
+    return result.status.name == "VALID", str(result.reason or "")
+
+
+def solve(
+    task: PddlTask, planner: str = "fast-downward", timeout: float = 60.0
+) -> SymbolicPlanResult:
+    """Plan for `task` with `planner` (one of PLANNERS) within `timeout` seconds, then validate."""
+    if planner not in PLANNERS:
+        raise ValueError(f"unknown planner {planner!r}; known: {', '.join(PLANNERS)}")
+    if timeout <= 0:
+        raise ValueError(f"timeout must be positive, got {timeout}")
+    start = time.perf_counter()
+    context = multiprocessing.get_context("fork")
+    receive, send = context.Pipe(duplex=False)
+    child = context.Process(target=_solve_in_child, args=(task, planner, send), daemon=True)
+    child.start()
+    send.close()
+    try:
+        ready = receive.poll(timeout)
+        outcome = receive.recv() if ready else None
+    except EOFError:  # the child died without reporting
+        outcome = ("error", [], f"planner process exited with code {child.exitcode}")
+    finally:
+        assert child.pid is not None
+        _kill_group(child.pid)
+        child.join()
+        receive.close()
+    seconds = time.perf_counter() - start
+    if outcome is None:
+        return SymbolicPlanResult(PlanStatus.TIMEOUT, planner, None, None, seconds, "timed out")
+    kind, actions, message = outcome
+    if kind != "solved":
+        status = PlanStatus.INFEASIBLE if kind == "infeasible" else PlanStatus.ERROR
+        return SymbolicPlanResult(status, planner, None, None, seconds, message)
+    skeleton = Skeleton(tuple(actions))
+    valid, reason = validate(task, skeleton)
+    return SymbolicPlanResult(PlanStatus.SOLVED, planner, skeleton, valid, seconds, reason)

@@ -1,0 +1,165 @@
+"""Applicable actions and successor states with pddlgym, for the enumeration proposer.
+
+pddlgym evaluates typed STRIPS with negative preconditions in pure Python (its "csp" mode); anything
+richer (quantifiers, disjunctions, conditional effects) sends it to a SWI-Prolog subprocess or fails
+to parse. Domains that are plain STRIPS (the IPC classics) are loaded as they are. Richer domains,
+such as our kitchen domain, are first compiled by unified-planning (quantifiers removed, grounded,
+conditional effects and disjunctions removed) and written back as PDDL, so pddlgym sees an
+equivalent grounded STRIPS task; ground action names are mapped back to the original actions.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import shutil
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+
+# gym (pulled in by pddlgym) prints an unmaintained-package notice to stderr on import; we use only
+# pddlgym's PDDL core, not gym environments, so the notice is noise for our users.
+with contextlib.redirect_stderr(io.StringIO()):
+    from pddlgym.core import PDDLEnv, get_successor_state
+    from pddlgym.structs import Literal, State
+from unified_planning.engines import CompilationKind
+from unified_planning.io import PDDLWriter
+from unified_planning.plans import ActionInstance
+
+from p2p_tamp.symbolic.pddl import PddlTask
+from p2p_tamp.symbolic.planning import compile_problem
+from p2p_tamp.symbolic.records import Fact, GroundAction, SymbolicState
+
+_TO_STRIPS = (
+    CompilationKind.QUANTIFIERS_REMOVING,
+    CompilationKind.GROUNDING,
+    CompilationKind.CONDITIONAL_EFFECTS_REMOVING,
+    CompilationKind.DISJUNCTIVE_CONDITIONS_REMOVING,
+)
+_STRIPS_FEATURES = {"CONDITIONS_KIND", "EFFECTS_KIND", "TYPING", "PROBLEM_CLASS", "PROBLEM_TYPE"}
+_STRIPS_CONDITIONS = {"NEGATIVE_CONDITIONS", "EQUALITIES"}
+
+
+def _is_strips(task: PddlTask) -> bool:
+    kind = task.problem.kind
+    for feature in kind.features:
+        if feature in {"ACTION_BASED", "SIMPLE_NUMERIC_PLANNING", "FLAT_TYPING"}:
+            continue
+        if feature in {"HIERARCHICAL_TYPING", *_STRIPS_CONDITIONS}:
+            continue
+        return False
+    return True
+
+
+class TransitionModel:
+    """pddlgym-backed symbolic transition function over one problem's objects.
+
+    States are closed-world `SymbolicState`s with the original domain's predicate names.
+    Note pddlgym's convention: ground actions that repeat an object among their arguments are never
+    generated (e.g. blocksworld's stack(a, a)); such actions are not reported as applicable.
+    """
+
+    def __init__(self, task: PddlTask) -> None:
+        self._workdir = Path(tempfile.mkdtemp(prefix="p2p_pddlgym_"))
+        self.grounded = not _is_strips(task)
+        self._ground_names: dict[str, GroundAction] = {}
+        if self.grounded:
+            compiled, map_back = compile_problem(task.problem, _TO_STRIPS)
+            for action in compiled.actions:
+                original = map_back(ActionInstance(action, ()))
+                if original is not None:
+                    self._ground_names[action.name.lower()] = GroundAction(
+                        original.action.name,
+                        tuple(str(p) for p in original.actual_parameters),
+                    )
+            writer = PDDLWriter(compiled)
+            domain_file = self._workdir / "domain.pddl"
+            (self._workdir / "problems").mkdir()
+            writer.write_domain(str(domain_file))
+            writer.write_problem(str(self._workdir / "problems" / "problem.pddl"))
+        else:
+            domain_file = self._workdir / "domain.pddl"
+            shutil.copy(task.domain_path, domain_file)
+            (self._workdir / "problems").mkdir()
+            shutil.copy(task.problem_path, self._workdir / "problems" / "problem.pddl")
+        self.env = PDDLEnv(
+            str(domain_file),
+            str(self._workdir / "problems"),
+            operators_as_actions=True,
+            dynamic_action_space=True,
+        )
+        self.env.fix_problem_index(0)
+        initial, _ = self.env.reset()
+        self._objects = initial.objects
+        self._goal = initial.goal
+        self._names = {str(o.name): o for o in initial.objects}
+        self._predicates = {p.name: p for p in self.env.domain.predicates.values()}
+        self._action_names = {p.name for p in self.env.action_predicates}
+        # Facts of predicates the compilation removed (static ones) are carried through unchanged.
+        self._initial = self._from_literals(initial.literals) | {
+            f for f in task.initial_state().facts if f.predicate not in self._predicates
+        }
+
+    def close(self) -> None:
+        shutil.rmtree(self._workdir, ignore_errors=True)
+
+    def __enter__(self) -> TransitionModel:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def initial_state(self) -> SymbolicState:
+        return SymbolicState(frozenset(self._initial))
+
+    def _from_literals(self, literals: Iterable[Literal]) -> set[Fact]:
+        return {
+            Fact(lit.predicate.name, tuple(str(v.name) for v in lit.variables))
+            for lit in literals
+            if lit.predicate.name not in self._action_names
+        }
+
+    def _to_state(self, state: SymbolicState) -> State:
+        literals = set()
+        for fact in state.facts:
+            predicate = self._predicates.get(fact.predicate)
+            if predicate is None:
+                continue  # static predicate compiled away
+            literals.add(predicate(*(self._names[a] for a in fact.args)))
+        return State(frozenset(literals), self._objects, self._goal)
+
+    def _to_action(self, literal: Literal) -> GroundAction:
+        if self.grounded:
+            return self._ground_names[literal.predicate.name.lower()]
+        return GroundAction(literal.predicate.name, tuple(str(v.name) for v in literal.variables))
+
+    def _to_literal(self, action: GroundAction) -> Literal:
+        if self.grounded:
+            for name, ground in self._ground_names.items():
+                if ground == action:
+                    return self._predicates[name]()
+            raise ValueError(f"{action} is not a ground action of this problem")
+        predicate = self._predicates.get(action.name)
+        if predicate is None or predicate.name not in self._action_names:
+            raise ValueError(f"unknown action {action.name!r}")
+        return predicate(*(self._names[a] for a in action.args))
+
+    def applicable(self, state: SymbolicState) -> list[GroundAction]:
+        """The ground actions whose preconditions hold in `state`, sorted."""
+        literals = self.env.action_space.all_ground_literals(self._to_state(state))
+        return sorted(self._to_action(lit) for lit in literals)
+
+    def successor(self, state: SymbolicState, action: GroundAction) -> SymbolicState:
+        """The state after applying `action`; ValueError if it is not applicable."""
+        current = self._to_state(state)
+        after = get_successor_state(
+            current,
+            self._to_literal(action),
+            self.env.domain,
+            raise_error_on_invalid_action=False,
+            inference_mode="csp",
+        )
+        if after == current and action not in self.applicable(state):
+            raise ValueError(f"{action} is not applicable")
+        carried = {f for f in state.facts if f.predicate not in self._predicates}
+        return SymbolicState(frozenset(self._from_literals(after.literals) | carried))

@@ -1,0 +1,51 @@
+"""The closed vocabulary shared by every stage: predicates, primitives and tensor sizes.
+
+Sim computes ground-truth predicates in this order, data stores them in this order, and the model's
+decoders emit them in this order, so an index means the same thing everywhere.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+#: Points per object cloud after farthest-point sampling (paper appendix, "Encoder").
+POINTS_PER_OBJECT: Final = 128
+#: Most objects (movable objects plus environment segments) in one scene; the slot embedding size.
+MAX_OBJECTS: Final = 8
+
+#: Unary predicates, decoded per object: (M, 3). "movable" is 0 for environment parts (shelves).
+UNARY_PREDICATES: Final = ("movable", "is_drawer", "drawer_open")
+#: Spatial binary predicates, decoded per ordered pair (a, b): (M, M, 9). Read as pred(a, b).
+SPATIAL_PREDICATES: Final = (
+    "left",
+    "right",
+    "front",
+    "behind",
+    "above",
+    "below",
+    "contact",
+    "boundary",
+    "inside",
+)
+#: Feasibility binary predicates, decoded per ordered pair (a, b): (M, M, 2).
+FEASIBILITY_PREDICATES: Final = ("blocking_behind", "blocking_inside")
+
+#: Manipulation primitives (skills). Each has its own dynamics transformer and action encoder.
+PRIMITIVES: Final = ("pick_and_place", "pick_and_toss", "open", "close")
+#: Continuous parameters per primitive, in order; all in metres, world frame.
+PRIMITIVE_PARAMETERS: Final[dict[str, tuple[str, ...]]] = {
+    "pick_and_place": ("x", "y"),
+    "pick_and_toss": ("x", "y"),
+    "open": ("displacement",),
+    "close": ("displacement",),
+}
+#: Width of the padded continuous-parameter vector stored with every action.
+MAX_PARAMETERS: Final = max(len(p) for p in PRIMITIVE_PARAMETERS.values())
+
+
+def primitive_index(name: str) -> int:
+    """Index of a primitive in PRIMITIVES; a clear error for an unknown name."""
+    try:
+        return PRIMITIVES.index(name)
+    except ValueError:
+        raise ValueError(f"unknown primitive {name!r}; known: {', '.join(PRIMITIVES)}") from None

@@ -1,0 +1,21 @@
+; Drawer occluded retrieval: cup_1 is in drawer_1.
+(define (problem drawer-1-test)
+  (:domain kitchen)
+  (:objects
+    cup_1 box_1 - movable
+    table - fixed
+    drawer_1 - drawer
+  )
+  (:init
+    (blocking box_1 cup_1)
+    (closed drawer_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside box_1 drawer_1)
+    (inside cup_1 drawer_1)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cup_1 table)
+  ))
+)

@@ -1,0 +1,40 @@
+"""Shared fixtures: repository paths and the IPC domains that pddlgym ships (written by others)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+KITCHEN = ROOT / "domains" / "kitchen.pddl"
+PROBLEMS = ROOT / "problems"
+
+
+def pddlgym_pddl_dir() -> Path:
+    import importlib.util
+
+    spec = importlib.util.find_spec("pddlgym")
+    assert spec is not None and spec.origin is not None
+    return Path(spec.origin).parent / "pddl"
+
+
+# Standard IPC domains as pddlgym ships them: (domain file, problem folder or our fixture problem).
+# pddlgym's logistics problems have 20 cities, too large for pyperplan in a test; we use our own
+# small instance of the unchanged domain.
+IPC_DOMAINS = {
+    "blocks": ("blocks_operator_actions.pddl", "blocks_operator_actions_test"),
+    "gripper": ("gripper.pddl", "gripper_test"),
+    "logistics": ("manylogistics.pddl", str(ROOT / "tests/fixtures/pddl/logistics-small.pddl")),
+}
+
+
+@pytest.fixture(params=sorted(IPC_DOMAINS))
+def ipc_task_files(request: pytest.FixtureRequest) -> tuple[Path, Path]:
+    """(domain, problem) of each IPC domain: its smallest shipped problem, or our fixture."""
+    domain_name, problems = IPC_DOMAINS[request.param]
+    base = pddlgym_pddl_dir()
+    if problems.endswith(".pddl"):
+        return base / domain_name, Path(problems)
+    files = sorted((base / problems).glob("*.pddl"), key=lambda p: (p.stat().st_size, p.name))
+    return base / domain_name, files[0]

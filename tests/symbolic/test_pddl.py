@@ -1,0 +1,134 @@
+from pathlib import Path
+
+import pytest
+
+from p2p_tamp.symbolic.catalogue import catalogue
+from p2p_tamp.symbolic.pddl import PddlError, load_task, parse_domain
+from p2p_tamp.symbolic.records import Fact, GroundAction
+from tests.conftest import KITCHEN, PROBLEMS
+
+SHIPPED_PROBLEMS = sorted(PROBLEMS.glob("*/*.pddl"))
+
+
+def test_problems_are_shipped_in_separate_splits() -> None:
+    train = {p.name for p in (PROBLEMS / "train").glob("*.pddl")}
+    test = {p.name for p in (PROBLEMS / "test").glob("*.pddl")}
+    assert train and test
+    for family in ("packing", "retrieval", "multi-retrieval", "drawer"):
+        assert any(name.startswith(f"{family}-") for name in test), family
+
+
+@pytest.mark.parametrize("path", SHIPPED_PROBLEMS, ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_every_shipped_problem_parses(path: Path) -> None:
+    task = load_task(KITCHEN, path)
+    state = task.initial_state()
+    assert Fact("hand-empty") in state.facts
+    assert task.goal().facts, "every benchmark problem has a goal"
+    objects = task.objects()
+    for fact in state.facts | task.goal().facts:
+        assert all(arg in objects for arg in fact.args)
+
+
+@pytest.mark.parametrize("split", ["train", "test"])
+def test_committed_problems_match_the_catalogue(split: str) -> None:
+    for problem in catalogue(split):
+        assert (PROBLEMS / split / f"{problem.name}.pddl").read_text() == problem.text
+
+
+def test_ipc_domains_of_others_parse(ipc_task_files: tuple[Path, Path]) -> None:
+    domain, problem = ipc_task_files
+    task = load_task(domain, problem)
+    assert task.initial_state().facts
+    assert task.goal().facts
+
+
+def _problem(tmp_path: Path, body: str) -> Path:
+    path = tmp_path / "bad.pddl"
+    path.write_text(body)
+    return path
+
+
+BAD_PROBLEMS = {
+    "syntax": (
+        "(define (problem x) (:domain kitchen) (:objects a - movable\n(:init (hand-empty))\n(:goal (holding a)))",
+        1,
+        "syntax error",
+    ),
+    "unknown predicate": (
+        "(define (problem x) (:domain kitchen) (:objects a - movable)\n(:init (hand-empty)\n (flying a))\n(:goal (holding a)))",
+        3,
+        "flying",
+    ),
+    "wrong arity": (
+        "(define (problem x) (:domain kitchen) (:objects a - movable)\n(:init (hand-empty)\n (holding a a))\n(:goal (holding a)))",
+        3,
+        "arity",
+    ),
+    "undefined object": (
+        "(define (problem x) (:domain kitchen) (:objects a - movable)\n(:init (hand-empty)\n (holding b))\n(:goal (holding a)))",
+        3,
+        "undefined object",
+    ),
+    "unknown type": (
+        "(define (problem x) (:domain kitchen)\n(:objects a - robot)\n(:init (hand-empty))\n(:goal (hand-empty)))",
+        2,
+        "robot",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_PROBLEMS))
+def test_bad_problem_names_file_and_line(tmp_path: Path, case: str) -> None:
+    body, line, word = BAD_PROBLEMS[case]
+    path = _problem(tmp_path, body)
+    with pytest.raises(PddlError) as info:
+        load_task(KITCHEN, path)
+    assert info.value.path == path
+    assert info.value.line == line
+    assert word in str(info.value)
+    assert str(info.value).startswith(f"{path}:{line}: ")
+    assert "\n" not in str(info.value)
+
+
+def test_bad_domain_is_blamed_on_the_domain_file(tmp_path: Path) -> None:
+    domain = tmp_path / "broken.pddl"
+    domain.write_text(KITCHEN.read_text().replace("(holding ?a)", "(holding ?a ?a)", 1))
+    with pytest.raises(PddlError) as info:
+        load_task(domain, SHIPPED_PROBLEMS[0])
+    assert info.value.path == domain
+    assert (
+        info.value.line is not None
+        and "holding" in domain.read_text().splitlines()[info.value.line - 1]
+    )
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(PddlError, match="file not found"):
+        parse_domain(tmp_path / "nope.pddl")
+    with pytest.raises(PddlError, match="file not found"):
+        load_task(KITCHEN, tmp_path / "nope.pddl")
+
+
+def test_action_instance_checks_names_and_arity() -> None:
+    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval-1.pddl")
+    assert task.action_instance(GroundAction("pick", ("box_1", "shelf_low"))).action.name == "pick"
+    with pytest.raises(ValueError, match="unknown action"):
+        task.action_instance(GroundAction("fly", ("box_1",)))
+    with pytest.raises(ValueError, match="takes 2 arguments"):
+        task.action_instance(GroundAction("pick", ("box_1",)))
+    with pytest.raises(ValueError, match="unknown object"):
+        task.action_instance(GroundAction("pick", ("mug_9", "shelf_low")))
+
+
+@pytest.mark.parametrize(
+    ("text", "fact"),
+    [
+        ("On(cup_1, shelf)", Fact("on", ("cup_1", "shelf"))),
+        ("(on cup_1 shelf)", Fact("on", ("cup_1", "shelf"))),
+        ("Closed(drawer)", Fact("closed", ("drawer",))),
+        ("hand-empty", Fact("hand-empty")),
+    ],
+)
+def test_fact_parse(text: str, fact: Fact) -> None:
+    assert Fact.parse(text) == fact
+    assert Fact.parse(fact.pddl()) == fact

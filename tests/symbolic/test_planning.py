@@ -1,0 +1,94 @@
+import os
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from p2p_tamp.symbolic.pddl import load_task
+from p2p_tamp.symbolic.planning import PLANNERS, solve, validate
+from p2p_tamp.symbolic.records import GroundAction, PlanStatus, Skeleton
+from tests.conftest import KITCHEN, PROBLEMS
+
+TEST_PROBLEMS = sorted((PROBLEMS / "test").glob("*.pddl"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("planner", PLANNERS)
+@pytest.mark.parametrize("path", TEST_PROBLEMS, ids=lambda p: p.stem)
+def test_every_test_problem_is_solved_and_validates(path: Path, planner: str) -> None:
+    task = load_task(KITCHEN, path)
+    result = solve(task, planner, timeout=60)
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.valid is True
+    assert result.skeleton is not None and len(result.skeleton) >= 2
+
+
+def test_ipc_domains_of_others_are_solved(ipc_task_files: tuple[Path, Path]) -> None:
+    task = load_task(*ipc_task_files)
+    for planner in PLANNERS:
+        result = solve(task, planner, timeout=60)
+        assert result.status is PlanStatus.SOLVED and result.valid, (planner, result.message)
+
+
+def test_validator_rejects_a_wrong_plan() -> None:
+    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval-1.pddl")
+    # cup_1 is blocked by box_1: picking it first violates a precondition.
+    bad = Skeleton(
+        (GroundAction("pick", ("cup_1", "shelf_low")), GroundAction("place", ("cup_1", "table")))
+    )
+    valid, reason = validate(task, bad)
+    assert not valid and reason
+    good = Skeleton(
+        (
+            GroundAction("pick", ("box_1", "shelf_low")),
+            GroundAction("place", ("box_1", "table")),
+            GroundAction("pick", ("cup_1", "shelf_low")),
+            GroundAction("place", ("cup_1", "table")),
+        )
+    )
+    assert validate(task, good) == (True, "")
+
+
+UNSOLVABLE = """(define (problem stuck) (:domain kitchen)
+  (:objects cup_1 box_1 - movable shelf_low table - fixed)
+  (:init (hand-empty) (on cup_1 shelf_low) (on box_1 shelf_low)
+         (blocking box_1 cup_1) (blocking cup_1 box_1))
+  (:goal (and (on cup_1 table))))
+"""
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_unsolvable_problem_is_infeasible(tmp_path: Path, planner: str) -> None:
+    path = tmp_path / "stuck.pddl"
+    path.write_text(UNSOLVABLE)  # each object blocks the other: nothing can be picked
+    result = solve(load_task(KITCHEN, path), planner, timeout=60)
+    assert result.status is PlanStatus.INFEASIBLE
+    assert result.skeleton is None
+
+
+def _planner_processes() -> list[str]:
+    out = subprocess.run(["ps", "-eo", "pid,ppid,args"], capture_output=True, text=True).stdout
+    me = str(os.getpid())
+    return [line for line in out.splitlines() if "downward" in line and me not in line.split()[:1]]
+
+
+def test_timeout_is_respected_and_leaves_no_planner_running() -> None:
+    task = load_task(KITCHEN, PROBLEMS / "test" / "packing-6.pddl")
+    before = _planner_processes()
+    start = time.perf_counter()
+    # Fast Downward needs ~0.15 s just to start, so 0.05 s always expires mid-run.
+    result = solve(task, "fast-downward", timeout=0.05)
+    elapsed = time.perf_counter() - start
+    assert result.status is PlanStatus.TIMEOUT
+    assert elapsed < 2.0
+    time.sleep(0.2)
+    assert _planner_processes() == before
+
+
+def test_bad_arguments() -> None:
+    task = load_task(KITCHEN, TEST_PROBLEMS[0])
+    with pytest.raises(ValueError, match="unknown planner"):
+        solve(task, "lama", timeout=1)
+    with pytest.raises(ValueError, match="positive"):
+        solve(task, "pyperplan", timeout=0)
