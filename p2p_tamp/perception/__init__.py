@@ -1,0 +1,1 @@
+"""Depth + segmentation → per-object partial-view point clouds (numpy only, no simulator)."""

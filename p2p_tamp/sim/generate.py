@@ -1,0 +1,359 @@
+"""Random scenes per task family (paper: Constrained Packing, Constrained Retrieval, Multi-object
+Retrieval, Occluded Object Retrieval), each from an explicit ``np.random.Generator``.
+
+* ``packing``: 1–6 objects on the table in front of a cupboard, to be shelved on ``shelf_low``.
+  Tightness: the shelf width is chosen so the objects' bounding-box footprints cover PACKING_FILL
+  of the shelf board's area (for a single object: the board is only 4 cm wider than it), and the free height under ``shelf_high`` exceeds the
+  tallest object by only PACKING_HEADROOM. The geometric oracle
+  (:func:`~p2p_tamp.sim.packing.pack_on_shelf`) must find a collision-free packing, else the
+  shelf is widened by 10 % and the search repeated; the scene is only returned with a certificate.
+* ``retrieval``: a target at the back of ``shelf_low`` with 1–4 blockers in front of it.
+* ``multi-retrieval``: a bowl on ``shelf_low`` with one object inside, plus other shelf objects.
+* ``drawer``: a cabinet with objects inside its drawer (open or closed), the rest on the table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Final
+
+import numpy as np
+
+from p2p_tamp.sim.camera import look_at_camera
+from p2p_tamp.sim.environment import (
+    PANEL,
+    BinSpec,
+    CabinetSpec,
+    CupboardSpec,
+    EnvironmentSpec,
+    environment_parts,
+)
+from p2p_tamp.sim.geometry import BOWL_WALL, OBJECT_CLASSES, load_obj, quat_about_z, world_aabbs
+from p2p_tamp.sim.packing import Placement, pack_on_shelf
+from p2p_tamp.sim.scene import CameraSpec, Scene, SceneError, SceneObject, validate_scene
+from p2p_tamp.vocabulary import MAX_OBJECTS
+
+TASKS: Final = ("packing", "retrieval", "multi-retrieval", "drawer")
+#: Fraction of the shelf area the packed footprints cover, sampled uniformly.
+PACKING_FILL: Final = (0.35, 0.5)
+#: Free height above the tallest packed object under shelf_high (m), sampled uniformly.
+PACKING_HEADROOM: Final = (0.03, 0.07)
+#: Classes that stand upright on a shelf (bowls only where a task asks for a container).
+SHELF_CLASSES: Final = ("box", "cylinder", "cup", "mug", "mesh")
+#: Number of meshes under pybullet_data/random_urdfs (000–999).
+RANDOM_URDF_COUNT: Final = 1000
+_PLACE_EPS: Final = 0.001  # start objects 1 mm above their support
+_MAX_TRIES: Final = 200
+
+
+def random_scene(task: str, n_objects: int, rng: np.random.Generator) -> Scene:
+    """A random, validated scene of ``task`` with ``n_objects`` movable objects.
+
+    Valid counts: packing 1–6; retrieval 2–5 (target + 1–4 blockers); multi-retrieval 2–6 (bowl,
+    the object in it, others); drawer 1–6. Raises ValueError for an unknown task or count.
+    """
+    makers = {
+        "packing": (_packing, 1, 6),
+        "retrieval": (_retrieval, 2, 5),
+        "multi-retrieval": (_multi_retrieval, 2, 6),
+        "drawer": (_drawer, 1, 6),
+    }
+    if task not in makers:
+        raise ValueError(f"unknown task {task!r}; known: {', '.join(TASKS)}")
+    maker, lo, hi = makers[task]
+    if not lo <= n_objects <= hi:
+        raise ValueError(f"{task}: n_objects must be in [{lo}, {hi}], got {n_objects}")
+    for _ in range(20):
+        try:
+            scene = maker(n_objects, rng)
+            validate_scene(scene, f"random {task} scene")
+            return scene
+        except (_Retry, SceneError):
+            continue  # sampling got stuck or produced an overlap: draw again
+    raise RuntimeError(f"could not generate a {task} scene with {n_objects} objects")
+
+
+class _Retry(Exception):
+    """Sampling got stuck; start the scene again."""
+
+
+def random_object(cls: str, k: int, rng: np.random.Generator) -> SceneObject:
+    """An object of class ``cls`` named ``<cls>_<k>`` with a random size and colour, at the origin."""
+    if cls == "box":
+        size = (rng.uniform(0.04, 0.09), rng.uniform(0.04, 0.09), rng.uniform(0.05, 0.14))
+    elif cls in ("cylinder", "cup"):
+        d = rng.uniform(0.04, 0.08) if cls == "cylinder" else rng.uniform(0.05, 0.08)
+        size = (d, d, rng.uniform(0.06, 0.14) if cls == "cylinder" else rng.uniform(0.06, 0.1))
+    elif cls == "bowl":
+        d = rng.uniform(0.12, 0.16)
+        size = (d, d, rng.uniform(0.05, 0.07))
+    elif cls == "mug":
+        s = rng.uniform(0.6, 1.0)
+        size = (0.082 * s, 0.121633 * s, 0.1 * s)
+    elif cls == "mesh":
+        mesh = f"random_urdfs/{int(rng.integers(RANDOM_URDF_COUNT)):03d}"
+        mesh = f"{mesh}/{mesh[-3:]}.obj"
+        data = load_obj(mesh)
+        extent = data.upper - data.lower
+        s = rng.uniform(0.05, 0.09) / max(extent[0], extent[1])
+        size = tuple(float(max(e * s, 0.02)) for e in extent)  # type: ignore[assignment]
+        return SceneObject(f"mesh_{k}", "mesh", size, (0.0, 0.0, 0.0), mesh=mesh, color=_color(rng))
+    else:
+        raise ValueError(f"unknown object class {cls!r}; known: {', '.join(OBJECT_CLASSES)}")
+    sx, sy, sz = (float(v) for v in size)
+    return SceneObject(f"{cls}_{k}", cls, (sx, sy, sz), (0.0, 0.0, 0.0), color=_color(rng))
+
+
+def _color(rng: np.random.Generator) -> tuple[float, float, float, float]:
+    r, g, b = (float(v) for v in rng.uniform(0.15, 0.95, size=3))
+    return (r, g, b, 1.0)
+
+
+def _random_objects(
+    n: int, rng: np.random.Generator, classes: tuple[str, ...]
+) -> list[SceneObject]:
+    counts: dict[str, int] = {}
+    out = []
+    for _ in range(n):
+        cls = classes[int(rng.integers(len(classes)))]
+        counts[cls] = counts.get(cls, 0) + 1
+        out.append(random_object(cls, counts[cls], rng))
+    return out
+
+
+def _renamed(objs: list[SceneObject]) -> list[SceneObject]:
+    """Renumber names per class in list order (``box_1``, ``box_2``, ``cup_1``...)."""
+    counts: dict[str, int] = {}
+    out = []
+    for o in objs:
+        counts[o.cls] = counts.get(o.cls, 0) + 1
+        out.append(replace(o, name=f"{o.cls}_{counts[o.cls]}"))
+    return out
+
+
+def _footprint(obj: SceneObject, yaw: float) -> np.ndarray:
+    """(2,) half extents in x, y of ``obj`` turned by ``yaw``."""
+    _, hi = world_aabbs(
+        np.zeros((1, 3)), np.asarray(quat_about_z(yaw))[None], np.asarray(obj.size)[None]
+    )
+    return np.asarray(hi[0, :2])
+
+
+def _scatter(
+    objs: list[SceneObject],
+    lo: tuple[float, float],
+    hi: tuple[float, float],
+    z_support: float,
+    rng: np.random.Generator,
+    taken: list[tuple[np.ndarray, np.ndarray]] | None = None,
+    yaw_range: float = math.pi,
+) -> list[SceneObject]:
+    """Place ``objs`` at random non-overlapping (AABB + 1 cm) spots in the rectangle lo–hi."""
+    rects = list(taken or [])
+    out = []
+    for obj in objs:
+        for _ in range(_MAX_TRIES):
+            yaw = float(rng.uniform(-yaw_range, yaw_range))
+            half = _footprint(obj, yaw)
+            if np.any(np.asarray(hi) - np.asarray(lo) < 2 * half):
+                continue
+            xy = rng.uniform(np.asarray(lo) + half, np.asarray(hi) - half)
+            r_lo, r_hi = xy - half - 0.01, xy + half + 0.01
+            if any(np.all(r_lo < o_hi) and np.all(o_lo < r_hi) for o_lo, o_hi in rects):
+                continue
+            rects.append((r_lo, r_hi))
+            z = z_support + obj.size[2] / 2 + _PLACE_EPS
+            out.append(
+                replace(
+                    obj, position=(float(xy[0]), float(xy[1]), z), orientation=quat_about_z(yaw)
+                )
+            )
+            break
+        else:
+            raise _Retry
+    return out
+
+
+def _random_cupboard(
+    rng: np.random.Generator, width: float | None = None, gap: float | None = None
+) -> CupboardSpec:
+    low = float(rng.uniform(0.25, 0.35))
+    thickness = 0.02
+    gap = float(rng.uniform(0.18, 0.25)) if gap is None else gap
+    return CupboardSpec(
+        centre=(0.0, 0.0),
+        width=float(rng.uniform(0.45, 0.65)) if width is None else width,
+        depth=float(rng.uniform(0.28, 0.36)),
+        low_height=low,
+        high_height=low + gap + thickness,
+        thickness=thickness,
+    )
+
+
+def _bin_beside(cup: CupboardSpec) -> BinSpec:
+    return BinSpec(
+        centre=(cup.centre[0] - cup.width / 2 - 0.35, cup.front_y - 0.2), size=(0.3, 0.3, 0.15)
+    )
+
+
+def cupboard_camera(cup: CupboardSpec) -> CameraSpec:
+    """The default view: 1.35 m in front of and 28° above a point between the cupboard's open
+    front and the table strip, so both shelf tops, the gap and the start area are visible."""
+    target = (cup.centre[0], cup.front_y - 0.1, cup.low_height * 0.8)
+    return look_at_camera(target, 1.35, 0.0, 28.0)
+
+
+def _table_strip(cup: CupboardSpec) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The table area in front of the cupboard where objects start."""
+    cx = cup.centre[0]
+    return (cx - 0.3, cup.front_y - 0.35), (cx + 0.3, cup.front_y - 0.06)
+
+
+def _with_table_segment(env: EnvironmentSpec, n_objects: int) -> EnvironmentSpec:
+    segments = n_objects + sum(
+        p.segment for p in environment_parts(replace(env, table_segment=True))
+    )
+    return replace(env, table_segment=segments <= MAX_OBJECTS)
+
+
+def _packing(n: int, rng: np.random.Generator) -> Scene:
+    objs = _random_objects(n, rng, SHELF_CLASSES)
+    gap = max(o.size[2] for o in objs) + float(rng.uniform(*PACKING_HEADROOM))
+    # The objects' bounding-box footprints cover PACKING_FILL of the shelf board.
+    area = sum(o.size[0] * o.size[1] for o in objs)
+    probe = _random_cupboard(rng, width=0.5, gap=gap)
+    fill = float(rng.uniform(*PACKING_FILL))
+    width = max(area / (fill * probe.depth), max(max(o.size[:2]) for o in objs) + 0.04)
+    for _ in range(8):
+        cup = replace(probe, width=float(width))
+        env = _with_table_segment(EnvironmentSpec(cupboard=cup, bin=_bin_beside(cup)), n)
+        lo, hi = _table_strip(cup)
+        placed = _scatter(objs, lo, hi, 0.0, rng)
+        scene = Scene(tuple(placed), env, cupboard_camera(cup), name="packing")
+        if pack_on_shelf(scene, rng=rng) is not None:
+            return scene
+        width *= 1.1
+    raise _Retry
+
+
+def packing_certificate(scene: Scene) -> tuple[Placement, ...] | None:
+    """The oracle's collision-free packing of every object on ``shelf_low`` (None if not found)."""
+    return pack_on_shelf(scene)
+
+
+def _retrieval(n: int, rng: np.random.Generator) -> Scene:
+    cup = _random_cupboard(rng)
+    objs = _random_objects(n, rng, SHELF_CLASSES)
+    objs = [o for o in objs if o.size[2] < cup.gap - 0.02] or objs[:1]
+    if len(objs) < n or any(o.size[2] >= cup.gap - 0.02 for o in objs):
+        raise _Retry
+    target, blockers = objs[0], objs[1:]
+    cx, cy = cup.centre
+    back = cy + cup.depth / 2
+    yaw = float(rng.uniform(-0.3, 0.3))
+    half = _footprint(target, yaw)
+    tx = float(
+        rng.uniform(cx - cup.width / 2 + half[0] + 0.01, cx + cup.width / 2 - half[0] - 0.01)
+    )
+    ty = back - half[1] - 0.01
+    z = cup.low_height + target.size[2] / 2 + _PLACE_EPS
+    target = replace(target, position=(tx, ty, z), orientation=quat_about_z(yaw))
+    t_lo = np.array([tx, ty]) - half - 0.01
+    t_hi = np.array([tx, ty]) + half + 0.01
+    # Blockers stand wholly in front of the target's box (so behind(target, blocker) holds) and
+    # within 0.12 m of it sideways, between the shelf's front edge and the target.
+    lo = (max(cx - cup.width / 2, tx - 0.12 - 0.05), cup.front_y + 0.005)
+    hi = (min(cx + cup.width / 2, tx + 0.12 + 0.05), float(t_lo[1]))
+    placed = _scatter(blockers, lo, hi, cup.low_height, rng, [(t_lo, t_hi)], yaw_range=0.4)
+    env = _with_table_segment(EnvironmentSpec(cupboard=cup, bin=_bin_beside(cup)), n)
+    return Scene(tuple(_renamed([target, *placed])), env, cupboard_camera(cup), name="retrieval")
+
+
+def _multi_retrieval(n: int, rng: np.random.Generator) -> Scene:
+    cup = _random_cupboard(rng)
+    bowl = random_object("bowl", 1, rng)
+    inner_d = bowl.size[0] - 2 * BOWL_WALL - 0.02
+    cls = ("box", "cup", "cylinder")[int(rng.integers(3))]
+    item = random_object(cls, 1, rng)
+    d = float(rng.uniform(0.035, min(0.06, inner_d / math.sqrt(2))))
+    h = float(rng.uniform(0.04, min(0.1, cup.gap - bowl.size[2])))
+    item = replace(item, size=(d, d, h))
+    cx, cy = cup.centre
+    bx = float(
+        rng.uniform(
+            cx - cup.width / 2 + bowl.size[0] / 2 + 0.01,
+            cx + cup.width / 2 - bowl.size[0] / 2 - 0.01,
+        )
+    )
+    by = float(
+        rng.uniform(
+            cup.front_y + bowl.size[1] / 2 + 0.01, cy + cup.depth / 2 - bowl.size[1] / 2 - 0.01
+        )
+    )
+    bz = cup.low_height + bowl.size[2] / 2 + _PLACE_EPS
+    bowl = replace(bowl, position=(bx, by, bz))
+    iz = bz - bowl.size[2] / 2 + BOWL_WALL + h / 2 + _PLACE_EPS
+    item = replace(
+        item, position=(bx, by, iz), orientation=quat_about_z(float(rng.uniform(-0.5, 0.5)))
+    )
+    half = np.asarray(bowl.size[:2]) / 2
+    taken = [(np.array([bx, by]) - half - 0.01, np.array([bx, by]) + half + 0.01)]
+    others = [o for o in _random_objects(n - 2, rng, SHELF_CLASSES) if o.size[2] < cup.gap - 0.02]
+    if len(others) < n - 2:
+        raise _Retry
+    lo = (cx - cup.width / 2, cup.front_y)
+    hi = (cx + cup.width / 2, cy + cup.depth / 2)
+    placed = _scatter(others, lo, hi, cup.low_height, rng, taken, yaw_range=0.5)
+    env = _with_table_segment(EnvironmentSpec(cupboard=cup, bin=_bin_beside(cup)), n)
+    objs = _renamed([bowl, item, *placed])
+    return Scene(tuple(objs), env, cupboard_camera(cup), name="multi-retrieval")
+
+
+def _drawer(n: int, rng: np.random.Generator) -> Scene:
+    cab = CabinetSpec(
+        centre=(0.0, 0.0),
+        width=float(rng.uniform(0.35, 0.5)),
+        depth=float(rng.uniform(0.3, 0.4)),
+        height=float(rng.uniform(0.16, 0.24)),
+        opening=0.0,
+        max_opening=0.0,
+    )
+    cab = replace(cab, max_opening=0.8 * cab.depth)
+    opened = bool(rng.random() < 0.5)
+    cab = replace(cab, opening=float(rng.uniform(0.1, cab.max_opening)) if opened else 0.0)
+    inner_h = cab.drawer_size[2] - PANEL - 0.01
+    n_in = int(rng.integers(1, min(n, 3) + 1))
+    objs = [o for o in _random_objects(n, rng, ("box", "cylinder", "cup", "mesh"))]
+    inside = [replace(o, size=(o.size[0], o.size[1], min(o.size[2], inner_h))) for o in objs[:n_in]]
+    dx, dy, dz = cab.drawer_size
+    ox, oy, oz = cab.drawer_origin
+    oy -= cab.opening
+    floor = oz - dz / 2 + PANEL
+    lo = (ox - dx / 2 + PANEL, oy - dy / 2 + PANEL)
+    hi = (ox + dx / 2 - PANEL, oy + dy / 2 - PANEL)
+    placed_in = _scatter(inside, lo, hi, floor, rng, yaw_range=0.5)
+    front = cab.centre[1] - cab.depth / 2 - cab.max_opening - 0.05
+    taken = [
+        (
+            np.array([cab.centre[0] - cab.width / 2, front]),
+            np.array([cab.centre[0] + cab.width / 2, 1.0]),
+        )
+    ]
+    outside = _scatter(
+        objs[n_in:],
+        (cab.centre[0] - 0.45, front - 0.35),
+        (cab.centre[0] + 0.45, front),
+        0.0,
+        rng,
+        taken,
+    )
+    env = EnvironmentSpec(
+        cupboard=None,
+        cabinet=cab,
+        bin=BinSpec(centre=(cab.centre[0] - 0.85, front - 0.1)),
+    )
+    env = _with_table_segment(env, n)
+    target = (cab.centre[0], front - 0.05, cab.height / 2)
+    camera = look_at_camera(target, 1.25, 0.0, 40.0)
+    return Scene(tuple(_renamed([*placed_in, *outside])), env, camera, name="drawer")

@@ -1,0 +1,250 @@
+"""Shapes of objects and environment parts, shared by the PyBullet world and the fcl queries.
+
+Every body is a set of primitive pieces (boxes, cylinders, triangle meshes) expressed in the body
+frame. The body frame sits at the centre of the body's local axis-aligned bounding box, so a body of
+``size`` (x, y, z) always spans ``±size/2`` in its own frame, whatever its class. That convention
+lets predicates compute world AABBs from pose + size alone, without asking the simulator.
+
+Frames: world frame, z up, metres. Quaternions are (x, y, z, w), as PyBullet uses them.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Final, Literal
+
+import fcl
+import numpy as np
+import pybullet_data
+
+#: Movable object classes a scene may contain. Names are ``<class>_<k>`` (e.g. ``cup_1``).
+OBJECT_CLASSES: Final = ("box", "cylinder", "cup", "bowl", "mug", "mesh")
+#: Classes whose shape is a triangle mesh; ``mug`` always uses pybullet_data's mug.
+MESH_CLASSES: Final = ("mug", "mesh")
+#: Mesh file (relative to pybullet_data) of the classes with a fixed mesh.
+FIXED_MESHES: Final = {"mug": "objects/mug.obj"}
+#: Classes that hold other objects; pick-and-place onto them drops to the inner floor.
+CONTAINER_CLASSES: Final = ("bowl",)
+
+#: Bowl wall and floor thickness (m) and the number of wall segments of its polygon.
+BOWL_WALL: Final = 0.008
+BOWL_WALLS: Final = 8
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One primitive piece of a body, placed in the body frame.
+
+    ``dims`` is (hx, hy, hz) half extents for a box, (radius, height) for a cylinder (axis z),
+    and (sx, sy, sz) scale for a mesh. ``offset`` (3,) and ``quat`` (4, xyzw) place it in the body.
+    """
+
+    kind: Literal["box", "cylinder", "mesh"]
+    dims: tuple[float, ...]
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    mesh_file: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class MeshData:
+    """A triangle mesh: ``vertices`` (V, 3) float64 in the file's frame, ``faces`` (F, 3) int64."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+    @property
+    def lower(self) -> np.ndarray:
+        """(3,) minimum corner of the mesh's bounding box."""
+        return np.asarray(self.vertices.min(axis=0))
+
+    @property
+    def upper(self) -> np.ndarray:
+        """(3,) maximum corner of the mesh's bounding box."""
+        return np.asarray(self.vertices.max(axis=0))
+
+
+def resolve_mesh_path(mesh: str) -> Path:
+    """A mesh path as written in a scene: relative to pybullet_data, or absolute."""
+    path = Path(mesh)
+    return path if path.is_absolute() else Path(pybullet_data.getDataPath()) / path
+
+
+@functools.lru_cache(maxsize=256)
+def load_obj(mesh: str) -> MeshData:
+    """Parse the vertices and faces of a Wavefront OBJ (polygons are fanned into triangles)."""
+    vertices: list[list[float]] = []
+    faces: list[list[int]] = []
+    with resolve_mesh_path(mesh).open() as handle:
+        for line in handle:
+            if line.startswith("v "):
+                vertices.append([float(v) for v in line.split()[1:4]])
+            elif line.startswith("f "):
+                idx = [int(tok.split("/")[0]) - 1 for tok in line.split()[1:]]
+                faces.extend([idx[0], idx[i], idx[i + 1]] for i in range(1, len(idx) - 1))
+    if not vertices or not faces:
+        raise ValueError(f"mesh {mesh!r} has no vertices or faces")
+    return MeshData(np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64))
+
+
+def mesh_file_for(cls: str, mesh: str) -> str:
+    """The mesh file an object of class ``cls`` uses (``mesh`` is only read for class ``mesh``)."""
+    return FIXED_MESHES.get(cls, mesh)
+
+
+def quat_about_z(yaw: float) -> tuple[float, float, float, float]:
+    """Quaternion (xyzw) of a rotation by ``yaw`` radians about the world z axis."""
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) from quaternions (..., 4) in xyzw order."""
+    q = np.asarray(quat, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+
+
+def world_aabbs(
+    positions: np.ndarray, quats: np.ndarray, sizes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World AABBs of bodies that span ``±size/2`` in their own frame.
+
+    positions (N, 3), quats (N, 4) xyzw, sizes (N, 3) → (lower (N, 3), upper (N, 3)), world frame.
+    """
+    rot = quat_to_matrix(quats)
+    half = np.einsum("nij,nj->ni", np.abs(rot), 0.5 * np.asarray(sizes, dtype=np.float64))
+    pos = np.asarray(positions, dtype=np.float64)
+    return pos - half, pos + half
+
+
+def _bowl_pieces(size: tuple[float, float, float]) -> tuple[Piece, ...]:
+    """A bowl as a floor plus a ring of wall boxes on an octagon inscribed in the size's ellipse.
+
+    The octagon has flat sides facing ±x and ±y, so its outer faces touch ``±size/2``.
+    """
+    sx, sy, sz = size
+    t = BOWL_WALL
+    pieces = [Piece("box", (sx / 2 - t, sy / 2 - t, t / 2), (0.0, 0.0, -sz / 2 + t / 2))]
+    scale = 1.0 / math.cos(math.pi / BOWL_WALLS)
+    corners = [
+        (
+            sx / 2 * scale * math.cos(math.pi / BOWL_WALLS * (2 * k - 1)),
+            sy / 2 * scale * math.sin(math.pi / BOWL_WALLS * (2 * k - 1)),
+        )
+        for k in range(BOWL_WALLS + 1)
+    ]
+    for (x0, y0), (x1, y1) in itertools.pairwise(corners):
+        length = math.hypot(x1 - x0, y1 - y0)
+        yaw = math.atan2(y1 - y0, x1 - x0)
+        # Move the wall inwards by half its thickness so its outer face lies on the polygon edge.
+        nx, ny = math.sin(yaw), -math.cos(yaw)
+        centre = ((x0 + x1) / 2 - nx * t / 2, (y0 + y1) / 2 - ny * t / 2, 0.0)
+        pieces.append(Piece("box", (length / 2, t / 2, sz / 2), centre, quat_about_z(yaw)))
+    return tuple(pieces)
+
+
+def object_pieces(cls: str, size: tuple[float, float, float], mesh: str = "") -> tuple[Piece, ...]:
+    """The pieces of a movable object of class ``cls`` whose bounding box is ``size`` (m)."""
+    sx, sy, sz = size
+    if cls == "box":
+        return (Piece("box", (sx / 2, sy / 2, sz / 2)),)
+    if cls in ("cylinder", "cup"):
+        return (Piece("cylinder", (min(sx, sy) / 2, sz)),)
+    if cls == "bowl":
+        return _bowl_pieces(size)
+    if cls in MESH_CLASSES:
+        path = mesh_file_for(cls, mesh)
+        data = load_obj(path)
+        extent = np.maximum(data.upper - data.lower, 1e-9)
+        scale = np.asarray(size) / extent
+        # Shift the mesh so the centre of its scaled bounding box is the body origin.
+        centre = -(data.upper + data.lower) / 2 * scale
+        offset = (float(centre[0]), float(centre[1]), float(centre[2]))
+        return (Piece("mesh", tuple(float(s) for s in scale), offset, mesh_file=path),)
+    raise ValueError(f"unknown object class {cls!r}; known: {', '.join(OBJECT_CLASSES)}")
+
+
+def container_floor(cls: str) -> float:
+    """Height of a container's inner floor above its bottom face (m); 0 for non-containers."""
+    return BOWL_WALL if cls in CONTAINER_CLASSES else 0.0
+
+
+@functools.lru_cache(maxsize=512)
+def _fcl_geometry(piece: Piece) -> fcl.CollisionGeometry:
+    if piece.kind == "box":
+        return fcl.Box(*(2.0 * d for d in piece.dims))
+    if piece.kind == "cylinder":
+        return fcl.Cylinder(piece.dims[0], piece.dims[1])
+    data = load_obj(piece.mesh_file)
+    vertices = data.vertices * np.asarray(piece.dims)
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(data.faces))
+    model.addSubModel(vertices, data.faces)
+    model.endModel()
+    return model
+
+
+@dataclass(eq=False)
+class FclBody:
+    """fcl objects of one body; :meth:`set_pose` moves every piece with the body.
+
+    Mutable on purpose: it mirrors a simulator body whose pose changes.
+    """
+
+    pieces: tuple[Piece, ...]
+    objects: tuple[fcl.CollisionObject, ...]
+    has_mesh: bool
+
+    @classmethod
+    def build(cls, pieces: tuple[Piece, ...]) -> FclBody:
+        """fcl collision objects for ``pieces``, placed at the identity pose."""
+        objects = tuple(
+            fcl.CollisionObject(_fcl_geometry(p), fcl.Transform(np.eye(3), np.zeros(3)))
+            for p in pieces
+        )
+        body = cls(pieces, objects, any(p.kind == "mesh" for p in pieces))
+        body.set_pose(np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+        return body
+
+    def set_pose(self, position: np.ndarray, quat: np.ndarray) -> None:
+        """Place the body frame at ``position`` (3,) with orientation ``quat`` (4, xyzw)."""
+        rot = quat_to_matrix(np.asarray(quat))
+        pos = np.asarray(position, dtype=np.float64)
+        for piece, obj in zip(self.pieces, self.objects, strict=True):
+            local = quat_to_matrix(np.asarray(piece.quat))
+            obj.setTransform(fcl.Transform(rot @ local, pos + rot @ np.asarray(piece.offset)))
+
+
+_SIGNED = fcl.DistanceRequest(enable_signed_distance=True)
+_CONTACTS = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
+
+
+def body_distance(a: FclBody, b: FclBody) -> float:
+    """Smallest signed distance (m) between two bodies; negative is penetration depth.
+
+    fcl gives signed distances for primitive pairs; for meshes it reports only that they touch,
+    so the depth then comes from the deepest collision contact.
+    """
+    best = math.inf
+    for oa in a.objects:
+        for ob in b.objects:
+            d = fcl.distance(oa, ob, _SIGNED, fcl.DistanceResult())
+            if d < 0.0 and (a.has_mesh or b.has_mesh):
+                result = fcl.CollisionResult()
+                fcl.collide(oa, ob, _CONTACTS, result)
+                depths = [c.penetration_depth for c in result.contacts]
+                d = -max(depths) if depths else 0.0
+            best = min(best, d)
+    return best

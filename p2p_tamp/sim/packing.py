@@ -1,0 +1,133 @@
+"""Geometric packing oracle: is there a collision-free placement of objects on a shelf?
+
+Searches placements with the true shapes (python-fcl): objects are placed one by one, largest
+footprint first, at the back-most then left-most free grid cell of the shelf (1 cm grid, two yaw
+candidates), checking every other placed object, the shelf boards and the cupboard frame. Several
+object orders are tried. A returned packing is a certificate that the packing task is solvable;
+``None`` means this greedy search found none (not a proof that none exists).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+
+from p2p_tamp.sim.environment import SHELF_LOW, environment_parts
+from p2p_tamp.sim.geometry import FclBody, body_distance, object_pieces, quat_about_z, world_aabbs
+from p2p_tamp.sim.scene import Scene, SceneObject
+
+#: Grid step of candidate positions (m) and the free gap required between bodies (m).
+GRID_STEP: Final = 0.01
+CLEARANCE: Final = 0.003
+#: Free gap required to the shelf boards and cupboard walls (m); smaller than PLACE_CLEARANCE so
+#: the shelf an object stands on does not count as a collision.
+STRUCTURE_CLEARANCE: Final = 0.001
+#: Height above the shelf at which placements are tested (m): matches pick-and-place.
+PLACE_CLEARANCE: Final = 0.002
+
+
+#: A placed body with its world AABB corners.
+_Placed = tuple[FclBody, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where the oracle puts one object: centre (x, y, z), world frame, and yaw (rad)."""
+
+    name: str
+    position: tuple[float, float, float]
+    yaw: float
+
+
+def pack_on_shelf(
+    scene: Scene,
+    names: tuple[str, ...] | None = None,
+    *,
+    surface: str = SHELF_LOW,
+    orders: int = 6,
+    rng: np.random.Generator | None = None,
+) -> tuple[Placement, ...] | None:
+    """A collision-free placement of ``names`` (default: every object) on ``surface``.
+
+    Objects not being packed are ignored (they are assumed to be elsewhere). Tries the
+    largest-footprint-first order, then ``orders − 1`` random orders from ``rng``.
+    """
+    objs = [scene.object(n) for n in (names or tuple(o.name for o in scene.objects))]
+    env = {p.name: p for p in environment_parts(scene.environment)}
+    if surface not in env:
+        raise ValueError(f"no surface {surface!r} in the scene")
+    shelf = env[surface]
+    obstacles: list[_Placed] = []
+    for part in env.values():
+        body = FclBody.build(part.pieces)
+        body.set_pose(np.asarray(part.origin), np.array([0.0, 0.0, 0.0, 1.0]))
+        centre, extent = np.asarray(part.origin), np.asarray(part.size) / 2
+        obstacles.append((body, centre - extent, centre + extent))
+    lo = np.asarray(shelf.origin) - np.asarray(shelf.size) / 2
+    hi = np.asarray(shelf.origin) + np.asarray(shelf.size) / 2
+    order = sorted(objs, key=lambda o: -o.size[0] * o.size[1])
+    generator = rng if rng is not None else np.random.default_rng(0)
+    for attempt in range(orders):
+        if attempt > 0:
+            order = [objs[i] for i in generator.permutation(len(objs))]
+        result = _greedy(order, obstacles, lo, hi)
+        if result is not None:
+            return result
+    return None
+
+
+def _greedy(
+    objs: list[SceneObject], obstacles: list[_Placed], lo: np.ndarray, hi: np.ndarray
+) -> tuple[Placement, ...] | None:
+    placed: list[_Placed] = []
+    out = []
+    for obj in objs:
+        body = FclBody.build(object_pieces(obj.cls, obj.size, obj.mesh))
+        found = _place_one(obj, body, obstacles, placed, lo, hi)
+        if found is None:
+            return None
+        out.append(found)
+    return tuple(out)
+
+
+def _place_one(
+    obj: SceneObject,
+    body: FclBody,
+    obstacles: list[_Placed],
+    placed: list[_Placed],
+    lo: np.ndarray,
+    hi: np.ndarray,
+) -> Placement | None:
+    z = hi[2] + obj.size[2] / 2 + PLACE_CLEARANCE
+    for yaw in (0.0, math.pi / 2):
+        quat = np.asarray(quat_about_z(yaw))
+        _, a_hi = world_aabbs(np.zeros((1, 3)), quat[None], np.asarray(obj.size)[None])
+        half = a_hi[0]
+        xs = np.arange(lo[0] + half[0] + CLEARANCE, hi[0] - half[0] - CLEARANCE + 1e-9, GRID_STEP)
+        ys = np.arange(hi[1] - half[1] - CLEARANCE, lo[1] + half[1] + CLEARANCE - 1e-9, -GRID_STEP)
+        for y in ys:  # back first, so later objects are in front (as a robot would pack)
+            for x in xs:
+                centre = np.array([x, y, z])
+                c_lo, c_hi = centre - half, centre + half
+                body.set_pose(centre, quat)
+                if _collides(body, c_lo, c_hi, placed, CLEARANCE) or _collides(
+                    body, c_lo, c_hi, obstacles, STRUCTURE_CLEARANCE
+                ):
+                    continue
+                placed.append((body, c_lo, c_hi))
+                return Placement(obj.name, (float(x), float(y), float(z)), yaw)
+    return None
+
+
+def _collides(
+    body: FclBody, lo: np.ndarray, hi: np.ndarray, others: list[_Placed], clearance: float
+) -> bool:
+    """Whether ``body`` (AABB lo, hi) comes closer than ``clearance`` to any of ``others``."""
+    for other, o_lo, o_hi in others:
+        overlap = np.all(lo < o_hi + clearance) and np.all(o_lo < hi + clearance)
+        if overlap and body_distance(body, other) < clearance:
+            return True
+    return False

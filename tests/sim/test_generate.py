@@ -1,0 +1,95 @@
+"""Scene generators per task family and the packing oracle."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from p2p_tamp.sim.generate import TASKS, random_scene
+from p2p_tamp.sim.geometry import quat_about_z
+from p2p_tamp.sim.packing import pack_on_shelf
+from p2p_tamp.sim.scene import Scene, validate_scene
+from p2p_tamp.sim.world import World
+from p2p_tamp.vocabulary import MAX_OBJECTS
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_generators_are_valid_and_deterministic(task: str) -> None:
+    for n in (2, 4):
+        scene = random_scene(task, n, np.random.default_rng(n))
+        validate_scene(scene)
+        assert len(scene.objects) == n
+        assert scene == random_scene(task, n, np.random.default_rng(n))
+        assert Scene.from_json(scene.to_json()) == scene
+
+
+def test_unknown_task_and_bad_count_are_refused() -> None:
+    with pytest.raises(ValueError, match="known: packing"):
+        random_scene("stacking", 2, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="n_objects"):
+        random_scene("retrieval", 1, np.random.default_rng(0))
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("n", [1, 6])
+def test_packing_is_tight_and_the_oracle_certifies_it(n: int) -> None:
+    scene = random_scene("packing", n, np.random.default_rng(3))
+    cup = scene.environment.cupboard
+    assert cup is not None
+    with World(scene) as world:
+        assert len(world.object_names) <= MAX_OBJECTS
+        assert all(f[1][1] == "table" for f in world.pddl_facts() if f[0] == "on")
+    packing = pack_on_shelf(scene)
+    assert packing is not None and len(packing) == n
+    footprint = sum(o.size[0] * o.size[1] for o in scene.objects)
+    widest = max(max(o.size[:2]) for o in scene.objects)
+    # Genuinely constrained: the footprints cover ≥ 35 % of the board, or the board is only
+    # 4 cm wider than the object (one object).
+    assert footprint >= 0.35 * cup.width * cup.depth - 1e-9 or cup.width <= widest + 0.04 + 1e-9
+    # Teleporting every object to the oracle's placement gives a collision-free, stable shelf.
+    placed = tuple(
+        replace(scene.object(p.name), position=p.position, orientation=quat_about_z(p.yaw))
+        for p in packing
+    )
+    packed = replace(scene, objects=placed)
+    validate_scene(packed)
+    with World(packed) as world:
+        on = {f[1] for f in world.pddl_facts() if f[0] == "on"}
+    assert on == {(o.name, "shelf_low") for o in scene.objects}
+    # A board too small for the footprints' total area has no packing.
+    small = replace(cup, width=0.95 * footprint / cup.depth)
+    narrow = replace(scene, environment=replace(scene.environment, cupboard=small))
+    assert pack_on_shelf(narrow, orders=2) is None
+
+
+@pytest.mark.sim
+def test_retrieval_target_is_blocked_by_every_blocker() -> None:
+    for seed in range(3):
+        scene = random_scene("retrieval", 4, np.random.default_rng(seed))
+        target = scene.objects[0].name
+        with World(scene) as world:
+            facts = world.pddl_facts()
+        blockers = {f[1][0] for f in facts if f[0] == "blocking" and f[1][1] == target}
+        assert blockers == {o.name for o in scene.objects[1:]}
+
+
+@pytest.mark.sim
+def test_multi_retrieval_has_an_object_inside_a_bowl_in_the_cupboard() -> None:
+    scene = random_scene("multi-retrieval", 3, np.random.default_rng(0))
+    with World(scene) as world:
+        facts = world.pddl_facts()
+    bowl, item = scene.objects[0].name, scene.objects[1].name
+    assert ("inside", (item, bowl)) in facts
+    assert ("blocking", (bowl, item)) in facts
+    assert ("on", (bowl, "shelf_low")) in facts
+
+
+@pytest.mark.sim
+def test_drawer_scenes_hold_objects_in_the_drawer() -> None:
+    scene = random_scene("drawer", 3, np.random.default_rng(1))
+    with World(scene) as world:
+        facts = world.pddl_facts()
+    assert any(f[0] == "inside" and f[1][1] == "drawer_1" for f in facts)
+    assert any(f[0] in ("opened", "closed") for f in facts)
