@@ -13,7 +13,7 @@ import json
 import os
 import warnings
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,25 +23,43 @@ import numpy as np
 SCHEMA_VERSION = 1
 MANIFEST = "manifest.json"
 
-# Shard arrays: the TransitionBatch fields plus bookkeeping. Shapes use N (transitions), M (slots).
-ARRAY_KEYS = (
-    "points_t",
+# Arrays per dataset kind; every object axis is padded to MAX_OBJECTS (`mask` marks real slots).
+# "transitions" (single steps) are the TransitionBatch fields, N transitions:
+TRANSITION_KEYS = (
+    "points_t",  # (N, M, 128, 3) float32, world frame, metres
     "points_t1",
-    "positions_t",
+    "positions_t",  # (N, M, 3) float32 object centres (bounding-box centres), world frame
     "positions_t1",
-    "mask",
-    "unary_t",
+    "mask",  # (N, M) bool
+    "unary_t",  # (N, M, 3) float32 0/1
     "unary_t1",
-    "spatial_t",
+    "spatial_t",  # (N, M, M, 9) float32 0/1
     "spatial_t1",
-    "feasibility_t",
+    "feasibility_t",  # (N, M, M, 2) float32 0/1
     "feasibility_t1",
-    "primitive",
-    "moved",
-    "surface",
-    "params",
+    "primitive",  # (N,) int64 index into PRIMITIVES
+    "moved",  # (N,) int64 slot of the manipulated object
+    "surface",  # (N,) int64 slot of the target surface, -1 = none
+    "params",  # (N, MAX_PARAMETERS) float32, world frame, metres
+    "stable",  # (N,) bool: the simulator reported nothing fell and no interpenetration
+    "names",  # (N, M) '<U24' slot names ('' for padding)
 )
-EXTRA_KEYS = ("stable", "names")  # (N,) bool physics-stable outcome; (N, M) '<U24' object names
+# "trajectories" (H consecutive steps of one scene), N trajectories, states t = 1..H+1:
+TRAJECTORY_KEYS = (
+    "points",  # (N, H+1, M, 128, 3)
+    "positions",  # (N, H+1, M, 3)
+    "mask",  # (N, M)
+    "unary",  # (N, H+1, M, 3)
+    "spatial",  # (N, H+1, M, M, 9)
+    "feasibility",  # (N, H+1, M, M, 2)
+    "primitive",  # (N, H)
+    "moved",  # (N, H)
+    "surface",  # (N, H)
+    "params",  # (N, H, MAX_PARAMETERS)
+    "stable",  # (N, H)
+    "names",  # (N, M)
+)
+KEYS = {"transitions": TRANSITION_KEYS, "trajectories": TRAJECTORY_KEYS}
 
 
 class ShardError(ValueError):
@@ -56,6 +74,7 @@ class ShardInfo:
     count: int
     sha256: str
     seed: int
+    stats: dict[str, int] = field(default_factory=dict)  # attempted / kept / dropped counts
 
 
 @dataclass(frozen=True)
@@ -63,6 +82,7 @@ class Manifest:
     """What a dataset directory holds: schema, generation settings, and the shards written so far."""
 
     schema_version: int
+    kind: str  # "transitions" or "trajectories"
     task: str
     seed: int
     transitions: int  # requested total
@@ -95,8 +115,11 @@ class Manifest:
                     f"{SCHEMA_VERSION}; regenerate the dataset"
                 )
             shards = tuple(ShardInfo(**s) for s in data["shards"])
+            if data["kind"] not in KEYS:
+                raise ShardError(f"{path}: unknown dataset kind {data['kind']!r}")
             return cls(
                 SCHEMA_VERSION,
+                str(data["kind"]),
                 str(data["task"]),
                 int(data["seed"]),
                 int(data["transitions"]),
@@ -105,7 +128,9 @@ class Manifest:
                 shards,
             )
         except (json.JSONDecodeError, KeyError, TypeError) as error:
-            raise ShardError(f"{path}: not a valid manifest ({type(error).__name__}: {error})") from None
+            raise ShardError(
+                f"{path}: not a valid manifest ({type(error).__name__}: {error})"
+            ) from None
 
 
 def shard_name(index: int) -> str:
@@ -140,12 +165,14 @@ def read_manifest(directory: Path | str) -> Manifest:
     return Manifest.from_json(path.read_text(), path)
 
 
-def write_shard(directory: Path, index: int, arrays: Mapping[str, np.ndarray], seed: int) -> ShardInfo:
+def write_shard(
+    directory: Path, index: int, arrays: Mapping[str, np.ndarray], seed: int, kind: str
+) -> ShardInfo:
     """Write one shard atomically (temporary name, fsync, rename); returns its manifest entry."""
-    missing = [k for k in (*ARRAY_KEYS, *EXTRA_KEYS) if k not in arrays]
+    missing = [k for k in KEYS[kind] if k not in arrays]
     if missing:
         raise ValueError(f"shard {index}: missing arrays {', '.join(missing)}")
-    counts = {len(arrays[k]) for k in (*ARRAY_KEYS, *EXTRA_KEYS)}
+    counts = {len(arrays[k]) for k in KEYS[kind]}
     if len(counts) != 1:
         raise ValueError(f"shard {index}: arrays disagree on the number of transitions {counts}")
     for key, value in arrays.items():
@@ -161,7 +188,9 @@ def write_shard(directory: Path, index: int, arrays: Mapping[str, np.ndarray], s
     return ShardInfo(path.name, counts.pop(), _sha256(path), seed)
 
 
-def load_shard(directory: Path, info: ShardInfo, verify: bool = True) -> dict[str, np.ndarray]:
+def load_shard(
+    directory: Path, info: ShardInfo, kind: str, verify: bool = True
+) -> dict[str, np.ndarray]:
     """Read one shard without unpickling; ShardError names it if it is missing, corrupt or wrong."""
     path = directory / info.file
     if not path.exists():
@@ -173,38 +202,18 @@ def load_shard(directory: Path, info: ShardInfo, verify: bool = True) -> dict[st
             arrays = {key: data[key] for key in data.files}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError) as error:
         raise ShardError(f"{path}: unreadable ({type(error).__name__}: {error})") from None
-    missing = [k for k in (*ARRAY_KEYS, *EXTRA_KEYS) if k not in arrays]
+    missing = [k for k in KEYS[kind] if k not in arrays]
     if missing:
         raise ShardError(f"{path}: missing arrays {', '.join(missing)}")
-    if any(len(arrays[k]) != info.count for k in ARRAY_KEYS):
+    if any(len(arrays[k]) != info.count for k in KEYS[kind]):
         raise ShardError(f"{path}: holds a different number of transitions than the manifest says")
     return arrays
-
-
-def _pad_objects(arrays: dict[str, np.ndarray], m: int) -> dict[str, np.ndarray]:
-    """Pad the object axes of one shard's arrays to m slots (shards may differ in M)."""
-    current = arrays["mask"].shape[1]
-    if current == m:
-        return arrays
-    out = {}
-    for key, value in arrays.items():
-        pad = [(0, 0)] * value.ndim
-        if key in ("spatial_t", "spatial_t1", "feasibility_t", "feasibility_t1"):
-            pad[1] = pad[2] = (0, m - current)
-        elif value.ndim >= 2 and key not in ("params",) and value.shape[1] == current:
-            pad[1] = (0, m - current)
-        if all(p == (0, 0) for p in pad):
-            out[key] = value
-        else:
-            fill: str | int = "" if value.dtype.kind == "U" else 0
-            out[key] = np.pad(value, pad, constant_values=fill)
-    return out
 
 
 def read_dataset(
     directory: Path | str, skip_corrupt: bool = False, verify: bool = True
 ) -> tuple[Manifest, dict[str, np.ndarray]]:
-    """All shards of a dataset concatenated along N (object axes padded to the largest M).
+    """All shards of a dataset concatenated along N.
 
     A bad shard raises ShardError naming it, or with `skip_corrupt` is skipped with a warning.
     """
@@ -213,14 +222,11 @@ def read_dataset(
     parts: list[dict[str, np.ndarray]] = []
     for info in manifest.shards:
         try:
-            parts.append(load_shard(directory, info, verify))
+            parts.append(load_shard(directory, info, manifest.kind, verify))
         except ShardError as error:
             if not skip_corrupt:
                 raise
             warnings.warn(f"skipping {error}", stacklevel=2)
     if not parts:
         raise ShardError(f"{directory}: no readable shards")
-    m = max(p["mask"].shape[1] for p in parts)
-    padded = [_pad_objects(p, m) for p in parts]
-    keys: Sequence[str] = (*ARRAY_KEYS, *EXTRA_KEYS)
-    return manifest, {k: np.concatenate([p[k] for p in padded]) for k in keys}
+    return manifest, {k: np.concatenate([p[k] for p in parts]) for k in KEYS[manifest.kind]}

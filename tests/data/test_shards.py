@@ -39,27 +39,31 @@ def fake_arrays(n: int, m: int, rng: np.random.Generator) -> dict[str, np.ndarra
     }
 
 
-def make_dataset(tmp_path: Path, sizes: tuple[tuple[int, int], ...]) -> Manifest:
+def make_dataset(tmp_path: Path, sizes: tuple[int, ...], m: int = 8) -> Manifest:
     rng = np.random.default_rng(0)
-    shards = tuple(write_shard(tmp_path, i, fake_arrays(n, m, rng), seed=i) for i, (n, m) in enumerate(sizes))
-    manifest = Manifest(SCHEMA_VERSION, "mixed", 0, sum(n for n, _ in sizes), 4, {}, shards)
+    shards = tuple(
+        write_shard(tmp_path, i, fake_arrays(n, m, rng), seed=i, kind="transitions")
+        for i, n in enumerate(sizes)
+    )
+    manifest = Manifest(SCHEMA_VERSION, "transitions", "mixed", 0, sum(sizes), 4, {}, shards)
     write_manifest(tmp_path, manifest)
     return manifest
 
 
-def test_round_trip_pads_object_axes(tmp_path: Path) -> None:
-    make_dataset(tmp_path, ((3, 2), (2, 4)))
-    manifest, arrays = read_dataset(tmp_path)
-    assert manifest.complete and manifest.written == 5
-    assert arrays["points_t"].shape == (5, 4, 128, 3)
-    assert arrays["spatial_t"].shape == (5, 4, 4, 9)
-    assert not arrays["mask"][:3, 2:].any() and arrays["mask"][3:].all()
-    assert arrays["names"][0, 3] == "" and arrays["names"][4, 3] == "box_3"
+def test_round_trip(tmp_path: Path) -> None:
+    manifest = make_dataset(tmp_path, (3, 2))
+    written = fake_arrays(3, 8, np.random.default_rng(0))  # what make_dataset wrote first
+    read_back, arrays = read_dataset(tmp_path)
+    assert read_back == manifest and read_back.complete and read_back.written == 5
+    assert arrays["points_t"].shape == (5, 8, 128, 3)
+    assert arrays["spatial_t"].shape == (5, 8, 8, 9)
+    assert all(np.array_equal(arrays[k][:3], written[k]) for k in written)
+    assert arrays["names"][4, 3] == "box_3"
     assert not list(tmp_path.glob("*.tmp")), "no temporary files left behind"
 
 
 def test_truncated_shard_is_named(tmp_path: Path) -> None:
-    manifest = make_dataset(tmp_path, ((3, 2), (3, 2)))
+    manifest = make_dataset(tmp_path, (3, 3))
     bad = tmp_path / manifest.shards[1].file
     bad.write_bytes(bad.read_bytes()[:1000])
     with pytest.raises(ShardError, match=f"{bad.name}: checksum mismatch"):
@@ -72,11 +76,11 @@ def test_truncated_shard_is_named(tmp_path: Path) -> None:
 
 
 def test_pickled_shard_is_refused(tmp_path: Path) -> None:
-    manifest = make_dataset(tmp_path, ((2, 2),))
-    arrays = fake_arrays(2, 2, np.random.default_rng(1))
-    arrays["names"] = np.array([[object(), object()]] * 2, dtype=object)
+    manifest = make_dataset(tmp_path, (2,))
+    arrays = fake_arrays(2, 8, np.random.default_rng(1))
+    arrays["names"] = np.array([[object()] * 8] * 2, dtype=object)
     with pytest.raises(ValueError, match="pickling"):
-        write_shard(tmp_path, 1, arrays, seed=1)
+        write_shard(tmp_path, 1, arrays, seed=1, kind="transitions")
     # a shard written by someone else with an object array cannot be loaded either
     path = tmp_path / manifest.shards[0].file
     np.savez(path, **arrays)  # type: ignore[arg-type]
@@ -90,7 +94,7 @@ def test_manifest_errors(tmp_path: Path) -> None:
     (tmp_path / MANIFEST).write_text("{not json")
     with pytest.raises(ShardError, match="not a valid manifest"):
         read_manifest(tmp_path)
-    make_dataset(tmp_path, ((1, 2),))
+    make_dataset(tmp_path, (1,))
     text = (tmp_path / MANIFEST).read_text().replace('"schema_version": 1', '"schema_version": 0')
     (tmp_path / MANIFEST).write_text(text)
     with pytest.raises(ShardError, match="schema_version 0"):

@@ -1,0 +1,322 @@
+"""Dataset generation: random single-step primitive executions (the paper's training data) and
+multi-step trajectories (for the horizon experiments), in parallel worker processes.
+
+Each shard is an independent job whose seed derives from the run seed and the shard index, so the
+data does not depend on the number of workers or the order shards finish, and a resumed run writes
+the same shards a complete run would have.
+
+As in the authors' release, a step is dropped when the moved object ended farther than `MAX_SLIP`
+from where it was commanded (it fell or was pushed), and a state is unusable when a segment has no
+visible points (nothing to encode, e.g. inside a closed drawer); the manifest counts both.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import sys
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Final, TextIO
+
+import numpy as np
+
+from p2p_tamp.data.shards import (
+    SCHEMA_VERSION,
+    Manifest,
+    ShardError,
+    ShardInfo,
+    load_shard,
+    read_manifest,
+    shard_name,
+    write_manifest,
+    write_shard,
+)
+from p2p_tamp.progress import ProgressBar
+from p2p_tamp.sim.generate import TASKS, random_scene
+from p2p_tamp.sim.world import Action, World
+from p2p_tamp.vocabulary import MAX_OBJECTS, MAX_PARAMETERS, primitive_index
+
+#: Drop a step when the moved object's xy ends farther than this from the command (m).
+MAX_SLIP: Final = 0.03
+#: Random steps taken in one scene before a fresh scene is drawn (keeps scenes diverse).
+STEPS_PER_SCENE: Final = 6
+#: Movable-object counts drawn per task (the simulator's valid ranges).
+OBJECT_COUNTS: Final = {
+    "packing": (1, 6),
+    "retrieval": (2, 5),
+    "multi-retrieval": (2, 6),
+    "drawer": (1, 6),
+}
+TASK_CHOICES: Final = (*TASKS, "mixed")
+
+
+@dataclass(frozen=True)
+class GenerateConfig:
+    """What to generate. horizon 0: single-step transitions; H ≥ 1: trajectories of H steps.
+
+    `transitions` counts records: transitions, or trajectories when horizon ≥ 1.
+    """
+
+    task: str = "mixed"
+    transitions: int = 1000
+    workers: int = 2
+    seed: int = 0
+    shard_size: int = 200
+    horizon: int = 0
+    mask_kernel: int = 0  # segmentation noise by erosion/dilation: 0 (none), 5 or 10 pixels
+    depth_noise_std: float = 0.0  # metres
+
+    def __post_init__(self) -> None:
+        if self.task not in TASK_CHOICES:
+            raise ValueError(f"task: unknown {self.task!r}; known: {', '.join(TASK_CHOICES)}")
+        for key in ("transitions", "workers", "shard_size"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"{key}: must be at least 1, got {getattr(self, key)}")
+        if not 0 <= self.horizon <= 16:
+            raise ValueError(f"horizon: must be in 0..16, got {self.horizon}")
+        if self.mask_kernel not in (0, 5, 10):
+            raise ValueError(f"mask_kernel: must be 0, 5 or 10, got {self.mask_kernel}")
+        if self.depth_noise_std < 0:
+            raise ValueError(f"depth_noise_std: must be ≥ 0, got {self.depth_noise_std}")
+
+    @property
+    def kind(self) -> str:
+        return "trajectories" if self.horizon else "transitions"
+
+    def settings(self) -> dict[str, object]:
+        """The settings that a resumed run must share with the run it continues."""
+        keys = ("kind", "task", "seed", "shard_size", "horizon", "mask_kernel", "depth_noise_std")
+        values = {**asdict(self), "kind": self.kind}
+        return {k: values[k] for k in keys}
+
+    def shard_counts(self) -> list[int]:
+        full, rest = divmod(self.transitions, self.shard_size)
+        return [self.shard_size] * full + ([rest] if rest else [])
+
+
+def shard_seed(seed: int, index: int) -> int:
+    """An independent per-shard seed from the run seed and the shard index."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+
+
+@dataclass(frozen=True)
+class _State:
+    """One observed state padded to MAX_OBJECTS slots."""
+
+    points: np.ndarray  # (M, 128, 3) float32
+    positions: np.ndarray  # (M, 3) float32
+    unary: np.ndarray  # (M, 3) float32
+    spatial: np.ndarray  # (M, M, 9) float32
+    feasibility: np.ndarray  # (M, M, 2) float32
+
+
+def _pad(array: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
+    pad = [(0, 0)] * array.ndim
+    for axis in axes:
+        pad[axis] = (0, MAX_OBJECTS - array.shape[axis])
+    return np.pad(array, pad)
+
+
+def _observe(world: World, rng: np.random.Generator, config: GenerateConfig) -> _State | None:
+    """The current state, or None when some segment has no visible points."""
+    clouds = world.observe(
+        rng, mask_kernel=config.mask_kernel, depth_noise_std=config.depth_noise_std, on_empty="flag"
+    )
+    if not bool(np.all(clouds.valid)):
+        return None
+    rel = world.ground_truth()
+    f32 = np.float32
+    return _State(
+        _pad(clouds.points.astype(f32), (0,)),
+        _pad(world.poses()[:, :3].astype(f32), (0,)),
+        _pad(rel.unary.astype(f32), (0,)),
+        _pad(rel.spatial.astype(f32), (0, 1)),
+        _pad(rel.feasibility.astype(f32), (0, 1)),
+    )
+
+
+@dataclass(frozen=True)
+class _EncodedAction:
+    primitive: int
+    moved: int
+    surface: int  # -1 when the target is not a segment (bin, hidden table) or for open/close
+    params: np.ndarray  # (MAX_PARAMETERS,) float32
+    stable: bool
+
+
+def _encode(names: tuple[str, ...], action: Action, stable: bool) -> _EncodedAction:
+    surface = (
+        names.index(action.target) if action.target in names and action.target != action.obj else -1
+    )
+    params = np.zeros(MAX_PARAMETERS, np.float32)
+    params[: len(action.params)] = action.params
+    return _EncodedAction(
+        primitive_index(action.primitive), names.index(action.obj), surface, params, stable
+    )
+
+
+@dataclass(frozen=True)
+class _Chain:
+    """H consecutive kept steps in one scene: H+1 states and H actions."""
+
+    names: tuple[str, ...]
+    states: tuple[_State, ...]
+    actions: tuple[_EncodedAction, ...]
+
+
+def _chains(
+    config: GenerateConfig, rng: np.random.Generator, count: int, stats: dict[str, int]
+) -> Iterator[_Chain]:
+    """Yield `count` chains of max(horizon, 1) consecutive kept steps."""
+    length = max(config.horizon, 1)
+    produced = 0
+    world: World | None = None
+    try:
+        while produced < count:
+            task = config.task if config.task != "mixed" else TASKS[int(rng.integers(len(TASKS)))]
+            lo, hi = OBJECT_COUNTS[task]
+            scene = random_scene(task, int(rng.integers(lo, hi + 1)), rng)
+            if world is None:
+                world = World(scene)
+            else:
+                world.reset(scene)
+            names = world.object_names
+            states: list[_State] = []
+            actions: list[_EncodedAction] = []
+            state = _observe(world, rng, config)
+            for _ in range(max(STEPS_PER_SCENE, length)):
+                if state is None:
+                    stats["hidden"] += 1
+                    break
+                action = world.random_action(rng)
+                result = world.apply_action(action)
+                stats["attempted"] += 1
+                slip = float(np.hypot(*np.subtract(result.achieved[:2], result.commanded[:2])))
+                if action.primitive in ("pick_and_place", "pick_and_toss") and slip > MAX_SLIP:
+                    stats["slipped"] += 1
+                    break
+                after = _observe(world, rng, config)
+                if after is None:
+                    stats["hidden"] += 1
+                    break
+                states.append(state)
+                actions.append(_encode(names, action, result.stable))
+                stats["unstable"] += int(not result.stable)
+                state = after
+                if len(actions) == length:
+                    yield _Chain(names, (*states, state), tuple(actions))
+                    produced += 1
+                    states, actions = [], []
+                    if produced >= count:
+                        break
+    finally:
+        if world is not None:
+            world.close()
+
+
+def _names_row(names: tuple[str, ...]) -> np.ndarray:
+    return np.array(list(names) + [""] * (MAX_OBJECTS - len(names)), dtype="<U24")
+
+
+def generate_shard(
+    config: GenerateConfig, index: int, count: int
+) -> tuple[dict[str, np.ndarray], dict[str, int]]:
+    """One shard's arrays (`count` records, deterministic in (seed, index)) and its drop counts."""
+    rng = np.random.default_rng(shard_seed(config.seed, index))
+    stats = {"attempted": 0, "slipped": 0, "hidden": 0, "unstable": 0}
+    chains = list(_chains(config, rng, count, stats))
+    mask = np.stack([np.arange(MAX_OBJECTS) < len(c.names) for c in chains])
+    names = np.stack([_names_row(c.names) for c in chains])
+
+    def per_state(field: str, steps: slice) -> np.ndarray:
+        return np.stack([np.stack([getattr(s, field) for s in c.states[steps]]) for c in chains])
+
+    def per_action(field: str) -> np.ndarray:
+        return np.stack([np.stack([getattr(a, field) for a in c.actions]) for c in chains])
+
+    if config.horizon == 0:
+        arrays = {"mask": mask, "names": names}
+        for field in ("points", "positions", "unary", "spatial", "feasibility"):
+            arrays[f"{field}_t"] = per_state(field, slice(0, 1))[:, 0]
+            arrays[f"{field}_t1"] = per_state(field, slice(1, 2))[:, 0]
+        for field in ("primitive", "moved", "surface", "params", "stable"):
+            arrays[field] = per_action(field)[:, 0]
+    else:
+        arrays = {"mask": mask, "names": names}
+        for field in ("points", "positions", "unary", "spatial", "feasibility"):
+            arrays[field] = per_state(field, slice(None))
+        for field in ("primitive", "moved", "surface", "params", "stable"):
+            arrays[field] = per_action(field)
+    for key in ("primitive", "moved", "surface"):
+        arrays[key] = arrays[key].astype(np.int64)
+    stats["kept"] = count * max(config.horizon, 1)
+    return arrays, stats
+
+
+def _work(job: tuple[GenerateConfig, Path, int, int]) -> ShardInfo:
+    config, out, index, count = job
+    arrays, stats = generate_shard(config, index, count)
+    info = write_shard(out, index, arrays, shard_seed(config.seed, index), config.kind)
+    return ShardInfo(info.file, info.count, info.sha256, info.seed, stats)
+
+
+def generate(
+    config: GenerateConfig,
+    out: Path | str,
+    resume: bool = False,
+    stream: TextIO | None = sys.stderr,
+) -> Manifest:
+    """Generate a dataset into `out` (manifest + shards); with `resume`, continue a killed run.
+
+    Raises ValueError when `out` already holds a different dataset or, without `resume`, any data.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for tmp in out.glob("*.tmp"):  # the shard in flight when a previous run was killed
+        tmp.unlink()
+    done: dict[str, ShardInfo] = {}
+    if (out / "manifest.json").exists():
+        if not resume:
+            raise ValueError(f"{out} already holds a dataset; pass --resume to continue it")
+        previous = read_manifest(out)
+        ours = {**config.settings(), "transitions": config.transitions}
+        theirs = {**previous.settings, "transitions": previous.transitions}
+        if ours != theirs:
+            diff = ", ".join(
+                f"{k}: {theirs.get(k)!r} → {v!r}" for k, v in ours.items() if theirs.get(k) != v
+            )
+            raise ValueError(f"{out}: cannot resume a dataset made with other settings ({diff})")
+        for info in previous.shards:
+            try:
+                load_shard(out, info, previous.kind)
+                done[info.file] = info
+            except ShardError:
+                pass  # regenerate it
+    counts = config.shard_counts()
+    jobs = [(config, out, i, n) for i, n in enumerate(counts) if shard_name(i) not in done]
+    manifest = Manifest(
+        SCHEMA_VERSION,
+        config.kind,
+        config.task,
+        config.seed,
+        config.transitions,
+        config.shard_size,
+        config.settings(),
+        tuple(sorted(done.values(), key=lambda s: s.file)),
+    )
+    write_manifest(out, manifest)
+    bar = ProgressBar(config.transitions, f"generate {config.kind}", stream)
+    bar.update(manifest.written, f"({len(jobs)} shards to go)")
+    if not jobs:
+        return manifest
+    context = multiprocessing.get_context("spawn")  # each worker builds its own PyBullet client
+    workers = min(config.workers, len(jobs))
+    with context.Pool(workers) as pool:
+        for info in pool.imap_unordered(_work, jobs):
+            done[info.file] = info
+            shards = tuple(sorted(done.values(), key=lambda s: s.file))
+            manifest = replace(manifest, shards=shards)
+            write_manifest(out, manifest)
+            bar.update(manifest.written, f"shard {info.file}")
+    return manifest

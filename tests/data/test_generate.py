@@ -1,0 +1,89 @@
+"""A small generation run end to end: shards, manifest, determinism, resume, and what the data holds."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from p2p_tamp.data.generate import GenerateConfig, generate, generate_shard
+from p2p_tamp.data.shards import MANIFEST, read_dataset
+from p2p_tamp.training.batch import TransitionBatch
+from p2p_tamp.vocabulary import PRIMITIVES
+
+pytestmark = pytest.mark.sim
+
+
+def test_small_run_end_to_end(tmp_path: Path) -> None:
+    config = GenerateConfig(task="mixed", transitions=24, workers=2, seed=3, shard_size=10)
+    manifest = generate(config, tmp_path, stream=None)
+    assert manifest.complete and manifest.written == 24
+    assert [s.count for s in manifest.shards] == [10, 10, 4]
+    _, arrays = read_dataset(tmp_path)
+    batch = TransitionBatch.from_numpy(
+        {k: v for k, v in arrays.items() if k not in ("stable", "names")}
+    )
+    assert len(batch) == 24
+    # every recorded action moves a real object, and pick-and-place moves it toward the command
+    place = arrays["primitive"] == PRIMITIVES.index("pick_and_place")
+    assert place.any()
+    rows = np.flatnonzero(place)
+    moved = arrays["moved"][rows]
+    end_xy = arrays["positions_t1"][rows, moved, :2]
+    assert np.all(np.linalg.norm(end_xy - arrays["params"][rows], axis=1) < 0.031)
+    # the names of real slots are set, padding slots are empty
+    assert np.all((arrays["names"] != "") == arrays["mask"])
+    # points lie near their object's recorded position (a cloud is the object's own segment)
+    real = arrays["mask"]
+    spread = np.linalg.norm(arrays["points_t"].mean(axis=2) - arrays["positions_t"], axis=-1)[real]
+    assert np.median(spread) < 0.15
+
+
+def test_shards_are_deterministic_per_seed_and_index() -> None:
+    config = GenerateConfig(task="retrieval", transitions=4, seed=7)
+    a, _ = generate_shard(config, 2, 4)
+    b, _ = generate_shard(config, 2, 4)
+    c, _ = generate_shard(config, 3, 4)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    assert not np.array_equal(a["points_t"], c["points_t"])
+
+
+def test_resume_continues_a_killed_run(tmp_path: Path) -> None:
+    config = GenerateConfig(task="packing", transitions=12, workers=1, seed=5, shard_size=4)
+    full = generate(config, tmp_path / "full", stream=None)
+    generate(config, tmp_path / "killed", stream=None)
+    # simulate a kill after the first shard: drop later shards from the manifest, leave a .tmp
+    path = tmp_path / "killed" / MANIFEST
+    data = json.loads(path.read_text())
+    data["shards"] = data["shards"][:1]
+    path.write_text(json.dumps(data))
+    (tmp_path / "killed" / "shard-00001.npz.tmp").write_bytes(b"partial")
+    with pytest.raises(ValueError, match="--resume"):
+        generate(config, tmp_path / "killed", stream=None)
+    resumed = generate(config, tmp_path / "killed", resume=True, stream=None)
+    assert resumed.complete
+    assert [s.sha256 for s in resumed.shards] == [s.sha256 for s in full.shards]
+    assert not list((tmp_path / "killed").glob("*.tmp"))
+    other = GenerateConfig(task="packing", transitions=12, workers=1, seed=6, shard_size=4)
+    with pytest.raises(ValueError, match="seed: 5"):
+        generate(other, tmp_path / "killed", resume=True, stream=None)
+
+
+def test_trajectories_have_a_step_axis() -> None:
+    arrays, stats = generate_shard(GenerateConfig(task="mixed", horizon=3, seed=1), 0, 2)
+    assert arrays["points"].shape == (2, 4, 8, 128, 3)
+    assert arrays["primitive"].shape == (2, 3)
+    assert stats["kept"] == 6
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("task", "kitchen", "task: unknown"),
+        ("transitions", 0, "transitions: must be"),
+        ("mask_kernel", 3, "mask_kernel"),
+    ],
+)
+def test_bad_config_names_the_key(key: str, value: object, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        GenerateConfig(**{key: value})  # type: ignore[arg-type]
