@@ -83,6 +83,51 @@ def _cmd_solve_symbolic(args: argparse.Namespace) -> int:
     return EXIT_BAD_INPUT if result.status == PlanStatus.ERROR else EXIT_NO_PLAN
 
 
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from p2p_tamp.data.generate import GenerateConfig, generate
+
+    config = GenerateConfig(
+        task=args.task,
+        transitions=args.transitions,
+        workers=args.workers,
+        seed=args.seed,
+        shard_size=args.shard_size,
+        horizon=args.horizon,
+        mask_kernel=args.mask_kernel,
+        depth_noise_std=args.depth_noise,
+    )
+    manifest = generate(
+        config, args.out, resume=args.resume, stream=None if args.json else sys.stderr
+    )
+    dropped = {
+        k: sum(s.stats.get(k, 0) for s in manifest.shards)
+        for k in ("attempted", "slipped", "hidden", "unstable")
+    }
+    payload = {
+        "status": "ok" if manifest.complete else "incomplete",
+        "out": str(args.out),
+        "kind": manifest.kind,
+        "written": manifest.written,
+        "shards": len(manifest.shards),
+        **dropped,
+    }
+    human = (
+        f"{args.out}: {manifest.written} {manifest.kind} in {len(manifest.shards)} shards "
+        f"({dropped['attempted']} primitives executed; dropped {dropped['slipped']} that slipped, "
+        f"{dropped['hidden']} with a hidden segment; {dropped['unstable']} kept were unstable)"
+    )
+    _emit(args, payload, human)
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from p2p_tamp.bench import BENCHMARKS
+
+    result = BENCHMARKS[args.what](args)
+    _emit(args, {"status": "ok", "benchmark": args.what, **result.to_dict()}, result.describe())
+    return EXIT_OK
+
+
 def _positive(text: str) -> float:
     value = float(text)
     if not value > 0:
@@ -107,17 +152,52 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--timeout", type=_positive, default=60.0, help="seconds (default 60)")
     solve.add_argument("--json", action="store_true", help="one JSON object on stdout")
     solve.set_defaults(func=_cmd_solve_symbolic)
+
+    gen = sub.add_parser(
+        "generate", help="generate a single-step transition (or trajectory) dataset"
+    )
+    gen.add_argument(
+        "--task",
+        default="mixed",
+        choices=("packing", "retrieval", "multi-retrieval", "drawer", "mixed"),
+    )
+    gen.add_argument("--transitions", type=int, required=True, help="records to generate")
+    gen.add_argument("--workers", type=int, default=2)
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--out", required=True, help="dataset directory (manifest + shards)")
+    gen.add_argument("--resume", action="store_true", help="continue a killed run in --out")
+    gen.add_argument("--shard-size", type=int, default=200)
+    gen.add_argument(
+        "--horizon", type=int, default=0, help="0: single steps; H: H-step trajectories"
+    )
+    gen.add_argument(
+        "--mask-kernel", type=int, default=0, choices=(0, 5, 10), help="segmentation noise (px)"
+    )
+    gen.add_argument("--depth-noise", type=float, default=0.0, help="depth noise std (m)")
+    gen.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    gen.set_defaults(func=_cmd_generate)
+
+    bench = sub.add_parser("bench", help="measure a speed target and print the figure")
+    bench.add_argument("what", choices=("datagen", "encoder"))
+    bench.add_argument("--workers", type=int, default=2, help="datagen: worker processes")
+    bench.add_argument("--transitions", type=int, default=400, help="datagen: transitions to time")
+    bench.add_argument("--batch", type=int, default=512, help="encoder: clouds per forward")
+    bench.add_argument("--repeats", type=int, default=10, help="encoder: timed forwards (median)")
+    bench.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    bench.set_defaults(func=_cmd_bench)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from p2p_tamp.data.shards import ShardError
+    from p2p_tamp.sim.scene import SceneError
     from p2p_tamp.symbolic.bindings import BindingsError
     from p2p_tamp.symbolic.pddl import PddlError
 
     args = build_parser().parse_args(argv)
     try:
         code: int = args.func(args)
-    except (PddlError, BindingsError) as error:
+    except (PddlError, BindingsError, SceneError, ShardError, ValueError) as error:
         if getattr(args, "json", False):
             print(json.dumps({"status": "bad-input", "error": str(error)}))
         print(f"p2p: error: {error}", file=sys.stderr)

@@ -17,7 +17,7 @@ def p2p(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_check_domain_prints_types_predicates_actions_bindings() -> None:
-    out = p2p("check-domain", str(KITCHEN), str(PROBLEMS / "test" / "drawer-1.pddl"))
+    out = p2p("check-domain", str(KITCHEN), str(PROBLEMS / "test" / "drawer" / "drawer-1-1.pddl"))
     assert out.returncode == 0, out.stderr
     for word in (
         "types:",
@@ -41,15 +41,17 @@ def test_check_domain_json() -> None:
 
 
 def test_solve_symbolic_json_plan_validates() -> None:
-    out = p2p("solve-symbolic", str(KITCHEN), str(PROBLEMS / "test" / "retrieval-2.pddl"), "--json")
+    problem = PROBLEMS / "test" / "retrieval" / "retrieval-3-1.pddl"  # box_1 behind two cups
+    out = p2p("solve-symbolic", str(KITCHEN), str(problem), "--json")
     assert out.returncode == 0, out.stderr
     payload = json.loads(out.stdout)
     assert payload["status"] == "solved" and payload["valid"] is True
-    assert payload["plan"][-1] == "place(cup_1, table)"
+    assert payload["plan"][-1] == "place(box_1, table)"
 
 
 def test_solve_symbolic_human_output() -> None:
-    args = ("solve-symbolic", str(KITCHEN), str(PROBLEMS / "test" / "drawer-0.pddl"))
+    # cylinder_1 in a closed drawer
+    args = ("solve-symbolic", str(KITCHEN), str(PROBLEMS / "test" / "drawer" / "drawer-1-1.pddl"))
     out = p2p(*args, "--planner", "pyperplan")
     assert out.returncode == 0
     assert "validation: valid" in out.stdout and "open(drawer_1)" in out.stdout

@@ -178,9 +178,9 @@ def _chains(
             lo, hi = OBJECT_COUNTS[task]
             scene = random_scene(task, int(rng.integers(lo, hi + 1)), rng)
             if world is None:
-                world = World(scene)
+                world = World(scene, validate=False)  # random_scene validated it
             else:
-                world.reset(scene)
+                world.reset(scene, validate=False)
             names = world.object_names
             states: list[_State] = []
             actions: list[_EncodedAction] = []

@@ -92,10 +92,16 @@ def random_object(cls: str, k: int, rng: np.random.Generator) -> SceneObject:
         s = rng.uniform(0.6, 1.0)
         size = (0.082 * s, 0.121633 * s, 0.1 * s)
     elif cls == "mesh":
-        mesh = f"random_urdfs/{int(rng.integers(RANDOM_URDF_COUNT)):03d}"
-        mesh = f"{mesh}/{mesh[-3:]}.obj"
-        data = load_obj(mesh)
-        extent = data.upper - data.lower
+        while True:  # a few shipped meshes are broken (NaN vertices): draw another
+            mesh = f"random_urdfs/{int(rng.integers(RANDOM_URDF_COUNT)):03d}"
+            mesh = f"{mesh}/{mesh[-3:]}.obj"
+            try:
+                data = load_obj(mesh)
+            except ValueError:
+                continue
+            extent = data.upper - data.lower
+            if max(extent[0], extent[1]) > 0:
+                break
         s = rng.uniform(0.05, 0.09) / max(extent[0], extent[1])
         size = tuple(float(max(e * s, 0.02)) for e in extent)  # type: ignore[assignment]
         return SceneObject(f"mesh_{k}", "mesh", size, (0.0, 0.0, 0.0), mesh=mesh, color=_color(rng))

@@ -88,7 +88,10 @@ def load_obj(mesh: str) -> MeshData:
                 faces.extend([idx[0], idx[i], idx[i + 1]] for i in range(1, len(idx) - 1))
     if not vertices or not faces:
         raise ValueError(f"mesh {mesh!r} has no vertices or faces")
-    return MeshData(np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64))
+    points = np.asarray(vertices, dtype=np.float64)
+    if not np.all(np.isfinite(points)):  # pybullet_data's random_urdfs/168 has NaN vertices
+        raise ValueError(f"mesh {mesh!r} has non-finite vertices")
+    return MeshData(points, np.asarray(faces, dtype=np.int64))
 
 
 def mesh_file_for(cls: str, mesh: str) -> str:

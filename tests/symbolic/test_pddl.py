@@ -2,20 +2,26 @@ from pathlib import Path
 
 import pytest
 
-from p2p_tamp.symbolic.catalogue import catalogue
+from p2p_tamp.data.problems import FAMILY_SIZES, regenerate_pddl, scene_path_for
 from p2p_tamp.symbolic.pddl import PddlError, load_task, parse_domain
 from p2p_tamp.symbolic.records import Fact, GroundAction
 from tests.conftest import KITCHEN, PROBLEMS
 
-SHIPPED_PROBLEMS = sorted(PROBLEMS.glob("*/*.pddl"))
+SHIPPED_PROBLEMS = sorted(PROBLEMS.glob("*/*/*.pddl"))
+FAMILIES = tuple(FAMILY_SIZES)
+# Two test problems per family, spread over the sizes, for the regeneration check.
+REGENERATION_SAMPLE = [
+    PROBLEMS / "test" / family / f"{family}-{sizes[i]}-{k}.pddl"
+    for family, sizes in FAMILY_SIZES.items()
+    for i, k in ((0, 3), (-1, 17))
+]
 
 
 def test_problems_are_shipped_in_separate_splits() -> None:
-    train = {p.name for p in (PROBLEMS / "train").glob("*.pddl")}
-    test = {p.name for p in (PROBLEMS / "test").glob("*.pddl")}
-    assert train and test
-    for family in ("packing", "retrieval", "multi-retrieval", "drawer"):
-        assert any(name.startswith(f"{family}-") for name in test), family
+    for split in ("train", "test"):
+        for family in FAMILIES:
+            assert list((PROBLEMS / split / family).glob(f"{family}-*.pddl")), (split, family)
+    assert not list(PROBLEMS.glob("*/*.pddl")), "problems live in per-family folders"
 
 
 @pytest.mark.parametrize("path", SHIPPED_PROBLEMS, ids=lambda p: f"{p.parent.name}/{p.stem}")
@@ -29,10 +35,17 @@ def test_every_shipped_problem_parses(path: Path) -> None:
         assert all(arg in objects for arg in fact.args)
 
 
-@pytest.mark.parametrize("split", ["train", "test"])
-def test_committed_problems_match_the_catalogue(split: str) -> None:
-    for problem in catalogue(split):
-        assert (PROBLEMS / split / f"{problem.name}.pddl").read_text() == problem.text
+def test_every_shipped_problem_has_its_scene_beside_it() -> None:
+    assert len(SHIPPED_PROBLEMS) > 400
+    missing = [p for p in SHIPPED_PROBLEMS if not scene_path_for(p).is_file()]
+    assert not missing
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("path", REGENERATION_SAMPLE, ids=lambda p: p.stem)
+def test_committed_problems_match_their_scenes(path: Path) -> None:
+    # The PDDL on disk is exactly what the scene's true geometry gives.
+    assert regenerate_pddl(path) == path.read_text()
 
 
 def test_ipc_domains_of_others_parse(ipc_task_files: tuple[Path, Path]) -> None:
@@ -110,7 +123,7 @@ def test_missing_file(tmp_path: Path) -> None:
 
 
 def test_action_instance_checks_names_and_arity() -> None:
-    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval-1.pddl")
+    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl")
     assert task.action_instance(GroundAction("pick", ("box_1", "shelf_low"))).action.name == "pick"
     with pytest.raises(ValueError, match="unknown action"):
         task.action_instance(GroundAction("fly", ("box_1",)))

@@ -10,7 +10,7 @@ from p2p_tamp.symbolic.planning import PLANNERS, solve, validate
 from p2p_tamp.symbolic.records import GroundAction, PlanStatus, Skeleton
 from tests.conftest import KITCHEN, PROBLEMS
 
-TEST_PROBLEMS = sorted((PROBLEMS / "test").glob("*.pddl"))
+TEST_PROBLEMS = sorted((PROBLEMS / "test").glob("*/*.pddl"))
 
 
 @pytest.mark.slow
@@ -32,10 +32,15 @@ def test_ipc_domains_of_others_are_solved(ipc_task_files: tuple[Path, Path]) -> 
 
 
 def test_validator_rejects_a_wrong_plan() -> None:
-    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval-1.pddl")
-    # cup_1 is blocked by box_1: picking it first violates a precondition.
+    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl")
+    blocking = {f.args for f in task.initial_state().facts if f.predicate == "blocking"}
+    assert blocking == {("box_1", "cylinder_1")}
+    # cylinder_1 is blocked by box_1: picking it first violates a precondition.
     bad = Skeleton(
-        (GroundAction("pick", ("cup_1", "shelf_low")), GroundAction("place", ("cup_1", "table")))
+        (
+            GroundAction("pick", ("cylinder_1", "shelf_low")),
+            GroundAction("place", ("cylinder_1", "table")),
+        )
     )
     valid, reason = validate(task, bad)
     assert not valid and reason
@@ -43,8 +48,8 @@ def test_validator_rejects_a_wrong_plan() -> None:
         (
             GroundAction("pick", ("box_1", "shelf_low")),
             GroundAction("place", ("box_1", "table")),
-            GroundAction("pick", ("cup_1", "shelf_low")),
-            GroundAction("place", ("cup_1", "table")),
+            GroundAction("pick", ("cylinder_1", "shelf_low")),
+            GroundAction("place", ("cylinder_1", "table")),
         )
     )
     assert validate(task, good) == (True, "")
@@ -74,7 +79,7 @@ def _planner_processes() -> list[str]:
 
 
 def test_timeout_is_respected_and_leaves_no_planner_running() -> None:
-    task = load_task(KITCHEN, PROBLEMS / "test" / "packing-6.pddl")
+    task = load_task(KITCHEN, PROBLEMS / "test" / "packing" / "packing-6-0.pddl")
     before = _planner_processes()
     start = time.perf_counter()
     # Fast Downward needs ~0.15 s just to start, so 0.05 s always expires mid-run.

@@ -12,10 +12,17 @@ from p2p_tamp.symbolic.records import Fact, GroundAction, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
 from tests.conftest import KITCHEN, PROBLEMS
 
+# A target behind three objects, two of which also block another; an item in a bowl that blocks
+# an object behind it; a closed drawer; packing; a train drawer problem.
 KITCHEN_PROBLEMS = [
     PROBLEMS / "test" / name
-    for name in ("retrieval-3.pddl", "multi-retrieval-1.pddl", "drawer-1.pddl", "packing-3.pddl")
-] + [PROBLEMS / "train" / "drawer-1-bin.pddl"]
+    for name in (
+        "retrieval/retrieval-4-0.pddl",
+        "multi-retrieval/multi-retrieval-3-1.pddl",
+        "drawer/drawer-1-1.pddl",
+        "packing/packing-3-0.pddl",
+    )
+] + [PROBLEMS / "train" / "drawer" / "drawer-2-0.pddl"]
 
 
 def _up_applicable(sim: SequentialSimulator, state: object) -> set[GroundAction]:
@@ -77,18 +84,23 @@ def test_ipc_libraries_agree_on_random_walks(ipc_task_files: tuple[Path, Path]) 
 
 
 def test_successor_follows_the_kitchen_semantics() -> None:
-    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval-2.pddl")
+    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval" / "retrieval-3-1.pddl")
     with TransitionModel(task) as model:
         state = model.initial_state()
-        # cup_1 is blocked by both boxes: only the boxes can be picked
-        assert {a.args[0] for a in model.applicable(state)} == {"box_1", "box_2"}
-        state = model.successor(state, GroundAction("pick", ("box_1", "shelf_low")))
-        assert Fact("holding", ("box_1",)) in state.facts
-        assert Fact("blocking", ("box_1", "cup_1")) not in state.facts
-        assert Fact("blocking", ("box_2", "cup_1")) in state.facts
-        assert all(a.name == "place" for a in model.applicable(state))
+        # box_1 is blocked by both cups, which block nothing else: only the cups can be picked
+        blocking = {f.args for f in state.facts if f.predicate == "blocking"}
+        assert blocking == {("cup_1", "box_1"), ("cup_2", "box_1")}
+        assert {a.args[0] for a in model.applicable(state)} == {"cup_1", "cup_2"}
+        state = model.successor(state, GroundAction("pick", ("cup_1", "shelf_low")))
+        assert Fact("holding", ("cup_1",)) in state.facts
+        assert Fact("blocking", ("cup_1", "box_1")) not in state.facts
+        assert Fact("blocking", ("cup_2", "box_1")) in state.facts
+        # holding cup_1: the only moves are putting it down somewhere (place, or toss into bin_1)
+        held = model.applicable(state)
+        assert {a.args[0] for a in held} == {"cup_1"}
+        assert {a.name for a in held} == {"place", "toss"}
         with pytest.raises(ValueError):
-            model.successor(state, GroundAction("pick", ("box_2", "shelf_low")))
+            model.successor(state, GroundAction("pick", ("cup_2", "shelf_low")))
 
 
 def test_transition_model_runs_on_logistics() -> None:

@@ -1,0 +1,81 @@
+"""`p2p bench`: the speed targets, measured on this machine, with the figure printed.
+
+Speed is checked here, not in unit tests, because timings on a shared machine flake.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class BenchFigure:
+    """One benchmark's headline figure, its unit, the target, and details."""
+
+    name: str
+    value: float
+    unit: str
+    target: str
+    details: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def describe(self) -> str:
+        extra = ", ".join(f"{k} {v}" for k, v in self.details.items())
+        return f"{self.name}: {self.value:.1f} {self.unit} (target {self.target}; {extra})"
+
+
+def bench_datagen(workers: int = 2, transitions: int = 400) -> BenchFigure:
+    """Transitions per second of `p2p generate` (mixed tasks, 256×256 renders), wall clock
+    including worker start-up, scene creation and shard writing."""
+    from p2p_tamp.data.generate import GenerateConfig, generate
+    from p2p_tamp.sim.scene import CameraSpec
+
+    config = GenerateConfig(
+        task="mixed",
+        transitions=transitions,
+        workers=workers,
+        seed=12345,
+        shard_size=max(1, transitions // (2 * workers)),
+    )
+    with tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        manifest = generate(config, out, stream=None)
+        seconds = time.perf_counter() - start
+    camera = CameraSpec()  # the generators keep the default resolution
+    resolution = f"{camera.width}x{camera.height}"
+    return BenchFigure(
+        "datagen",
+        manifest.written / seconds,
+        "transitions/s",
+        "≥ 40 transitions/s with 2 workers",
+        {
+            "workers": workers,
+            "transitions": manifest.written,
+            "seconds": round(seconds, 1),
+            "resolution": resolution,
+        },
+    )
+
+
+def bench_encoder(batch: int = 512, repeats: int = 10) -> BenchFigure:
+    """PointConv encoder forward, µs per object cloud (median over `repeats`)."""
+    from p2p_tamp.model.bench import bench_encoder as run
+
+    result = run(batch=batch, repeats=repeats)
+    details = {k: v for k, v in result.items() if k != "us_per_cloud_median"}
+    return BenchFigure(
+        "encoder", float(result["us_per_cloud_median"]), "µs/cloud", "≤ 450 µs/cloud", details
+    )
+
+
+BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
+    "datagen": lambda a: bench_datagen(a.workers, a.transitions),
+    "encoder": lambda a: bench_encoder(a.batch, a.repeats),
+}

@@ -1,0 +1,1 @@
+"""Evaluation: episodes, metrics, experiment suites and pictures of what the model sees."""

@@ -1,0 +1,207 @@
+"""PointConv encoder E: one object's point cloud -> one feature vector P^i.
+
+Every cloud is encoded independently (GroupNorm is per cloud, no batch statistics), so a rollout
+may re-encode only the clouds that moved and get bit-for-bit the features a full encode would give
+for those objects.
+
+Layout is channels-last throughout ((B, S, K, C) tensors and nn.Linear), which avoids the
+permute/contiguous copies a Conv2d(kernel 1) formulation costs on CPU.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from p2p_tamp.model.config import ModelConfig, SetAbstractionConfig
+
+
+class ChannelsLastGroupNorm(nn.Module):
+    """GroupNorm over a (B, ..., C) tensor: statistics per sample and channel group."""
+
+    def __init__(self, groups: int, channels: int, eps: float = 1e-5) -> None:
+        super().__init__()
+        self.groups = groups
+        self.eps = eps
+        self.weight = nn.Parameter(torch.ones(channels))
+        self.bias = nn.Parameter(torch.zeros(channels))
+
+    def forward(self, x: Tensor, inplace: bool = False) -> Tensor:
+        """Normalise x (B, ..., C); with inplace=True x itself is overwritten (inference only)."""
+        batch, channels = x.shape[0], x.shape[-1]
+        flat = x.reshape(batch, -1, channels)
+        count = flat.shape[1] * (channels // self.groups)
+        # Per-channel sums then per-group: much faster on CPU than var_mean over strided dims,
+        # and vector_norm needs no (B, L, C) temporary for the squares.
+        # E[x²] − E[x]² is safe here: activations are O(1) with spreads far above fp32 epsilon.
+        total = flat.sum(1).view(batch, self.groups, -1).sum(-1, keepdim=True)
+        total_sq = (
+            torch.linalg.vector_norm(flat, dim=1)
+            .square()
+            .view(batch, self.groups, -1)
+            .sum(-1, True)
+        )
+        mean = total / count
+        var = (total_sq / count - mean * mean).clamp_min(0.0)
+        # Fold normalisation and affine into one scale/shift per (sample, channel): y = x·a + b.
+        group_size = channels // self.groups
+        scale = torch.rsqrt(var + self.eps) * self.weight.view(self.groups, -1)
+        scale = scale.reshape(batch, 1, channels)
+        shift = (
+            self.bias.view(1, 1, channels)
+            - mean.expand(-1, -1, group_size).reshape(batch, 1, channels) * scale
+        )
+        if inplace:
+            return flat.mul_(scale).add_(shift).view(x.shape)
+        return torch.addcmul(shift, flat, scale).view(x.shape)
+
+
+def _mlp(sizes: list[int], final: nn.Module | None) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2:
+            layers.append(nn.ReLU())
+    if final is not None:
+        layers.append(final)
+    return nn.Sequential(*layers)
+
+
+def squared_distances(xyz: Tensor) -> Tensor:
+    """Pairwise squared distances within each cloud: (B, N, 3) -> (B, N, N), clamped at 0."""
+    sq = (xyz * xyz).sum(-1)
+    dist = torch.baddbmm(sq.unsqueeze(-1) + sq.unsqueeze(-2), xyz, xyz.transpose(1, 2), alpha=-2.0)
+    return dist.clamp_min_(0.0)
+
+
+def farthest_point_indices(dist: Tensor, count: int) -> Tensor:
+    """Batched farthest-point sampling from precomputed squared distances.
+
+    dist: (B, N, N). Returns (B, count) long indices; the first pick is point 0, so the result is
+    deterministic for a given cloud order.
+    """
+    batch, n, _ = dist.shape
+    row_offset = torch.arange(batch, device=dist.device) * n
+    flat = dist.reshape(batch * n, n)
+    picked = torch.empty(batch, count, dtype=torch.long, device=dist.device)
+    nearest = torch.full((batch, n), float("inf"), dtype=dist.dtype, device=dist.device)
+    current = torch.zeros(batch, dtype=torch.long, device=dist.device)
+    for i in range(count):
+        picked[:, i] = current
+        nearest = torch.minimum(nearest, flat.index_select(0, row_offset + current))
+        current = nearest.argmax(-1)
+    return picked
+
+
+def _gather_rows(values: Tensor, index: Tensor) -> Tensor:
+    """values (B, N, C), index (B, S, K) -> (B, S, K, C) via one flat index_select."""
+    batch, n, channels = values.shape
+    offset = (torch.arange(batch, device=index.device) * n).view(batch, 1, 1)
+    flat = values.reshape(batch * n, channels).index_select(0, (index + offset).reshape(-1))
+    return flat.view(*index.shape, channels)
+
+
+class PointConvSetAbstraction(nn.Module):
+    """PointConv density-weighted set abstraction (Wu et al. 2019), channels-last.
+
+    forward(xyz (B, N, 3), features (B, N, C)) -> (centres (B, S, 3), features (B, S, C')).
+
+    The first MLP layer acts on [x_j − x_s ⊕ f_j]; being linear, it is applied per input point
+    before grouping (W·[x_j − x_s, f_j] = (W_x x_j + W_f f_j) − W_x x_s), so the gather moves
+    C'-wide rows once instead of running the layer K times per centre.
+    """
+
+    def __init__(self, spec: SetAbstractionConfig, in_channels: int, config: ModelConfig) -> None:
+        super().__init__()
+        self.npoint = spec.npoint
+        self.nsample = spec.nsample
+        self.bandwidth = spec.bandwidth
+        out = spec.out_channels
+        self.mlp = nn.Linear(3 + in_channels, out)
+        self.mlp_norm = ChannelsLastGroupNorm(config.norm_groups, out)
+        self.weightnet = _mlp([3, *config.weightnet_hidden, config.weightnet_out], nn.ReLU())
+        self.densitynet = _mlp([1, *config.densitynet_hidden, 1], nn.Sigmoid())
+        self.linear = nn.Linear(out * config.weightnet_out, out)
+        self.linear_norm = ChannelsLastGroupNorm(config.norm_groups, out)
+
+    def forward(self, xyz: Tensor, features: Tensor) -> tuple[Tensor, Tensor]:
+        batch, n, _ = xyz.shape
+        dist = squared_distances(xyz)
+        # Kernel density estimate per input point; its inverse up-weights sparse regions.
+        density = torch.exp(dist * (-0.5 / self.bandwidth**2)).mean(-1) / (2.5 * self.bandwidth)
+        inverse_density = density.reciprocal().unsqueeze(-1)  # (B, N, 1)
+
+        w_xyz = self.mlp.weight[:, :3]
+        # W·[x_j, f_j] + b for every input point, one GEMM.
+        projected = torch.addmm(
+            self.mlp.bias,
+            torch.cat([xyz, features], -1).reshape(batch * n, -1),
+            self.mlp.weight.t(),
+        ).view(batch, n, -1)
+
+        if self.npoint is None:
+            # Group-all: one centre at the origin, so offsets are world coordinates.
+            centres = xyz.new_zeros(batch, 1, 3)
+            hidden = projected.unsqueeze(1)  # (B, 1, N, C')
+            offsets = xyz.unsqueeze(1)
+            inv_grouped = inverse_density.unsqueeze(1)
+        else:
+            if self.npoint >= n:
+                centres, centre_dist = xyz, dist
+            else:
+                centre_idx = farthest_point_indices(dist, self.npoint)
+                centres = _gather_rows(xyz, centre_idx.unsqueeze(-1)).squeeze(2)
+                centre_dist = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)
+            k = min(self.nsample, n)
+            neighbours = centre_dist.topk(k, dim=-1, largest=False, sorted=False).indices
+            # In place on the fresh gather result: one less (B, S, K, C') temporary.
+            hidden = _gather_rows(projected, neighbours).sub_((centres @ w_xyz.t()).unsqueeze(2))
+            offsets = _gather_rows(xyz, neighbours) - centres.unsqueeze(2)
+            inv_grouped = _gather_rows(inverse_density, neighbours)
+
+        # In place when no autograd graph is being recorded (planning): saves (B, S, K, C') copies.
+        inplace = not torch.is_grad_enabled()
+        hidden = self.mlp_norm(hidden, inplace=inplace).relu_()  # (B, S, K, C')
+        density_scale = self.densitynet(inv_grouped / inv_grouped.amax(dim=2, keepdim=True))
+        weights = self.weightnet(offsets) * density_scale  # (B, S, K, W): density folded in here
+        s, k = hidden.shape[1], hidden.shape[2]
+        # PointConv's density-weighted conv as one batched matmul: (C', K) x (K, W) per centre.
+        conv = torch.matmul(hidden.transpose(-1, -2), weights)  # (B, S, C', W)
+        out = self.linear(conv.reshape(batch, s, -1))
+        return centres, self.linear_norm(out, inplace=inplace).relu_()
+
+
+class PointConvEncoder(nn.Module):
+    """Per-object PointConv feature extractor.
+
+    forward(points (N, P, 3) float32, world frame, metres) -> (N, feature_dim). The input xyz is
+    used as coordinates and as the first layer's features (3 + 3 input channels).
+    """
+
+    def __init__(self, config: ModelConfig, chunk_size: int = 32) -> None:
+        super().__init__()
+        # Clouds go through in chunks so every intermediate stays cache-resident (≈ 2x faster
+        # than one 512-cloud pass on CPU). Exact: no statistics are shared across clouds.
+        self.chunk_size = chunk_size
+        layers = []
+        in_channels = 3
+        for spec in config.set_abstraction:
+            layers.append(PointConvSetAbstraction(spec, in_channels, config))
+            in_channels = spec.out_channels
+        self.layers = nn.ModuleList(layers)
+        self.feature_dim = config.feature_dim
+
+    def forward(self, points: Tensor) -> Tensor:
+        if points.dim() != 3 or points.shape[-1] != 3:
+            raise ValueError(f"points must be (N, P, 3), got {tuple(points.shape)}")
+        if points.shape[0] == 0:
+            return points.new_zeros(0, self.feature_dim)
+        if points.shape[0] > self.chunk_size:
+            return torch.cat([self._encode(chunk) for chunk in points.split(self.chunk_size)])
+        return self._encode(points)
+
+    def _encode(self, points: Tensor) -> Tensor:
+        xyz, features = points, points
+        for layer in self.layers:
+            xyz, features = layer(xyz, features)
+        return features.squeeze(1)

@@ -1,0 +1,322 @@
+"""Training loop for the RD model on single-step transitions.
+
+Data: one `TransitionBatch` holding the whole (pre-tensorised) training set; each step slices a
+random index batch out of it, so loading costs no per-sample Python work.
+
+out_dir receives the shipped checkpoint (weights.pt, config.json, metrics.json; see
+`checkpoint.py`) and training_state.pt (optimizer, epoch, RNG states, float32 weights) for resume.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+import torch
+from torch import Tensor
+
+from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.metrics import PredicateCounts, f1_scores, merge_counts, predicate_counts
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.training.batch import TransitionBatch
+from p2p_tamp.training.checkpoint import (
+    CONFIG_FILE,
+    TRAINING_STATE_FILE,
+    CheckpointError,
+    read_config,
+    save_checkpoint,
+)
+from p2p_tamp.training.losses import LossConfig, compute_losses
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything a training run depends on (saved in config.json under extra.train)."""
+
+    variant: str = "delta"
+    model: ModelConfig = field(default_factory=ModelConfig)
+    loss: LossConfig = field(default_factory=LossConfig)
+    learning_rate: float = 1e-4
+    batch_size: int = 32
+    epochs: int = 10
+    seed: int = 0
+    device: str = "cpu"
+    validate_every: int = 1  # epochs
+    checkpoint_every: int = 1  # epochs
+    shuffle_slots: bool = True
+    storage: str = "int8"
+    progress: bool = True
+
+    def to_dict(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data["model"] = self.model.to_dict()
+        data["loss"] = self.loss.to_dict()
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
+        values = dict(data)
+        values["model"] = ModelConfig.from_dict(values["model"])
+        values["loss"] = LossConfig.from_dict(values["loss"])
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    model: RDModel
+    history: list[dict[str, Any]]
+    out_dir: Path
+
+
+def resolve_device(name: str) -> torch.device:
+    """'cpu' or 'cuda'; cuda only when asked and available."""
+    if name == "cpu":
+        return torch.device("cpu")
+    if name == "cuda":
+        if not torch.cuda.is_available():
+            raise ValueError("device 'cuda' requested but CUDA is not available")
+        return torch.device("cuda")
+    raise ValueError(f"unknown device {name!r}; use 'cpu' or 'cuda'")
+
+
+def shuffled_slots(
+    batch_size: int, num_objects: int, max_objects: int, generator: torch.Generator
+) -> Tensor:
+    """Random distinct slot ids per scene: (B, M) long, a random permutation of 0..max−1 cut to M.
+
+    As in the authors' training, this keeps the dynamics from tying an object to a slot index.
+    """
+    keys = torch.rand(batch_size, max_objects, generator=generator)
+    return keys.argsort(dim=1)[:, :num_objects]
+
+
+class _Progress:
+    """A one-line progress bar on a text stream (stderr by default)."""
+
+    def __init__(self, total: int, label: str, stream: TextIO | None, width: int = 30) -> None:
+        self.total, self.label, self.stream, self.width = total, label, stream, width
+        self.start = time.perf_counter()
+
+    def update(self, done: int, message: str) -> None:
+        if self.stream is None:
+            return
+        filled = int(self.width * done / max(self.total, 1))
+        elapsed = time.perf_counter() - self.start
+        bar = "#" * filled + "." * (self.width - filled)
+        self.stream.write(f"\r{self.label} [{bar}] {done}/{self.total} {message} {elapsed:.0f}s")
+        if done >= self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def evaluate(
+    model: RDModel,
+    data: TransitionBatch,
+    loss_config: LossConfig,
+    batch_size: int,
+    device: torch.device,
+    thresholds: Mapping[str, float] | None = None,
+) -> dict[str, Any]:
+    """Mean losses, per-predicate F1 (current: D_r(E(o_t)); predicted: D_r(z'_{t+1})) and pose
+    error (cm) over `data`, with slot ids 0..M−1."""
+    was_training = model.training
+    model.eval()
+    sums: dict[str, float] = {}
+    current: dict[str, PredicateCounts] = {}
+    predicted: dict[str, PredicateCounts] = {}
+    pose_error_sum, object_count = 0.0, 0
+    with torch.inference_mode():
+        for start in range(0, len(data), batch_size):
+            batch = data.index(torch.arange(start, min(start + batch_size, len(data)))).to(device)
+            terms, out = compute_losses(model, batch, loss_config)
+            for name, value in terms.as_floats().items():
+                sums[name] = sums.get(name, 0.0) + value * len(batch)
+            labels_t = (batch.unary_t, batch.spatial_t, batch.feasibility_t)
+            labels_t1 = (batch.unary_t1, batch.spatial_t1, batch.feasibility_t1)
+            current = merge_counts(
+                current,
+                predicate_counts(out.logits_t.probabilities(), *labels_t, batch.mask, thresholds),
+            )
+            predicted = merge_counts(
+                predicted,
+                predicate_counts(
+                    out.logits_pred.probabilities(), *labels_t1, batch.mask, thresholds
+                ),
+            )
+            dp = out.step.dp
+            target = (batch.positions_t1 - batch.positions_t)[..., : dp.shape[-1]]
+            error = torch.linalg.vector_norm(dp - target, dim=-1)
+            pose_error_sum += float((error * batch.mask).sum())
+            object_count += int(batch.mask.sum())
+    model.train(was_training)
+    n = max(len(data), 1)
+    return {
+        "loss": {k: v / n for k, v in sums.items()},
+        "f1_current": f1_scores(current),
+        "f1_predicted": f1_scores(predicted),
+        "pose_error_cm": 100.0 * pose_error_sum / max(object_count, 1),
+    }
+
+
+def _rng_state(generator: torch.Generator, device: torch.device) -> dict[str, Tensor]:
+    state = {"generator": generator.get_state(), "torch": torch.get_rng_state()}
+    if device.type == "cuda":
+        state["cuda"] = torch.cuda.get_rng_state(device)
+    return state
+
+
+def _save_training_state(
+    path: Path,
+    model: RDModel,
+    optimizer: torch.optim.Optimizer,
+    epoch: int,
+    step: int,
+    generator: torch.Generator,
+    device: torch.device,
+    history: list[dict[str, Any]],
+) -> None:
+    state = {
+        "model": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
+        "optimizer": optimizer.state_dict(),
+        "epoch": epoch,
+        "step": step,
+        "rng": _rng_state(generator, device),
+        "history": history,
+    }
+    tmp = path.with_suffix(".tmp")
+    torch.save(state, tmp)
+    tmp.replace(path)
+
+
+def train(
+    config: TrainConfig,
+    dataset: TransitionBatch,
+    out_dir: str | Path,
+    validation: TransitionBatch | None = None,
+    resume: bool = True,
+    stream: TextIO | None = sys.stderr,
+) -> TrainResult:
+    """Train `config.variant` on `dataset`; checkpoint to out_dir; resume if a state is there.
+
+    Resuming requires the same TrainConfig as the interrupted run (except `epochs`, which may be
+    raised to train longer) and continues bit-for-bit: weights, optimizer, epoch and RNG states.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    device = resolve_device(config.device)
+    if len(dataset) == 0:
+        raise ValueError("empty training dataset")
+    torch.manual_seed(config.seed)
+    generator = torch.Generator().manual_seed(config.seed)
+    model = RDModel(config.model, config.variant).to(device)
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    history: list[dict[str, Any]] = []
+    start_epoch, step = 0, 0
+    state_path = out / TRAINING_STATE_FILE
+    if resume and state_path.exists():
+        _check_resumable(out, config)
+        state = torch.load(state_path, map_location="cpu", weights_only=True)
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        start_epoch, step, history = int(state["epoch"]), int(state["step"]), list(state["history"])
+        generator.set_state(state["rng"]["generator"])
+        torch.set_rng_state(state["rng"]["torch"])
+        if device.type == "cuda" and "cuda" in state["rng"]:
+            torch.cuda.set_rng_state(state["rng"]["cuda"], device)
+
+    steps_per_epoch = math.ceil(len(dataset) / config.batch_size)
+    m = dataset.num_objects
+    for epoch in range(start_epoch, config.epochs):
+        model.train()
+        progress = _Progress(
+            steps_per_epoch,
+            f"epoch {epoch + 1}/{config.epochs}",
+            stream if config.progress else None,
+        )
+        order = torch.randperm(len(dataset), generator=generator)
+        sums: dict[str, float] = {}
+        for i in range(steps_per_epoch):
+            rows = order[i * config.batch_size : (i + 1) * config.batch_size]
+            batch = dataset.index(rows).to(device)
+            slots = (
+                shuffled_slots(len(rows), m, config.model.max_objects, generator).to(device)
+                if config.shuffle_slots
+                else None
+            )
+            terms, _ = compute_losses(model, batch, config.loss, slots)
+            optimizer.zero_grad(set_to_none=True)
+            terms.total.backward()
+            optimizer.step()
+            step += 1
+            for name, value in terms.as_floats().items():
+                sums[name] = sums.get(name, 0.0) + value
+            progress.update(i + 1, f"loss {sums['total'] / (i + 1):.4f}")
+        record: dict[str, Any] = {
+            "epoch": epoch + 1,
+            "step": step,
+            "train_loss": {k: v / steps_per_epoch for k, v in sums.items()},
+        }
+        last = epoch + 1 == config.epochs
+        if validation is not None and ((epoch + 1) % config.validate_every == 0 or last):
+            record["validation"] = evaluate(
+                model, validation, config.loss, config.batch_size, device
+            )
+        history.append(record)
+        if (epoch + 1) % config.checkpoint_every == 0 or last:
+            _write_checkpoint(out, model, config, history)
+            _save_training_state(
+                state_path, model, optimizer, epoch + 1, step, generator, device, history
+            )
+    if not history or start_epoch >= config.epochs:
+        _write_checkpoint(out, model, config, history)
+    return TrainResult(model=model, history=history, out_dir=out)
+
+
+def _write_checkpoint(
+    out: Path, model: RDModel, config: TrainConfig, history: list[dict[str, Any]]
+) -> None:
+    metrics = {"history": history, "final": history[-1] if history else {}}
+    save_checkpoint(
+        model,
+        out,
+        storage=config.storage,
+        metrics=metrics,
+        extra={"train": config.to_dict()},
+    )
+
+
+def _check_resumable(out: Path, config: TrainConfig) -> None:
+    if not (out / CONFIG_FILE).exists():
+        raise CheckpointError(f"{out} has a training state but no {CONFIG_FILE}")
+    stored = read_config(out).extra.get("train")
+    if stored is None:
+        raise CheckpointError(f"{out}/{CONFIG_FILE} has no training config to resume from")
+    # epochs may grow (train longer) and progress is cosmetic; everything else must match.
+    ignored = ("epochs", "progress")
+    previous = {k: v for k, v in stored.items() if k not in ignored}
+    # Through JSON, as stored, so tuples compare equal to the lists they became.
+    current = {
+        k: v for k, v in json.loads(json.dumps(config.to_dict())).items() if k not in ignored
+    }
+    if previous != current:
+        differing = sorted(k for k in current if previous.get(k) != current[k])
+        raise CheckpointError(
+            f"cannot resume in {out}: training config differs in {', '.join(differing)}"
+        )
+
+
+__all__ = [
+    "TrainConfig",
+    "TrainResult",
+    "evaluate",
+    "resolve_device",
+    "shuffled_slots",
+    "train",
+]

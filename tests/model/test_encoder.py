@@ -1,0 +1,77 @@
+import torch
+import torch.nn.functional as F
+
+from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.encoder import (
+    ChannelsLastGroupNorm,
+    PointConvEncoder,
+    farthest_point_indices,
+    squared_distances,
+)
+
+
+def test_group_norm_matches_torch_reference() -> None:
+    torch.manual_seed(0)
+    norm = ChannelsLastGroupNorm(4, 16)
+    with torch.no_grad():
+        norm.weight.uniform_(0.5, 1.5)
+        norm.bias.uniform_(-1, 1)
+    x = torch.randn(3, 10, 7, 16) * 2 + 0.7
+    reference = F.group_norm(x.permute(0, 3, 1, 2), 4, norm.weight, norm.bias, eps=norm.eps)
+    assert torch.allclose(norm(x), reference.permute(0, 2, 3, 1), atol=1e-5)
+
+
+def test_farthest_point_sampling_spreads_points() -> None:
+    # Two tight clusters far apart: FPS of 2 must take one point from each.
+    a = torch.randn(1, 10, 3) * 0.01
+    b = torch.randn(1, 10, 3) * 0.01 + 5.0
+    xyz = torch.cat([a, b], 1)
+    idx = farthest_point_indices(squared_distances(xyz), 2)
+    assert idx[0, 0] == 0
+    assert idx[0, 1] >= 10
+    picked = farthest_point_indices(squared_distances(torch.rand(4, 128, 3)), 64)
+    assert all(len(set(row.tolist())) == 64 for row in picked)
+
+
+def test_encoder_shape_and_default_sizes() -> None:
+    config = ModelConfig()
+    encoder = PointConvEncoder(config).eval()
+    with torch.inference_mode():
+        out = encoder(torch.rand(3, 128, 3))
+    assert out.shape == (3, config.feature_dim) == (3, 128)
+    assert encoder.layers[0].mlp.in_features == 6  # xyz as coordinates and as features
+    assert encoder.layers[1].mlp.in_features == 32 + 3
+    assert encoder.layers[2].mlp.in_features == 64 + 3
+
+
+def test_encoding_a_subset_matches_the_full_batch() -> None:
+    torch.manual_seed(0)
+    encoder = PointConvEncoder(ModelConfig.small()).eval()
+    clouds = torch.rand(6, 128, 3)
+    with torch.inference_mode():
+        full = encoder(clouds)
+        part = encoder(clouds[[1, 4]])
+        empty = encoder(clouds[:0])
+    assert torch.allclose(full[[1, 4]], part, atol=1e-5)
+    assert empty.shape == (0, encoder.feature_dim)
+
+
+def test_encoder_depends_on_position() -> None:
+    torch.manual_seed(0)
+    encoder = PointConvEncoder(ModelConfig.small()).eval()
+    cloud = torch.rand(1, 128, 3) * 0.05
+    with torch.inference_mode():
+        here, there = encoder(cloud), encoder(cloud + torch.tensor([0.3, 0.0, 0.0]))
+    assert not torch.allclose(here, there, atol=1e-3)
+
+
+def test_inference_mode_path_matches_autograd_path() -> None:
+    # Inference normalises in place; the result must equal the autograd (out-of-place) path.
+    torch.manual_seed(0)
+    encoder = PointConvEncoder(ModelConfig.small(), chunk_size=3).eval()
+    clouds = torch.rand(7, 128, 3)
+    with_grad = encoder(clouds)
+    assert with_grad.requires_grad
+    with torch.inference_mode():
+        fast = encoder(clouds)
+    assert torch.allclose(with_grad.detach(), fast, atol=1e-5)

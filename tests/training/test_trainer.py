@@ -1,0 +1,80 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.training.batch import TransitionBatch
+from p2p_tamp.training.checkpoint import (
+    CONFIG_FILE,
+    METRICS_FILE,
+    TRAINING_STATE_FILE,
+    WEIGHTS_FILE,
+    CheckpointError,
+    load_checkpoint,
+)
+from p2p_tamp.training.synthetic import synthetic_arrays
+from p2p_tamp.training.trainer import TrainConfig, resolve_device, shuffled_slots, train
+
+
+def _data(n: int, seed: int) -> TransitionBatch:
+    return TransitionBatch.from_numpy(synthetic_arrays(n, 3, np.random.default_rng(seed)))
+
+
+def _config(epochs: int) -> TrainConfig:
+    return TrainConfig(
+        model=ModelConfig.small(),
+        epochs=epochs,
+        batch_size=4,
+        learning_rate=1e-3,
+        storage="float32",
+        progress=False,
+    )
+
+
+def test_train_writes_checkpoint_and_resume_is_exact(tmp_path: Path) -> None:
+    data, val = _data(8, 0), _data(4, 1)
+    straight = train(_config(2), data, tmp_path / "a", val)
+    for name in (WEIGHTS_FILE, CONFIG_FILE, METRICS_FILE, TRAINING_STATE_FILE):
+        assert (tmp_path / "a" / name).exists()
+    metrics = json.loads((tmp_path / "a" / METRICS_FILE).read_text())
+    assert len(metrics["history"]) == 2
+    assert set(metrics["final"]["validation"]["f1_current"]) >= {"left", "blocking_inside"}
+    train(_config(1), data, tmp_path / "b", val)
+    resumed = train(_config(2), data, tmp_path / "b", val)
+    assert [h["epoch"] for h in resumed.history] == [1, 2]
+    for (name, a), b in zip(
+        straight.model.state_dict().items(), resumed.model.state_dict().values(), strict=True
+    ):
+        assert torch.equal(a, b), name
+    loaded = load_checkpoint(tmp_path / "b", variant="delta")
+    assert torch.equal(
+        loaded.model.pose_decoder.net[0].weight, resumed.model.pose_decoder.net[0].weight
+    )
+
+
+def test_resume_with_a_different_config_is_refused(tmp_path: Path) -> None:
+    data = _data(4, 0)
+    train(_config(1), data, tmp_path)
+    changed = TrainConfig(**{**_config(2).__dict__, "learning_rate": 5e-4})
+    with pytest.raises(CheckpointError, match="learning_rate"):
+        train(changed, data, tmp_path)
+
+
+def test_shuffled_slots_are_distinct_and_seeded() -> None:
+    a = shuffled_slots(16, 5, 8, torch.Generator().manual_seed(0))
+    b = shuffled_slots(16, 5, 8, torch.Generator().manual_seed(0))
+    assert torch.equal(a, b)
+    assert all(len(set(row.tolist())) == 5 for row in a)
+    assert int(a.max()) < 8 and len({tuple(r) for r in a.tolist()}) > 1
+
+
+def test_device_choice() -> None:
+    assert resolve_device("cpu").type == "cpu"
+    with pytest.raises(ValueError, match="unknown device"):
+        resolve_device("tpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match="CUDA is not available"):
+            resolve_device("cuda")
