@@ -128,6 +128,115 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from p2p_tamp.model.config import ModelConfig
+    from p2p_tamp.training.checkpoint import TRAINING_STATE_FILE
+    from p2p_tamp.training.dataset import load_transitions
+    from p2p_tamp.training.trainer import TrainConfig, train
+
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    if (Path(args.out) / TRAINING_STATE_FILE).exists() and not args.resume:
+        raise ValueError(f"{args.out} holds a training run; pass --resume to continue it")
+    data = load_transitions(args.data)
+    validation = load_transitions(args.val) if args.val else None
+    config = TrainConfig(
+        variant=args.variant,
+        model=ModelConfig.small() if args.small else ModelConfig(),
+        learning_rate=args.lr,
+        batch_size=args.batch_size,
+        epochs=args.epochs,
+        seed=args.seed,
+        device=args.device,
+        progress=not args.json,
+    )
+    result = train(config, data, args.out, validation=validation, resume=args.resume)
+    final = result.history[-1] if result.history else {}
+    payload = {
+        "status": "ok",
+        "out": str(result.out_dir),
+        "epochs": len(result.history),
+        "final": final,
+    }
+    loss = final.get("train_loss", {}).get("total", float("nan"))
+    _emit(
+        args,
+        payload,
+        f"{result.out_dir}: {len(result.history)} epochs, final train loss {loss:.4f}",
+    )
+    return EXIT_OK
+
+
+def _cmd_eval_model(args: argparse.Namespace) -> int:
+    from p2p_tamp.data.shards import read_dataset
+    from p2p_tamp.evaluation.model_eval import evaluate_horizons, evaluate_single_step
+    from p2p_tamp.training.checkpoint import load_checkpoint
+    from p2p_tamp.training.dataset import load_transitions
+
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    loaded = load_checkpoint(args.model)
+    thresholds = loaded.config.thresholds or None
+    report: dict[str, Any] = {"status": "ok", "model": args.model, "variant": loaded.model.variant}
+    lines = [f"{args.model} ({loaded.model.variant})"]
+    for directory in args.data:
+        manifest, arrays = read_dataset(directory)
+        if manifest.kind == "transitions":
+            single = evaluate_single_step(
+                loaded.model, load_transitions(directory), thresholds=thresholds
+            )
+            report.setdefault("single_step", {})[directory] = single
+            pose = single["pose_error_cm"]["moved_object"]
+            lines.append(
+                f"single step on {directory} ({single['transitions']} transitions): "
+                + ", ".join(f"{g} F1 {v:.3f}" for g, v in single["current"]["per_group"].items())
+                + "; predicted t+1: "
+                + ", ".join(f"{g} F1 {v:.3f}" for g, v in single["predicted"]["per_group"].items())
+                + f"; moved-object pose error median {pose['median']:.2f} cm"
+            )
+        else:
+            horizons = evaluate_horizons(loaded.model, arrays, strategies=args.rollout)
+            report.setdefault("multi_step", {})[directory] = horizons
+            for strategy in args.rollout:
+                lines.append(
+                    f"{strategy} rollout on {directory} ({horizons['trajectories']} trajectories):"
+                )
+                lines += [
+                    f"  h={h['h']}: position error median {h['position_error_cm_median']:.2f} cm, "
+                    f"spatial+feasibility F1 {h['f1_spatial_feasibility']:.3f}"
+                    for h in horizons[strategy]
+                ]
+    _emit(args, report, "\n".join(lines))
+    return EXIT_OK
+
+
+def _cmd_make_problems(args: argparse.Namespace) -> int:
+    from p2p_tamp.data.problems import make_problems
+
+    paths = make_problems(args.task, args.objects, args.seed, args.count, args.out)
+    payload = {"status": "ok", "problems": [str(p) for p in paths]}
+    _emit(
+        args,
+        payload,
+        "\n".join(f"wrote {p} (+ {p.with_suffix('.scene.json').name})" for p in paths),
+    )
+    return EXIT_OK
+
+
+def _cmd_render_scene(args: argparse.Namespace) -> int:
+    from p2p_tamp.evaluation.pictures import render_scene_picture
+
+    out = render_scene_picture(args.problem, args.out, seed=args.seed)
+    _emit(args, {"status": "ok", "picture": str(out)}, f"wrote {out}")
+    return EXIT_OK
+
+
 def _positive(text: str) -> float:
     value = float(text)
     if not value > 0:
@@ -153,6 +262,24 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--json", action="store_true", help="one JSON object on stdout")
     solve.set_defaults(func=_cmd_solve_symbolic)
 
+    mk = sub.add_parser("make-problems", help="make scene-backed benchmark problems (PDDL + scene)")
+    mk.add_argument(
+        "--task", required=True, choices=("packing", "retrieval", "multi-retrieval", "drawer")
+    )
+    mk.add_argument("--objects", type=int, required=True, help="movable objects per scene")
+    mk.add_argument("--seed", type=int, default=0, help="1 reproduces the shipped test split")
+    mk.add_argument("--count", type=int, default=1)
+    mk.add_argument("--out", required=True, help="output directory")
+    mk.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    mk.set_defaults(func=_cmd_make_problems)
+
+    rs = sub.add_parser("render-scene", help="picture: camera image beside the segmented clouds")
+    rs.add_argument("problem", help="a problem .pddl (scene beside it) or a .scene.json")
+    rs.add_argument("--out", required=True, help="PNG file to write")
+    rs.add_argument("--seed", type=int, default=0, help="farthest-point-sampling seed")
+    rs.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    rs.set_defaults(func=_cmd_render_scene)
+
     gen = sub.add_parser(
         "generate", help="generate a single-step transition (or trajectory) dataset"
     )
@@ -177,6 +304,45 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--json", action="store_true", help="one JSON object on stdout")
     gen.set_defaults(func=_cmd_generate)
 
+    tr = sub.add_parser("train", help="train a relational dynamics model on generated transitions")
+    tr.add_argument("--data", required=True, help="dataset directory from p2p generate")
+    tr.add_argument("--val", help="held-out dataset directory, evaluated every epoch")
+    tr.add_argument("--variant", default="delta", choices=("delta", "absolute", "erd", "pairwise"))
+    tr.add_argument("--out", required=True, help="checkpoint directory, e.g. learned_models/delta")
+    tr.add_argument("--epochs", type=int, default=10)
+    tr.add_argument("--batch-size", type=int, default=32)
+    tr.add_argument("--lr", type=float, default=1e-4)
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--device", default="cpu", choices=("cpu", "cuda"))
+    tr.add_argument("--small", action="store_true", help="tiny model (smoke runs, tests)")
+    tr.add_argument(
+        "--threads",
+        type=int,
+        default=0,
+        help="torch CPU threads (0: torch's default); use 1 per "
+        "run when runs share the cores, oversubscribed threads slow PyTorch down many times over",
+    )
+    tr.add_argument(
+        "--resume", action="store_true", help="continue from the training state in --out"
+    )
+    tr.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    tr.set_defaults(func=_cmd_train)
+
+    ev = sub.add_parser("eval-model", help="single-step and horizon accuracy of a checkpoint")
+    ev.add_argument("--model", required=True, help="checkpoint directory")
+    ev.add_argument(
+        "--data",
+        required=True,
+        action="append",
+        help="transitions or trajectories dataset (repeatable)",
+    )
+    ev.add_argument(
+        "--rollout", nargs="+", default=["hybrid", "latent"], choices=("hybrid", "latent")
+    )
+    ev.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    ev.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    ev.set_defaults(func=_cmd_eval_model)
+
     bench = sub.add_parser("bench", help="measure a speed target and print the figure")
     bench.add_argument("what", choices=("datagen", "encoder"))
     bench.add_argument("--workers", type=int, default=2, help="datagen: worker processes")
@@ -193,11 +359,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     from p2p_tamp.sim.scene import SceneError
     from p2p_tamp.symbolic.bindings import BindingsError
     from p2p_tamp.symbolic.pddl import PddlError
+    from p2p_tamp.training.checkpoint import CheckpointError
 
     args = build_parser().parse_args(argv)
     try:
         code: int = args.func(args)
-    except (PddlError, BindingsError, SceneError, ShardError, ValueError) as error:
+    except (
+        PddlError,
+        BindingsError,
+        SceneError,
+        ShardError,
+        CheckpointError,
+        ValueError,
+        RuntimeError,
+    ) as error:
         if getattr(args, "json", False):
             print(json.dumps({"status": "bad-input", "error": str(error)}))
         print(f"p2p: error: {error}", file=sys.stderr)

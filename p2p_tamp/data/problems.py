@@ -132,6 +132,7 @@ def init_facts(world: World) -> list[Fact]:
 
 def family_goal(scene: Scene, family: str) -> Goal:
     """The benchmark goal of ``family`` for ``scene`` (object roles follow the sim generator)."""
+    _family_id(family)  # an unknown family fails with the known names
     names = [o.name for o in scene.objects]
     if family == "packing":
         return Goal.of(Fact("on", (n, SHELF_LOW)) for n in names)
@@ -142,10 +143,8 @@ def family_goal(scene: Scene, family: str) -> Goal:
         if bowl.cls not in CONTAINER_CLASSES:
             raise ValueError(f"{scene.name}: multi-retrieval needs a bowl first, got {bowl.name}")
         return Goal.of([Fact("on", (item.name, TABLE))])
-    if family == "drawer":
-        return Goal.of([Fact("on", (names[0], TABLE)), Fact("closed", (DRAWER,))])
-    _family_id(family)  # raises with the known names
-    raise AssertionError("unreachable")
+    # drawer: the target starts in the drawer; leave the drawer closed.
+    return Goal.of([Fact("on", (names[0], TABLE)), Fact("closed", (DRAWER,))])
 
 
 def pddl_from_scene(scene: Scene, family: str, name: str, comment: str = "") -> str:

@@ -237,14 +237,17 @@ _CONTACTS = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
 def body_distance(a: FclBody, b: FclBody) -> float:
     """Smallest signed distance (m) between two bodies; negative is penetration depth.
 
-    fcl gives signed distances for primitive pairs; for meshes it reports only that they touch,
-    so the depth then comes from the deepest collision contact.
+    fcl gives signed distances for primitive pairs; for meshes it reports only that they touch
+    (0.0 for mesh–mesh overlaps, a negative value for mesh–primitive ones), so the depth then
+    comes from the deepest collision contact. Known limit: contact depths of intersecting
+    triangles are far below the true overlap (two mugs 1 cm apart read 0.4 mm), so mesh–mesh
+    overlaps are under-reported; convex hulls in fcl would fix it.
     """
     best = math.inf
     for oa in a.objects:
         for ob in b.objects:
             d = fcl.distance(oa, ob, _SIGNED, fcl.DistanceResult())
-            if d < 0.0 and (a.has_mesh or b.has_mesh):
+            if d <= 0.0 and (a.has_mesh or b.has_mesh):
                 result = fcl.CollisionResult()
                 fcl.collide(oa, ob, _CONTACTS, result)
                 depths = [c.penetration_depth for c in result.contacts]

@@ -8,6 +8,9 @@ from p2p_tamp.symbolic.records import Fact, GroundAction
 from tests.conftest import KITCHEN, PROBLEMS
 
 SHIPPED_PROBLEMS = sorted(PROBLEMS.glob("*/*/*.pddl"))
+# Parsing costs ~0.1 s a problem: the quick loop parses every train problem and the first test
+# problem of each family and size; the slow planning test loads every test problem.
+PARSE_SAMPLE = sorted(PROBLEMS.glob("train/*/*.pddl")) + sorted(PROBLEMS.glob("test/*/*-0.pddl"))
 FAMILIES = tuple(FAMILY_SIZES)
 # Two test problems per family, spread over the sizes, for the regeneration check.
 REGENERATION_SAMPLE = [
@@ -24,7 +27,7 @@ def test_problems_are_shipped_in_separate_splits() -> None:
     assert not list(PROBLEMS.glob("*/*.pddl")), "problems live in per-family folders"
 
 
-@pytest.mark.parametrize("path", SHIPPED_PROBLEMS, ids=lambda p: f"{p.parent.name}/{p.stem}")
+@pytest.mark.parametrize("path", PARSE_SAMPLE, ids=lambda p: f"{p.parts[-3]}/{p.stem}")
 def test_every_shipped_problem_parses(path: Path) -> None:
     task = load_task(KITCHEN, path)
     state = task.initial_state()

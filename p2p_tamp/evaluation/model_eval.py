@@ -1,0 +1,158 @@
+"""`p2p eval-model`: single-step and multi-step (horizon) accuracy of a relational dynamics model.
+
+Single step, on held-out transitions: F1 per predicate and per group for the relations detected at
+t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), and the pose error |δp − Δp| in cm.
+Multi step, on held-out trajectories: the hybrid and latent rollouts from o_1 along the recorded
+actions; per horizon h = 1..H, the xy position error (cm) of the movable objects and the F1 of
+the spatial + feasibility predicates decoded at step h (the paper's results figure, c–d).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from p2p_tamp.model.decoders import Relations
+from p2p_tamp.model.metrics import PredicateCounts, merge_counts, predicate_counts
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.rollout import ActionSequence, rollout
+from p2p_tamp.training.batch import TransitionBatch
+from p2p_tamp.vocabulary import FEASIBILITY_PREDICATES, SPATIAL_PREDICATES, UNARY_PREDICATES
+
+GROUPS = {
+    "unary": UNARY_PREDICATES,
+    "spatial": SPATIAL_PREDICATES,
+    "feasibility": FEASIBILITY_PREDICATES,
+}
+
+
+def group_f1(counts: Mapping[str, PredicateCounts], names: Sequence[str]) -> float:
+    """Micro-averaged F1 over the predicates `names`."""
+    total = PredicateCounts()
+    for name in names:
+        total = total.add(counts.get(name, PredicateCounts()))
+    return total.f1
+
+
+def _f1_table(counts: Mapping[str, PredicateCounts]) -> dict[str, Any]:
+    return {
+        "per_predicate": {name: round(c.f1, 4) for name, c in counts.items()},
+        "per_group": {g: round(group_f1(counts, names), 4) for g, names in GROUPS.items()},
+    }
+
+
+def evaluate_single_step(
+    model: RDModel,
+    data: TransitionBatch,
+    batch_size: int = 64,
+    thresholds: Mapping[str, float] | None = None,
+) -> dict[str, Any]:
+    """F1 tables for current and predicted relations, and pose-error statistics (cm)."""
+    model.eval()
+    current: dict[str, PredicateCounts] = {}
+    predicted: dict[str, PredicateCounts] = {}
+    errors: list[Tensor] = []
+    moved_errors: list[Tensor] = []
+    with torch.inference_mode():
+        for start in range(0, len(data), batch_size):
+            b = data.index(torch.arange(start, min(start + batch_size, len(data))))
+            z = model.encode(b.points_t, b.mask)
+            out = model.step(z, b.mask, b.primitive, b.moved, b.surface, b.params)
+            labels_t = (b.unary_t, b.spatial_t, b.feasibility_t)
+            labels_t1 = (b.unary_t1, b.spatial_t1, b.feasibility_t1)
+            current = merge_counts(
+                current, predicate_counts(model.decode(z), *labels_t, b.mask, thresholds)
+            )
+            predicted = merge_counts(
+                predicted,
+                predicate_counts(model.decode(out.z_next), *labels_t1, b.mask, thresholds),
+            )
+            truth = (b.positions_t1 - b.positions_t)[..., :2]
+            error = torch.linalg.vector_norm(out.dp - truth, dim=-1) * 100.0
+            errors.append(error[b.mask])
+            moved_errors.append(error[torch.arange(len(b)), b.moved])
+    every, moved = torch.cat(errors).numpy(), torch.cat(moved_errors).numpy()
+    return {
+        "transitions": len(data),
+        "current": _f1_table(current),
+        "predicted": _f1_table(predicted),
+        # The manipulated object is the honest figure: most other objects do not move at all.
+        "pose_error_cm": {
+            "moved_object": _stats(moved),
+            "all_objects": _stats(every),
+        },
+    }
+
+
+def _stats(values: np.ndarray) -> dict[str, float]:
+    return {
+        "median": round(float(np.median(values)), 3),
+        "mean": round(float(values.mean()), 3),
+        "p90": round(float(np.percentile(values, 90)), 3),
+    }
+
+
+def _relation_counts(
+    rel: Relations, arrays: Mapping[str, Tensor], t: int, mask: Tensor
+) -> dict[str, PredicateCounts]:
+    return predicate_counts(
+        rel, arrays["unary"][:, t], arrays["spatial"][:, t], arrays["feasibility"][:, t], mask
+    )
+
+
+def evaluate_horizons(
+    model: RDModel,
+    trajectories: Mapping[str, np.ndarray],
+    strategies: Sequence[str] = ("hybrid", "latent"),
+    batch_size: int = 32,
+) -> dict[str, Any]:
+    """Per strategy and horizon h = 1..H: median xy position error (cm) of movable objects and F1 of
+    spatial + feasibility predicates at step h, from rollouts along the recorded actions."""
+    model.eval()
+    arrays = {
+        k: torch.from_numpy(np.ascontiguousarray(v))
+        for k, v in trajectories.items()
+        if k != "names"
+    }
+    n, horizon = arrays["primitive"].shape
+    report: dict[str, Any] = {"trajectories": n, "horizon": horizon}
+    for strategy in strategies:
+        errors: list[list[Tensor]] = [[] for _ in range(horizon + 1)]
+        counts: list[dict[str, PredicateCounts]] = [{} for _ in range(horizon + 1)]
+        with torch.inference_mode():
+            for start in range(0, n, batch_size):
+                part = {k: v[start : start + batch_size] for k, v in arrays.items()}
+                mask = part["mask"]
+                actions = ActionSequence(
+                    part["primitive"], part["moved"], part["surface"], part["params"]
+                )
+                result = rollout(strategy, model, part["points"][:, 0], mask, actions)
+                movable = mask & (part["unary"][:, 0, :, UNARY_PREDICATES.index("movable")] > 0.5)
+                truth = part["positions"] - part["positions"][:, :1]
+                for t in range(horizon + 1):
+                    diff = result.displacements[:, t, :, :2] - truth[:, t, :, :2]
+                    errors[t].append(torch.linalg.vector_norm(diff, dim=-1)[movable] * 100.0)
+                    counts[t] = merge_counts(
+                        counts[t], _relation_counts(result.relations[t], part, t, mask)
+                    )
+        per_h = []
+        for t in range(1, horizon + 1):
+            err = torch.cat(errors[t]).numpy()
+            per_h.append(
+                {
+                    "h": t,
+                    "position_error_cm_median": round(float(np.median(err)), 3),
+                    "position_error_cm_mean": round(float(err.mean()), 3),
+                    "f1_spatial_feasibility": round(
+                        group_f1(counts[t], (*SPATIAL_PREDICATES, *FEASIBILITY_PREDICATES)), 4
+                    ),
+                    "f1_spatial": round(group_f1(counts[t], SPATIAL_PREDICATES), 4),
+                    "f1_feasibility": round(group_f1(counts[t], FEASIBILITY_PREDICATES), 4),
+                }
+            )
+        report[strategy] = per_h
+    return report

@@ -1,0 +1,10 @@
+"""Rollout strategies: predict the states a sequence of primitives leads to (paper §IV-B)."""
+
+from p2p_tamp.rollout.strategies import (
+    ActionSequence,
+    RolloutResult,
+    rollout,
+    rollout_strategies,
+)
+
+__all__ = ["ActionSequence", "RolloutResult", "rollout", "rollout_strategies"]

@@ -1,0 +1,150 @@
+"""Hybrid (Points2Plans) and latent-only rollouts of the relational dynamics model, batched.
+
+hybrid: z_t = E(o_t); δz = T(z_t, ψ_t); δp = D_p(δz); o_t+1 = ω(δp)·o_t; re-encode. Only the clouds
+        that moved are re-encoded. Interleaving geometry and latent space stops latent errors from
+        compounding (paper Fig. "hybrid rollout").
+latent: z_t+1 = z_t + δz (or the absolute prediction) without re-encoding: the eRDTransformer way.
+
+Both take K candidate action sequences at once (a CEM population) and report, for every step,
+the decoded relations and the predicted object positions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Final
+
+import torch
+from torch import Tensor
+
+from p2p_tamp.model.decoders import Relations
+from p2p_tamp.model.rd_model import RDModel, default_slots
+from p2p_tamp.vocabulary import PRIMITIVES
+
+#: An object's points are moved only when its predicted displacement exceeds this (m), as in the
+#: authors' planner: tiny predicted motions of untouched objects are noise, not motion.
+MOVE_THRESHOLD: Final = 0.002
+_PLACE = PRIMITIVES.index("pick_and_place")
+
+
+@dataclass(frozen=True)
+class ActionSequence:
+    """H actions for each of K candidates: primitive, moved, surface (K, H) long (surface −1 =
+    none); params (K, H, MAX_PARAMETERS) float32, world frame, metres."""
+
+    primitive: Tensor
+    moved: Tensor
+    surface: Tensor
+    params: Tensor
+
+    @property
+    def horizon(self) -> int:
+        return int(self.primitive.shape[1])
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """States t = 1..H+1: relations[t] decoded from z_t; displacements (K, H+1, M, 3) of each object
+    since t = 1 (metres; xy from δp, z from the hybrid geometry, 0 in latent rollouts); z_H+1."""
+
+    relations: tuple[Relations, ...]
+    displacements: Tensor
+    z_final: Tensor
+    points_final: Tensor | None  # hybrid only: the moved clouds o_H+1
+
+
+RolloutFn = Callable[[RDModel, Tensor, Tensor, ActionSequence, Tensor | None], RolloutResult]
+_STRATEGIES: dict[str, RolloutFn] = {}
+
+
+def register(name: str) -> Callable[[RolloutFn], RolloutFn]:
+    def wrap(fn: RolloutFn) -> RolloutFn:
+        _STRATEGIES[name] = fn
+        return fn
+
+    return wrap
+
+
+def rollout_strategies() -> tuple[str, ...]:
+    return tuple(_STRATEGIES)
+
+
+def rollout(
+    strategy: str,
+    model: RDModel,
+    points: Tensor,
+    mask: Tensor,
+    actions: ActionSequence,
+    slots: Tensor | None = None,
+) -> RolloutResult:
+    """Roll `model` over `actions` from clouds points (K, M, 128, 3) with mask (K, M)."""
+    fn = _STRATEGIES.get(strategy)
+    if fn is None:
+        raise ValueError(f"unknown rollout strategy {strategy!r}; known: {', '.join(_STRATEGIES)}")
+    return fn(model, points, mask, actions, slots)
+
+
+def _centres(points: Tensor) -> Tensor:
+    """Bounding-box centres of clouds: (..., P, 3) -> (..., 3)."""
+    return (points.amax(-2) + points.amin(-2)) / 2
+
+
+def _step_inputs(actions: ActionSequence, t: int) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    return actions.primitive[:, t], actions.moved[:, t], actions.surface[:, t], actions.params[:, t]
+
+
+@register("hybrid")
+def hybrid_rollout(
+    model: RDModel, points: Tensor, mask: Tensor, actions: ActionSequence, slots: Tensor | None
+) -> RolloutResult:
+    slots = default_slots(mask) if slots is None else slots
+    k, m = mask.shape
+    rows = torch.arange(k, device=mask.device)
+    features = points.new_zeros(k, m, model.config.feature_dim)
+    features[mask] = model.encode_clouds(points[mask])
+    z = model.attach_slots(features, mask, slots)
+    relations = [model.decode(z)]
+    start = _centres(points)
+    displacements = [torch.zeros_like(start)]
+    for t in range(actions.horizon):
+        primitive, moved, surface, params = _step_inputs(actions, t)
+        dp = model.step(z, mask, primitive, moved, surface, params, slots).dp
+        moving = (dp.norm(dim=-1) > MOVE_THRESHOLD) & mask
+        shift = torch.zeros_like(points[..., 0, :])  # (K, M, 3)
+        shift[..., :2] = dp * moving.unsqueeze(-1)
+        # z comes from the target surface: the placed object rests on top of its cloud.
+        place = (primitive == _PLACE) & (surface >= 0)
+        if bool(place.any()):
+            r, obj, srf = rows[place], moved[place], surface[place]
+            top = points[r, srf, :, 2].amax(-1)
+            bottom = points[r, obj, :, 2].amin(-1)
+            shift[r, obj, 2] = top - bottom
+            moving[r, obj] = True
+        points = points + shift.unsqueeze(-2)
+        if bool(moving.any()):
+            features = features.clone()
+            features[moving] = model.encode_clouds(points[moving])
+        z = model.attach_slots(features, mask, slots)
+        relations.append(model.decode(z))
+        displacements.append(_centres(points) - start)
+    return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, points)
+
+
+@register("latent")
+def latent_rollout(
+    model: RDModel, points: Tensor, mask: Tensor, actions: ActionSequence, slots: Tensor | None
+) -> RolloutResult:
+    slots = default_slots(mask) if slots is None else slots
+    z = model.encode(points, mask, slots)
+    relations = [model.decode(z)]
+    displacement = points.new_zeros(*mask.shape, 3)
+    displacements = [displacement]
+    for t in range(actions.horizon):
+        out = model.step(z, mask, *_step_inputs(actions, t), slots)
+        z = out.z_next * mask.unsqueeze(-1).to(out.z_next.dtype)
+        displacement = displacement.clone()
+        displacement[..., :2] += out.dp
+        relations.append(model.decode(z))
+        displacements.append(displacement)
+    return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, None)

@@ -1,0 +1,27 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 1
+; seed: 1
+; index: 17
+; redraws: 0
+; scene: drawer-1-17.scene.json
+(define (problem drawer-1-17)
+  (:domain kitchen)
+  (:objects
+    box_1 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside box_1 drawer_1)
+    (opened drawer_1)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on box_1 table)
+  ))
+)

@@ -1,0 +1,28 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 2
+; seed: 1
+; index: 15
+; redraws: 0
+; scene: drawer-2-15.scene.json
+(define (problem drawer-2-15)
+  (:domain kitchen)
+  (:objects
+    mesh_1 cylinder_1 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside cylinder_1 drawer_1)
+    (inside mesh_1 drawer_1)
+    (opened drawer_1)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on mesh_1 table)
+  ))
+)

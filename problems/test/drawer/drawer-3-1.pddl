@@ -1,0 +1,29 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 3
+; seed: 1
+; index: 1
+; redraws: 0
+; scene: drawer-3-1.scene.json
+(define (problem drawer-3-1)
+  (:domain kitchen)
+  (:objects
+    mesh_1 mesh_2 mesh_3 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (closed drawer_1)
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside mesh_1 drawer_1)
+    (inside mesh_2 drawer_1)
+    (on mesh_3 table)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on mesh_1 table)
+  ))
+)

@@ -1,0 +1,30 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 4
+; seed: 1
+; index: 6
+; redraws: 0
+; scene: drawer-4-6.scene.json
+(define (problem drawer-4-6)
+  (:domain kitchen)
+  (:objects
+    cylinder_1 cylinder_2 cup_1 cylinder_3 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside cylinder_1 drawer_1)
+    (on cup_1 table)
+    (on cylinder_2 table)
+    (on cylinder_3 table)
+    (opened drawer_1)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cylinder_1 table)
+  ))
+)

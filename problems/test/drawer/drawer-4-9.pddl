@@ -1,0 +1,30 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 4
+; seed: 1
+; index: 9
+; redraws: 0
+; scene: drawer-4-9.scene.json
+(define (problem drawer-4-9)
+  (:domain kitchen)
+  (:objects
+    cylinder_1 cylinder_2 box_1 box_2 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (closed drawer_1)
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside cylinder_1 drawer_1)
+    (on box_1 table)
+    (on box_2 table)
+    (on cylinder_2 table)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cylinder_1 table)
+  ))
+)

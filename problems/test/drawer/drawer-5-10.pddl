@@ -1,0 +1,31 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 5
+; seed: 1
+; index: 10
+; redraws: 0
+; scene: drawer-5-10.scene.json
+(define (problem drawer-5-10)
+  (:domain kitchen)
+  (:objects
+    cylinder_1 mesh_1 mesh_2 mesh_3 cylinder_2 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (closed drawer_1)
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside cylinder_1 drawer_1)
+    (inside mesh_1 drawer_1)
+    (inside mesh_2 drawer_1)
+    (on cylinder_2 table)
+    (on mesh_3 table)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cylinder_1 table)
+  ))
+)

@@ -1,0 +1,31 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 5
+; seed: 1
+; index: 14
+; redraws: 0
+; scene: drawer-5-14.scene.json
+(define (problem drawer-5-14)
+  (:domain kitchen)
+  (:objects
+    cup_1 cylinder_1 box_1 cup_2 cylinder_2 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside box_1 drawer_1)
+    (inside cup_1 drawer_1)
+    (inside cylinder_1 drawer_1)
+    (on cup_2 table)
+    (on cylinder_2 table)
+    (opened drawer_1)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cup_1 table)
+  ))
+)

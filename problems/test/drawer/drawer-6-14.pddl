@@ -1,0 +1,32 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 6
+; seed: 1
+; index: 14
+; redraws: 0
+; scene: drawer-6-14.scene.json
+(define (problem drawer-6-14)
+  (:domain kitchen)
+  (:objects
+    cylinder_1 cup_1 cylinder_2 cylinder_3 cup_2 box_1 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (closed drawer_1)
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside cup_1 drawer_1)
+    (inside cylinder_1 drawer_1)
+    (inside cylinder_2 drawer_1)
+    (on box_1 table)
+    (on cup_2 table)
+    (on cylinder_3 table)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cylinder_1 table)
+  ))
+)

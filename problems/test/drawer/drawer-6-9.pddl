@@ -1,0 +1,32 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 6
+; seed: 1
+; index: 9
+; redraws: 0
+; scene: drawer-6-9.scene.json
+(define (problem drawer-6-9)
+  (:domain kitchen)
+  (:objects
+    cup_1 box_1 cylinder_1 cylinder_2 cup_2 mesh_1 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside box_1 drawer_1)
+    (inside cup_1 drawer_1)
+    (on cup_2 table)
+    (on cylinder_1 table)
+    (on cylinder_2 table)
+    (on mesh_1 table)
+    (opened drawer_1)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cup_1 table)
+  ))
+)

@@ -1,0 +1,26 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: multi-retrieval
+; objects: 2
+; seed: 1
+; index: 19
+; redraws: 0
+; scene: multi-retrieval-2-19.scene.json
+(define (problem multi-retrieval-2-19)
+  (:domain kitchen)
+  (:objects
+    bowl_1 cylinder_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking bowl_1 cylinder_1)
+    (container bin_1)
+    (container bowl_1)
+    (hand-empty)
+    (inside cylinder_1 bowl_1)
+    (on bowl_1 shelf_low)
+  )
+  (:goal (and
+    (on cylinder_1 table)
+  ))
+)

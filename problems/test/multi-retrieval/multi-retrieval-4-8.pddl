@@ -1,0 +1,31 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: multi-retrieval
+; objects: 4
+; seed: 1
+; index: 8
+; redraws: 0
+; scene: multi-retrieval-4-8.scene.json
+(define (problem multi-retrieval-4-8)
+  (:domain kitchen)
+  (:objects
+    bowl_1 cylinder_1 mesh_1 box_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking bowl_1 cylinder_1)
+    (blocking mesh_1 bowl_1)
+    (blocking mesh_1 box_1)
+    (blocking mesh_1 cylinder_1)
+    (container bin_1)
+    (container bowl_1)
+    (hand-empty)
+    (inside cylinder_1 bowl_1)
+    (on bowl_1 shelf_low)
+    (on box_1 shelf_low)
+    (on mesh_1 shelf_low)
+  )
+  (:goal (and
+    (on cylinder_1 table)
+  ))
+)

@@ -1,0 +1,38 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: multi-retrieval
+; objects: 6
+; seed: 1
+; index: 13
+; redraws: 0
+; scene: multi-retrieval-6-13.scene.json
+(define (problem multi-retrieval-6-13)
+  (:domain kitchen)
+  (:objects
+    bowl_1 cup_1 mug_1 box_1 cylinder_1 mesh_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking bowl_1 cup_1)
+    (blocking mesh_1 bowl_1)
+    (blocking mesh_1 box_1)
+    (blocking mesh_1 cup_1)
+    (blocking mesh_1 cylinder_1)
+    (blocking mug_1 bowl_1)
+    (blocking mug_1 box_1)
+    (blocking mug_1 cup_1)
+    (blocking mug_1 cylinder_1)
+    (container bin_1)
+    (container bowl_1)
+    (hand-empty)
+    (inside cup_1 bowl_1)
+    (on bowl_1 shelf_low)
+    (on box_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
+  )
+  (:goal (and
+    (on cup_1 table)
+  ))
+)

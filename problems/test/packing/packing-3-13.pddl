@@ -1,0 +1,27 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 3
+; seed: 1
+; index: 13
+; redraws: 0
+; scene: packing-3-13.scene.json
+(define (problem packing-3-13)
+  (:domain kitchen)
+  (:objects
+    mug_1 mesh_1 mesh_2 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on mesh_1 table)
+    (on mesh_2 table)
+    (on mug_1 table)
+  )
+  (:goal (and
+    (on mesh_1 shelf_low)
+    (on mesh_2 shelf_low)
+    (on mug_1 shelf_low)
+  ))
+)

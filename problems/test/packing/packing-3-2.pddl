@@ -1,0 +1,27 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 3
+; seed: 1
+; index: 2
+; redraws: 0
+; scene: packing-3-2.scene.json
+(define (problem packing-3-2)
+  (:domain kitchen)
+  (:objects
+    cup_1 box_1 box_2 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on box_1 table)
+    (on box_2 table)
+    (on cup_1 table)
+  )
+  (:goal (and
+    (on box_1 shelf_low)
+    (on box_2 shelf_low)
+    (on cup_1 shelf_low)
+  ))
+)

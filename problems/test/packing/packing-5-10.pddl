@@ -1,0 +1,31 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 5
+; seed: 1
+; index: 10
+; redraws: 0
+; scene: packing-5-10.scene.json
+(define (problem packing-5-10)
+  (:domain kitchen)
+  (:objects
+    box_1 mug_1 box_2 box_3 box_4 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on box_1 table)
+    (on box_2 table)
+    (on box_3 table)
+    (on box_4 table)
+    (on mug_1 table)
+  )
+  (:goal (and
+    (on box_1 shelf_low)
+    (on box_2 shelf_low)
+    (on box_3 shelf_low)
+    (on box_4 shelf_low)
+    (on mug_1 shelf_low)
+  ))
+)

@@ -1,0 +1,31 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 5
+; seed: 1
+; index: 15
+; redraws: 0
+; scene: packing-5-15.scene.json
+(define (problem packing-5-15)
+  (:domain kitchen)
+  (:objects
+    mug_1 mesh_1 mug_2 mug_3 cylinder_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on cylinder_1 table)
+    (on mesh_1 table)
+    (on mug_1 table)
+    (on mug_2 table)
+    (on mug_3 table)
+  )
+  (:goal (and
+    (on cylinder_1 shelf_low)
+    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
+    (on mug_3 shelf_low)
+  ))
+)

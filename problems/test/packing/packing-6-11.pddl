@@ -1,0 +1,33 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 6
+; seed: 1
+; index: 11
+; redraws: 0
+; scene: packing-6-11.scene.json
+(define (problem packing-6-11)
+  (:domain kitchen)
+  (:objects
+    cylinder_1 mug_1 mesh_1 box_1 cup_1 mug_2 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on box_1 table)
+    (on cup_1 table)
+    (on cylinder_1 table)
+    (on mesh_1 table)
+    (on mug_1 table)
+    (on mug_2 table)
+  )
+  (:goal (and
+    (on box_1 shelf_low)
+    (on cup_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
+  ))
+)

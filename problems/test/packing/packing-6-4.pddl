@@ -1,0 +1,33 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 6
+; seed: 1
+; index: 4
+; redraws: 0
+; scene: packing-6-4.scene.json
+(define (problem packing-6-4)
+  (:domain kitchen)
+  (:objects
+    mesh_1 box_1 box_2 mesh_2 cup_1 box_3 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on box_1 table)
+    (on box_2 table)
+    (on box_3 table)
+    (on cup_1 table)
+    (on mesh_1 table)
+    (on mesh_2 table)
+  )
+  (:goal (and
+    (on box_1 shelf_low)
+    (on box_2 shelf_low)
+    (on box_3 shelf_low)
+    (on cup_1 shelf_low)
+    (on mesh_1 shelf_low)
+    (on mesh_2 shelf_low)
+  ))
+)

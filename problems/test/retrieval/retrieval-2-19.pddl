@@ -1,0 +1,25 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: retrieval
+; objects: 2
+; seed: 1
+; index: 19
+; redraws: 0
+; scene: retrieval-2-19.scene.json
+(define (problem retrieval-2-19)
+  (:domain kitchen)
+  (:objects
+    cup_1 cup_2 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking cup_2 cup_1)
+    (container bin_1)
+    (hand-empty)
+    (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
+  )
+  (:goal (and
+    (on cup_1 table)
+  ))
+)

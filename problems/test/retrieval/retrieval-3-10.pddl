@@ -1,0 +1,27 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: retrieval
+; objects: 3
+; seed: 1
+; index: 10
+; redraws: 0
+; scene: retrieval-3-10.scene.json
+(define (problem retrieval-3-10)
+  (:domain kitchen)
+  (:objects
+    mesh_1 cup_1 box_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking box_1 mesh_1)
+    (blocking cup_1 mesh_1)
+    (container bin_1)
+    (hand-empty)
+    (on box_1 shelf_low)
+    (on cup_1 shelf_low)
+    (on mesh_1 shelf_low)
+  )
+  (:goal (and
+    (on mesh_1 table)
+  ))
+)

@@ -1,0 +1,27 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: retrieval
+; objects: 3
+; seed: 1
+; index: 5
+; redraws: 0
+; scene: retrieval-3-5.scene.json
+(define (problem retrieval-3-5)
+  (:domain kitchen)
+  (:objects
+    mesh_1 box_1 mesh_2 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking box_1 mesh_1)
+    (blocking mesh_2 mesh_1)
+    (container bin_1)
+    (hand-empty)
+    (on box_1 shelf_low)
+    (on mesh_1 shelf_low)
+    (on mesh_2 shelf_low)
+  )
+  (:goal (and
+    (on mesh_1 table)
+  ))
+)

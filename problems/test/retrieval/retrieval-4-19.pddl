@@ -1,0 +1,31 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: retrieval
+; objects: 4
+; seed: 1
+; index: 19
+; redraws: 0
+; scene: retrieval-4-19.scene.json
+(define (problem retrieval-4-19)
+  (:domain kitchen)
+  (:objects
+    cup_1 cylinder_1 cylinder_2 mug_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking cylinder_1 cup_1)
+    (blocking cylinder_1 mug_1)
+    (blocking cylinder_2 cup_1)
+    (blocking cylinder_2 mug_1)
+    (blocking mug_1 cup_1)
+    (container bin_1)
+    (hand-empty)
+    (on cup_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
+    (on mug_1 shelf_low)
+  )
+  (:goal (and
+    (on cup_1 table)
+  ))
+)

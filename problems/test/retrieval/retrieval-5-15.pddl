@@ -1,0 +1,34 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: retrieval
+; objects: 5
+; seed: 1
+; index: 15
+; redraws: 0
+; scene: retrieval-5-15.scene.json
+(define (problem retrieval-5-15)
+  (:domain kitchen)
+  (:objects
+    cylinder_1 cylinder_2 mesh_1 cup_1 box_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking box_1 cylinder_1)
+    (blocking cup_1 cylinder_1)
+    (blocking cylinder_2 box_1)
+    (blocking cylinder_2 cup_1)
+    (blocking cylinder_2 cylinder_1)
+    (blocking cylinder_2 mesh_1)
+    (blocking mesh_1 cylinder_1)
+    (container bin_1)
+    (hand-empty)
+    (on box_1 shelf_low)
+    (on cup_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
+    (on mesh_1 shelf_low)
+  )
+  (:goal (and
+    (on cylinder_1 table)
+  ))
+)

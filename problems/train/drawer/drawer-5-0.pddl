@@ -1,0 +1,31 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 5
+; seed: 0
+; index: 0
+; redraws: 0
+; scene: drawer-5-0.scene.json
+(define (problem drawer-5-0)
+  (:domain kitchen)
+  (:objects
+    cup_1 cup_2 cylinder_1 cup_3 cup_4 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (closed drawer_1)
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside cup_1 drawer_1)
+    (on cup_2 table)
+    (on cup_3 table)
+    (on cup_4 table)
+    (on cylinder_1 table)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cup_1 table)
+  ))
+)

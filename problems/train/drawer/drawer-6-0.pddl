@@ -1,0 +1,32 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: drawer
+; objects: 6
+; seed: 0
+; index: 0
+; redraws: 0
+; scene: drawer-6-0.scene.json
+(define (problem drawer-6-0)
+  (:domain kitchen)
+  (:objects
+    cup_1 box_1 cup_2 cylinder_1 mesh_1 cup_3 - movable
+    drawer_1 - drawer
+    table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (closed drawer_1)
+    (container bin_1)
+    (container drawer_1)
+    (hand-empty)
+    (inside box_1 drawer_1)
+    (inside cup_1 drawer_1)
+    (inside cup_2 drawer_1)
+    (on cup_3 table)
+    (on cylinder_1 table)
+    (on mesh_1 table)
+  )
+  (:goal (and
+    (closed drawer_1)
+    (on cup_1 table)
+  ))
+)

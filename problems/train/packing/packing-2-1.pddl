@@ -1,0 +1,25 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 2
+; seed: 0
+; index: 1
+; redraws: 0
+; scene: packing-2-1.scene.json
+(define (problem packing-2-1)
+  (:domain kitchen)
+  (:objects
+    cup_1 mesh_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on cup_1 table)
+    (on mesh_1 table)
+  )
+  (:goal (and
+    (on cup_1 shelf_low)
+    (on mesh_1 shelf_low)
+  ))
+)

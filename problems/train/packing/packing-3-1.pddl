@@ -1,0 +1,27 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: packing
+; objects: 3
+; seed: 0
+; index: 1
+; redraws: 0
+; scene: packing-3-1.scene.json
+(define (problem packing-3-1)
+  (:domain kitchen)
+  (:objects
+    mesh_1 cylinder_1 mug_1 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (container bin_1)
+    (hand-empty)
+    (on cylinder_1 table)
+    (on mesh_1 table)
+    (on mug_1 table)
+  )
+  (:goal (and
+    (on cylinder_1 shelf_low)
+    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
+  ))
+)

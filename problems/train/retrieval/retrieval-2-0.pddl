@@ -1,0 +1,25 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: retrieval
+; objects: 2
+; seed: 0
+; index: 0
+; redraws: 0
+; scene: retrieval-2-0.scene.json
+(define (problem retrieval-2-0)
+  (:domain kitchen)
+  (:objects
+    mesh_1 mesh_2 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking mesh_2 mesh_1)
+    (container bin_1)
+    (hand-empty)
+    (on mesh_1 shelf_low)
+    (on mesh_2 shelf_low)
+  )
+  (:goal (and
+    (on mesh_1 table)
+  ))
+)

@@ -1,0 +1,27 @@
+; p2p_tamp benchmark problem (p2p_tamp.data.problems); init from the scene's geometry
+; family: retrieval
+; objects: 3
+; seed: 0
+; index: 0
+; redraws: 0
+; scene: retrieval-3-0.scene.json
+(define (problem retrieval-3-0)
+  (:domain kitchen)
+  (:objects
+    box_1 cylinder_1 cylinder_2 - movable
+    shelf_low shelf_high table - fixed
+    bin_1 - bin
+  )
+  (:init
+    (blocking cylinder_1 box_1)
+    (blocking cylinder_2 box_1)
+    (container bin_1)
+    (hand-empty)
+    (on box_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
+  )
+  (:goal (and
+    (on box_1 table)
+  ))
+)

@@ -1,0 +1,87 @@
+"""generate → train → eval-model through the `p2p` command, on a tiny run (small model)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.sim, pytest.mark.slow]
+
+
+def p2p(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "p2p_tamp.cli", *args], capture_output=True, text=True, timeout=600
+    )
+
+
+def test_generate_train_eval(tmp_path: Path) -> None:
+    data, traj, model = tmp_path / "data", tmp_path / "traj", tmp_path / "model"
+    out = p2p(
+        "generate",
+        "--transitions",
+        "16",
+        "--shard-size",
+        "8",
+        "--seed",
+        "4",
+        "--out",
+        str(data),
+        "--json",
+    )
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["written"] == 16
+    out = p2p(
+        "generate",
+        "--transitions",
+        "4",
+        "--horizon",
+        "2",
+        "--seed",
+        "5",
+        "--out",
+        str(traj),
+        "--json",
+    )
+    assert out.returncode == 0, out.stderr
+
+    out = p2p(
+        "train", "--data", str(data), "--small", "--epochs", "1", "--out", str(model), "--json"
+    )
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["epochs"] == 1
+    assert (model / "weights.pt").exists() and (model / "config.json").exists()
+    again = p2p("train", "--data", str(data), "--small", "--epochs", "1", "--out", str(model))
+    assert again.returncode == 2 and "--resume" in again.stderr
+
+    out = p2p(
+        "eval-model", "--model", str(model), "--data", str(data), "--data", str(traj), "--json"
+    )
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    single = report["single_step"][str(data)]
+    assert set(single["current"]["per_group"]) == {"unary", "spatial", "feasibility"}
+    horizons = report["multi_step"][str(traj)]
+    assert [h["h"] for h in horizons["hybrid"]] == [1, 2]
+    assert [h["h"] for h in horizons["latent"]] == [1, 2]
+
+
+def test_training_on_trajectories_is_refused(tmp_path: Path) -> None:
+    traj = tmp_path / "traj"
+    assert (
+        p2p("generate", "--transitions", "2", "--horizon", "2", "--out", str(traj)).returncode == 0
+    )
+    out = p2p("train", "--data", str(traj), "--small", "--out", str(tmp_path / "m"))
+    assert out.returncode == 2
+    assert "needs single-step transitions" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_corrupt_dataset_is_named(tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    assert p2p("generate", "--transitions", "4", "--out", str(data)).returncode == 0
+    shard = next(data.glob("shard-*.npz"))
+    shard.write_bytes(shard.read_bytes()[:500])
+    out = p2p("train", "--data", str(data), "--small", "--out", str(tmp_path / "m"))
+    assert out.returncode == 2
+    assert f"{shard.name}: checksum mismatch" in out.stderr
