@@ -140,8 +140,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
         import torch
 
         torch.set_num_threads(args.threads)
-    if (Path(args.out) / TRAINING_STATE_FILE).exists() and not args.resume:
-        raise ValueError(f"{args.out} holds a training run; pass --resume to continue it")
+    state = Path(args.out) / TRAINING_STATE_FILE
+    if args.resume and not state.exists():
+        raise ValueError(f"{args.out}: no training state ({TRAINING_STATE_FILE}) to resume")
+    if not args.resume and (state.exists() or (Path(args.out) / "weights.pt").exists()):
+        raise ValueError(f"{args.out} already holds a model; pass --resume or choose another --out")
     data = load_transitions(args.data)
     validation = load_transitions(args.val) if args.val else None
     config = TrainConfig(
@@ -153,6 +156,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         seed=args.seed,
         device=args.device,
         progress=not args.json,
+        data=str(args.data),
     )
     result = train(config, data, args.out, validation=validation, resume=args.resume)
     final = result.history[-1] if result.history else {}
@@ -172,7 +176,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval_model(args: argparse.Namespace) -> int:
-    from p2p_tamp.data.shards import read_dataset
+    from p2p_tamp.data.shards import read_dataset, read_manifest
     from p2p_tamp.evaluation.model_eval import evaluate_horizons, evaluate_single_step
     from p2p_tamp.training.checkpoint import load_checkpoint
     from p2p_tamp.training.dataset import load_transitions
@@ -182,12 +186,17 @@ def _cmd_eval_model(args: argparse.Namespace) -> int:
 
         torch.set_num_threads(args.threads)
     loaded = load_checkpoint(args.model)
+    if args.calibrate:
+        from p2p_tamp.training.calibration import calibrate_thresholds, store_thresholds
+
+        calibrated = calibrate_thresholds(loaded.model, load_transitions(args.calibrate))
+        store_thresholds(args.model, calibrated)
+        loaded = load_checkpoint(args.model)
     thresholds = loaded.config.thresholds or None
     report: dict[str, Any] = {"status": "ok", "model": args.model, "variant": loaded.model.variant}
     lines = [f"{args.model} ({loaded.model.variant})"]
     for directory in args.data:
-        manifest, arrays = read_dataset(directory)
-        if manifest.kind == "transitions":
+        if read_manifest(directory).kind == "transitions":
             single = evaluate_single_step(
                 loaded.model, load_transitions(directory), thresholds=thresholds
             )
@@ -201,6 +210,7 @@ def _cmd_eval_model(args: argparse.Namespace) -> int:
                 + f"; moved-object pose error median {pose['median']:.2f} cm"
             )
         else:
+            _, arrays = read_dataset(directory)
             horizons = evaluate_horizons(loaded.model, arrays, strategies=args.rollout)
             report.setdefault("multi_step", {})[directory] = horizons
             for strategy in args.rollout:
@@ -212,6 +222,16 @@ def _cmd_eval_model(args: argparse.Namespace) -> int:
                     f"spatial+feasibility F1 {h['f1_spatial_feasibility']:.3f}"
                     for h in horizons[strategy]
                 ]
+    if args.card:
+        from pathlib import Path
+
+        from p2p_tamp.evaluation.model_card import model_card
+
+        command = "p2p " + " ".join(args.argv)
+        card = Path(args.model) / "MODEL_CARD.md"
+        card.write_text(model_card(args.model, report, command, args.train_data))
+        (Path(args.model) / "eval.json").write_text(json.dumps(report, indent=1, sort_keys=True))
+        lines.append(f"wrote {card}")
     _emit(args, report, "\n".join(lines))
     return EXIT_OK
 
@@ -340,6 +360,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--rollout", nargs="+", default=["hybrid", "latent"], choices=("hybrid", "latent")
     )
     ev.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    ev.add_argument(
+        "--calibrate", help="held-out transitions: fit per-predicate thresholds first, store them"
+    )
+    ev.add_argument(
+        "--card", action="store_true", help="write MODEL_CARD.md + eval.json beside the weights"
+    )
+    ev.add_argument(
+        "--train-data", help="training set, for the card when the checkpoint does not record it"
+    )
     ev.add_argument("--json", action="store_true", help="one JSON object on stdout")
     ev.set_defaults(func=_cmd_eval_model)
 
@@ -355,24 +384,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from p2p_tamp.data.shards import ShardError
-    from p2p_tamp.sim.scene import SceneError
-    from p2p_tamp.symbolic.bindings import BindingsError
-    from p2p_tamp.symbolic.pddl import PddlError
-    from p2p_tamp.training.checkpoint import CheckpointError
-
     args = build_parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         code: int = args.func(args)
-    except (
-        PddlError,
-        BindingsError,
-        SceneError,
-        ShardError,
-        CheckpointError,
-        ValueError,
-        RuntimeError,
-    ) as error:
+    except (ValueError, OSError) as error:
+        # Every input error of the library is a ValueError subclass naming the file / key at
+        # fault (PddlError, BindingsError, SceneError, ShardError, CheckpointError, config
+        # checks); OSError covers unreadable or unwritable paths.
         if getattr(args, "json", False):
             print(json.dumps({"status": "bad-input", "error": str(error)}))
         print(f"p2p: error: {error}", file=sys.stderr)

@@ -65,6 +65,10 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     horizons = report["multi_step"][str(traj)]
     assert [h["h"] for h in horizons["hybrid"]] == [1, 2]
     assert [h["h"] for h in horizons["latent"]] == [1, 2]
+    card = (model / "MODEL_CARD.md").read_text()
+    assert f"`{data}`: 16 transitions" in card and "--shard-size 8" in card
+    assert "| 2 |" in card and "## Targets" in card
+    assert json.loads((model / "eval.json").read_text()) == report
 
 
 def test_training_on_trajectories_is_refused(tmp_path: Path) -> None:

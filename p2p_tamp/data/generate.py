@@ -273,8 +273,6 @@ def generate(
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    for tmp in out.glob("*.tmp"):  # the shard in flight when a previous run was killed
-        tmp.unlink()
     done: dict[str, ShardInfo] = {}
     if (out / "manifest.json").exists():
         if not resume:
@@ -293,6 +291,8 @@ def generate(
                 done[info.file] = info
             except ShardError:
                 pass  # regenerate it
+    for tmp in (*out.glob("shard-*.npz.tmp"), *out.glob("manifest.json.tmp")):
+        tmp.unlink()  # what was in flight when a previous run was killed
     counts = config.shard_counts()
     jobs = [(config, out, i, n) for i, n in enumerate(counts) if shard_name(i) not in done]
     manifest = Manifest(

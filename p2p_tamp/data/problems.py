@@ -270,7 +270,7 @@ def generate_problems(
                 written.append(record)
                 break
         else:
-            raise RuntimeError(f"{name}: no solvable scene in {MAX_REDRAWS + 1} draws")
+            raise ValueError(f"{name}: no solvable scene in {MAX_REDRAWS + 1} draws")
     return written
 
 

@@ -11,9 +11,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 
 from p2p_tamp.perception.camera import PinholeIntrinsics
+from p2p_tamp.sim.bullet import p
 from p2p_tamp.sim.scene import CameraSpec
 
 

@@ -178,8 +178,11 @@ class Scene:
             camera = CameraSpec.from_dict(camera_data)
         except (KeyError, TypeError, ValueError) as exc:
             raise SceneError(f"{source}: camera: {exc}") from None
+        entries = data.get("objects", [])
+        if not isinstance(entries, list):
+            raise SceneError(f"{source}: objects: must be a list of objects")
         objects = []
-        for i, entry in enumerate(data.get("objects", [])):
+        for i, entry in enumerate(entries):
             label = f"objects[{i}]"
             if isinstance(entry, dict) and "name" in entry:
                 label += f" ({entry['name']})"
@@ -206,8 +209,27 @@ def validate_scene(scene: Scene, source: str = "<scene>", *, check_overlap: bool
     """
     if scene.camera is None:
         raise SceneError(f"{source}: camera: missing")
-    if scene.camera.width <= 0 or scene.camera.height <= 0:
+    cam = scene.camera
+    numbers = (
+        cam.width,
+        cam.height,
+        cam.fov_deg,
+        cam.near,
+        cam.far,
+        *cam.eye,
+        *cam.target,
+        *cam.up,
+    )
+    if not all(isinstance(v, int | float) and math.isfinite(v) for v in numbers):
+        raise SceneError(f"{source}: camera: every field must be a finite number")
+    if cam.width <= 0 or cam.height <= 0:
         raise SceneError(f"{source}: camera: resolution must be positive")
+    if not 0 < cam.near < cam.far:
+        raise SceneError(
+            f"{source}: camera: need 0 < near < far, got near {cam.near}, far {cam.far}"
+        )
+    if not 0 < cam.fov_deg < 180:
+        raise SceneError(f"{source}: camera: fov_deg must be in (0, 180), got {cam.fov_deg}")
     seen: set[str] = set()
     for i, obj in enumerate(scene.objects):
         where = f"{source}: {_label(i, obj)}"

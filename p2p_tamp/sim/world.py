@@ -16,11 +16,11 @@ from types import TracebackType
 from typing import Final
 
 import numpy as np
-import pybullet as p
 
 from p2p_tamp.perception.camera import PinholeIntrinsics
 from p2p_tamp.perception.clouds import SceneClouds, segment_clouds
 from p2p_tamp.sim import camera as cam
+from p2p_tamp.sim.bullet import p
 from p2p_tamp.sim.environment import (
     BIN,
     DRAWER,

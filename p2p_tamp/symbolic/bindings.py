@@ -142,12 +142,22 @@ def load_bindings(path: Path | str, domain: up_model.Problem) -> Bindings:
         line = int(match.group(1)) if match else None
         raise BindingsError(path, f"TOML syntax error: {error}", line) from None
 
+    lines = text.splitlines()
+
     def fail(action: str, key: str, message: str) -> BindingsError:
-        line = _line_of(text, rf"^\s*{re.escape(key.split('.')[-1])}\s*[=.]") if key else None
+        # The key's line inside the action's own table (the header if the key is not there).
         header = _line_of(text, rf"^\s*\[actions\.{re.escape(action)}\]")
-        return BindingsError(
-            path, f"actions.{action}{'.' + key if key else ''}: {message}", line or header
-        )
+        line = header
+        if key and header is not None:
+            first, last = key.split(".")[0], key.split(".")[-1]
+            for number in range(header + 1, len(lines) + 1):
+                content = lines[number - 1]
+                if content.lstrip().startswith("["):
+                    break
+                if re.match(rf"^\s*{re.escape(first)}\s*[=.]", content) and last in content:
+                    line = number
+                    break
+        return BindingsError(path, f"actions.{action}{'.' + key if key else ''}: {message}", line)
 
     actions_table = data.get("actions")
     if not isinstance(actions_table, dict) or not actions_table:

@@ -143,6 +143,7 @@ def solve(
     finally:
         assert child.pid is not None
         _kill_group(child.pid)
+        child.kill()  # in case the timeout fired before the child became a group leader
         child.join()
         receive.close()
     seconds = time.perf_counter() - start

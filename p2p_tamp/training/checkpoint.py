@@ -40,7 +40,7 @@ _SCALE_SUFFIX = "::scale"
 _MIN_QUANTISED = 1024
 
 
-class CheckpointError(Exception):
+class CheckpointError(ValueError):
     """A checkpoint cannot be used as requested; the message says why."""
 
 

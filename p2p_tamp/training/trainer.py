@@ -25,6 +25,7 @@ from torch import Tensor
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.metrics import PredicateCounts, f1_scores, merge_counts, predicate_counts
 from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.progress import ProgressBar
 from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.checkpoint import (
     CONFIG_FILE,
@@ -53,6 +54,14 @@ class TrainConfig:
     shuffle_slots: bool = True
     storage: str = "int8"
     progress: bool = True
+    data: str = ""  # the training dataset directory, recorded for the model card
+
+    def __post_init__(self) -> None:
+        for key in ("batch_size", "epochs", "validate_every", "checkpoint_every"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"{key}: must be at least 1, got {getattr(self, key)}")
+        if not self.learning_rate > 0:
+            raise ValueError(f"learning_rate: must be positive, got {self.learning_rate}")
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
@@ -95,25 +104,6 @@ def shuffled_slots(
     """
     keys = torch.rand(batch_size, max_objects, generator=generator)
     return keys.argsort(dim=1)[:, :num_objects]
-
-
-class _Progress:
-    """A one-line progress bar on a text stream (stderr by default)."""
-
-    def __init__(self, total: int, label: str, stream: TextIO | None, width: int = 30) -> None:
-        self.total, self.label, self.stream, self.width = total, label, stream, width
-        self.start = time.perf_counter()
-
-    def update(self, done: int, message: str) -> None:
-        if self.stream is None:
-            return
-        filled = int(self.width * done / max(self.total, 1))
-        elapsed = time.perf_counter() - self.start
-        bar = "#" * filled + "." * (self.width - filled)
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{self.total} {message} {elapsed:.0f}s")
-        if done >= self.total:
-            self.stream.write("\n")
-        self.stream.flush()
 
 
 def evaluate(
@@ -234,8 +224,9 @@ def train(
     steps_per_epoch = math.ceil(len(dataset) / config.batch_size)
     m = dataset.num_objects
     for epoch in range(start_epoch, config.epochs):
+        epoch_start = time.perf_counter()
         model.train()
-        progress = _Progress(
+        progress = ProgressBar(
             steps_per_epoch,
             f"epoch {epoch + 1}/{config.epochs}",
             stream if config.progress else None,
@@ -262,6 +253,7 @@ def train(
             "epoch": epoch + 1,
             "step": step,
             "train_loss": {k: v / steps_per_epoch for k, v in sums.items()},
+            "train_seconds": round(time.perf_counter() - epoch_start, 1),
         }
         last = epoch + 1 == config.epochs
         if validation is not None and ((epoch + 1) % config.validate_every == 0 or last):
@@ -298,8 +290,8 @@ def _check_resumable(out: Path, config: TrainConfig) -> None:
     stored = read_config(out).extra.get("train")
     if stored is None:
         raise CheckpointError(f"{out}/{CONFIG_FILE} has no training config to resume from")
-    # epochs may grow (train longer) and progress is cosmetic; everything else must match.
-    ignored = ("epochs", "progress")
+    # epochs may grow (train longer); progress and the data path are informational.
+    ignored = ("epochs", "progress", "data")
     previous = {k: v for k, v in stored.items() if k not in ignored}
     # Through JSON, as stored, so tuples compare equal to the lists they became.
     current = {

@@ -119,3 +119,15 @@ def test_unbound_action_is_reported(tmp_path: Path, kitchen_domain: Problem) -> 
     path.write_text(text[: text.index("[actions.close]")])
     with pytest.raises(BindingsError, match="actions without a binding: close"):
         load_bindings(path, kitchen_domain)
+
+
+def test_error_line_is_inside_the_offending_table(tmp_path: Path, kitchen_domain: Problem) -> None:
+    text = KITCHEN_BINDINGS.read_text()
+    marker = 'primitive = "open"\nobject = "d"'
+    assert marker in text
+    path = tmp_path / "kitchen.bindings.toml"
+    path.write_text(text.replace(marker, 'primitive = "open"\nobject = "q"'))
+    with pytest.raises(BindingsError) as info:
+        load_bindings(path, kitchen_domain)
+    assert info.value.line is not None
+    assert path.read_text().splitlines()[info.value.line - 1].strip() == 'object = "q"'

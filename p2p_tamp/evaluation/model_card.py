@@ -1,0 +1,128 @@
+"""A checkpoint's model card (MODEL_CARD.md beside its weights), built from its config, metrics
+and an `eval-model` report, so every figure in it comes from a command that can be rerun."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from p2p_tamp.data.shards import read_manifest
+
+# The issue's targets, checked against the report (delta model; reported for every variant).
+_TARGETS = (
+    ("single-step spatial F1 ≥ 0.95", lambda s, h: s["current"]["per_group"]["spatial"] >= 0.95),
+    (
+        "single-step feasibility F1 ≥ 0.95",
+        lambda s, h: s["current"]["per_group"]["feasibility"] >= 0.95,
+    ),
+    (
+        "median pose error (moved object) ≤ 1.0 cm",
+        lambda s, h: s["pose_error_cm"]["moved_object"]["median"] <= 1.0,
+    ),
+    (
+        "hybrid H=6 median position error ≤ 2.5 cm",
+        lambda s, h: h is not None and h["hybrid"][5]["position_error_cm_median"] <= 2.5,
+    ),
+    (
+        "hybrid H=6 F1 ≥ 0.90",
+        lambda s, h: h is not None and h["hybrid"][5]["f1_spatial_feasibility"] >= 0.90,
+    ),
+)
+
+
+def _data_line(directory: str) -> str:
+    m = read_manifest(directory)
+    settings = m.settings
+    horizon = f" --horizon {settings['horizon']}" if settings.get("horizon") else ""
+    return (
+        f"`{directory}`: {m.written} {m.kind} (task {m.task}, seed {m.seed}), made by "
+        f"`p2p generate --task {m.task} --transitions {m.transitions} --seed {m.seed} "
+        f"--shard-size {m.shard_size}{horizon} --out {directory}`"
+    )
+
+
+def model_card(
+    directory: Path | str, report: dict[str, Any], command: str, train_data: str | None = None
+) -> str:
+    """Markdown model card for the checkpoint in `directory` given its eval-model `report`;
+    `train_data` names the training set when the checkpoint's config does not record it."""
+    directory = Path(directory)
+    config = json.loads((directory / "config.json").read_text())
+    metrics = json.loads((directory / "metrics.json").read_text())
+    train = config.get("extra", {}).get("train", {})
+    history = metrics.get("history", [])
+    size_mb = (directory / "weights.pt").stat().st_size / 1e6
+    lines = [f"# `{config['variant']}` relational dynamics model", ""]
+    lines.append("## Training")
+    data_dir = train.get("data") or train_data
+    if data_dir:
+        lines.append(f"- data: {_data_line(data_dir)}")
+    lines.append(
+        f"- {len(history)} epoch(s), {history[-1]['step'] if history else 0} steps of batch "
+        f"{train.get('batch_size')}, Adam lr {train.get('learning_rate')}, seed {train.get('seed')}, "
+        f"device {train.get('device')}"
+    )
+    seconds = [h["train_seconds"] for h in history if "train_seconds" in h]
+    if seconds:
+        lines.append(f"- wall time: {sum(seconds) / 60:.1f} min of training (validation excluded)")
+    if history:
+        loss = history[-1]["train_loss"]
+        lines.append("- final train loss: " + ", ".join(f"{k} {v:.3f}" for k, v in loss.items()))
+    lines.append(f"- weights: {config['storage']} storage, {size_mb:.1f} MB")
+    lines += ["", "## Evaluation", "", f"`{command}`", ""]
+    singles = report.get("single_step", {})
+    for data, single in singles.items():
+        lines.append(f"Single step on {_data_line(data)}:")
+        lines.append("")
+        lines.append("| relations | unary F1 | spatial F1 | feasibility F1 |")
+        lines.append("|---|---|---|---|")
+        for which, label in (("current", "detected at t"), ("predicted", "predicted for t+1")):
+            g = single[which]["per_group"]
+            lines.append(
+                f"| {label} | {g['unary']:.3f} | {g['spatial']:.3f} | {g['feasibility']:.3f} |"
+            )
+        pose = single["pose_error_cm"]
+        lines.append("")
+        lines.append(
+            f"Pose error |δp − Δp|: moved object median {pose['moved_object']['median']:.2f} cm "
+            f"(mean {pose['moved_object']['mean']:.2f}, p90 {pose['moved_object']['p90']:.2f}); "
+            f"all objects median {pose['all_objects']['median']:.2f} cm."
+        )
+        per = single["current"]["per_predicate"]
+        lines.append("")
+        lines.append(
+            "Per predicate (detected at t): " + ", ".join(f"{k} {v:.2f}" for k, v in per.items())
+        )
+        lines.append("")
+    horizons = report.get("multi_step", {})
+    for data, h in horizons.items():
+        lines.append(
+            f"Multi step on {_data_line(data)} (position error: movable objects, xy, median):"
+        )
+        lines.append("")
+        strategies = [s for s in ("hybrid", "latent") if s in h]
+        lines.append("| h | " + " | ".join(f"{s} error (cm) | {s} F1" for s in strategies) + " |")
+        lines.append("|---" * (1 + 2 * len(strategies)) + "|")
+        for i in range(h["horizon"]):
+            cells = []
+            for s in strategies:
+                row = h[s][i]
+                cells += [
+                    f"{row['position_error_cm_median']:.2f}",
+                    f"{row['f1_spatial_feasibility']:.3f}",
+                ]
+            lines.append(f"| {i + 1} | " + " | ".join(cells) + " |")
+        lines.append("")
+    if singles:
+        single = next(iter(singles.values()))
+        multi = next(iter(horizons.values())) if horizons else None
+        lines.append("## Targets (issue 4, for the delta model)")
+        lines.append("")
+        for text, check in _TARGETS:
+            try:
+                met = "met" if check(single, multi) else "**missed**"
+            except (KeyError, IndexError):
+                met = "not measured"
+            lines.append(f"- {text}: {met}")
+    return "\n".join(lines) + "\n"
