@@ -145,8 +145,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise ValueError(f"{args.out}: no training state ({TRAINING_STATE_FILE}) to resume")
     if not args.resume and (state.exists() or (Path(args.out) / "weights.pt").exists()):
         raise ValueError(f"{args.out} already holds a model; pass --resume or choose another --out")
-    data = load_transitions(args.data)
-    validation = load_transitions(args.val) if args.val else None
+    data = load_transitions(args.data, skip_corrupt=args.skip_corrupt)
+    validation = load_transitions(args.val, skip_corrupt=args.skip_corrupt) if args.val else None
     config = TrainConfig(
         variant=args.variant,
         model=ModelConfig.small() if args.small else ModelConfig(),
@@ -335,6 +335,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--device", default="cpu", choices=("cpu", "cuda"))
     tr.add_argument("--small", action="store_true", help="tiny model (smoke runs, tests)")
+    tr.add_argument(
+        "--skip-corrupt", action="store_true", help="skip unreadable shards with a warning"
+    )
     tr.add_argument(
         "--threads",
         type=int,

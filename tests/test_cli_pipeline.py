@@ -89,3 +89,9 @@ def test_corrupt_dataset_is_named(tmp_path: Path) -> None:
     out = p2p("train", "--data", str(data), "--small", "--out", str(tmp_path / "m"))
     assert out.returncode == 2
     assert f"{shard.name}: checksum mismatch" in out.stderr
+    # asked to, training skips it with a warning (here: the only shard, so nothing is left)
+    out = p2p(
+        "train", "--data", str(data), "--small", "--skip-corrupt", "--out", str(tmp_path / "m")
+    )
+    assert "skipping" in out.stderr and shard.name in out.stderr
+    assert out.returncode == 2 and "no readable shards" in out.stderr

@@ -18,7 +18,7 @@ from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
 from p2p_tamp.model.metrics import PredicateCounts, merge_counts, predicate_counts
-from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.model.rd_model import RDModel, action_input
 from p2p_tamp.rollout import ActionSequence, rollout
 from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.vocabulary import FEASIBILITY_PREDICATES, SPATIAL_PREDICATES, UNARY_PREDICATES
@@ -61,7 +61,8 @@ def evaluate_single_step(
         for start in range(0, len(data), batch_size):
             b = data.index(torch.arange(start, min(start + batch_size, len(data))))
             z = model.encode(b.points_t, b.mask)
-            out = model.step(z, b.mask, b.primitive, b.moved, b.surface, b.params)
+            params = action_input(model, b.points_t, b.primitive, b.moved, b.params)
+            out = model.step(z, b.mask, b.primitive, b.moved, b.surface, params)
             labels_t = (b.unary_t, b.spatial_t, b.feasibility_t)
             labels_t1 = (b.unary_t1, b.spatial_t1, b.feasibility_t1)
             current = merge_counts(

@@ -68,6 +68,9 @@ class ModelConfig:
     # Decoders.
     decoder_hidden: int = 64
     pose_dim: int = 2
+    # Give the dynamics pick-and-place / pick-and-toss targets relative to the moved object's cloud
+    # centre (δx, δy), as the authors' code embeds (dx, dy), instead of world coordinates.
+    relative_actions: bool = True
 
     def __post_init__(self) -> None:
         if not self.set_abstraction:

@@ -11,6 +11,7 @@ from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.decoders import PoseDecoder, RelationDecoder, RelationLogits, Relations
 from p2p_tamp.model.dynamics import build_dynamics
 from p2p_tamp.model.encoder import PointConvEncoder
+from p2p_tamp.vocabulary import PRIMITIVES
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,29 @@ def default_slots(mask: Tensor) -> Tensor:
     """Slot ids 0..M−1 for every scene: (K, M) long."""
     k, m = mask.shape
     return torch.arange(m, device=mask.device).expand(k, m)
+
+
+_TRANSLATIONS = (PRIMITIVES.index("pick_and_place"), PRIMITIVES.index("pick_and_toss"))
+
+
+def action_input(
+    model: RDModel, points: Tensor, primitive: Tensor, moved: Tensor, params: Tensor
+) -> Tensor:
+    """The continuous parameters as the dynamics sees them: (K, MAX_PARAMETERS).
+
+    params (K, MAX_PARAMETERS) world frame metres; points (K, M, P, 3) the current clouds. With
+    `relative_actions`, place/toss targets become offsets from the moved object's cloud centre
+    (bounding-box centre in xy), the same at training and planning time since both use clouds.
+    """
+    if not model.config.relative_actions:
+        return params
+    rows = torch.arange(points.shape[0], device=points.device)
+    cloud = points[rows, moved]  # (K, P, 3)
+    centre = (cloud.amax(1) + cloud.amin(1))[:, :2] / 2
+    translate = (primitive == _TRANSLATIONS[0]) | (primitive == _TRANSLATIONS[1])
+    out = params.clone()
+    out[:, :2] = torch.where(translate.unsqueeze(-1), params[:, :2] - centre, params[:, :2])
+    return out
 
 
 class RDModel(nn.Module):

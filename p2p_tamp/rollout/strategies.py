@@ -19,7 +19,7 @@ import torch
 from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
-from p2p_tamp.model.rd_model import RDModel, default_slots
+from p2p_tamp.model.rd_model import RDModel, action_input, default_slots
 from p2p_tamp.vocabulary import PRIMITIVES
 
 #: An object's points are moved only when its predicted displacement exceeds this (m), as in the
@@ -109,6 +109,7 @@ def hybrid_rollout(
     displacements = [torch.zeros_like(start)]
     for t in range(actions.horizon):
         primitive, moved, surface, params = _step_inputs(actions, t)
+        params = action_input(model, points, primitive, moved, params)
         dp = model.step(z, mask, primitive, moved, surface, params, slots).dp
         moving = (dp.norm(dim=-1) > MOVE_THRESHOLD) & mask
         shift = torch.zeros_like(points[..., 0, :])  # (K, M, 3)
@@ -141,7 +142,13 @@ def latent_rollout(
     displacement = points.new_zeros(*mask.shape, 3)
     displacements = [displacement]
     for t in range(actions.horizon):
-        out = model.step(z, mask, *_step_inputs(actions, t), slots)
+        primitive, moved, surface, params = _step_inputs(actions, t)
+        # the latent rollout never moves the clouds: offsets come from o_1 shifted by the
+        # displacements predicted so far
+        shifted = points.clone()
+        shifted[..., :2] += displacement[..., :2].unsqueeze(-2)
+        params = action_input(model, shifted, primitive, moved, params)
+        out = model.step(z, mask, primitive, moved, surface, params, slots)
         z = out.z_next * mask.unsqueeze(-1).to(out.z_next.dtype)
         displacement = displacement.clone()
         displacement[..., :2] += out.dp

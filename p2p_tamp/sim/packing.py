@@ -79,6 +79,49 @@ def pack_on_shelf(
     return None
 
 
+def pack_myopically(
+    scene: Scene, rng: np.random.Generator, *, surface: str = SHELF_LOW, tries: int = 50
+) -> tuple[Placement, ...] | None:
+    """The myopic baseline the constrained-packing task is built to defeat: objects in scene order,
+    each at a uniformly random collision-free spot on ``surface`` (``tries`` samples), without
+    regard for the objects still to come. None when some object finds no room."""
+    env = {p.name: p for p in environment_parts(scene.environment)}
+    shelf = env[surface]
+    obstacles: list[_Placed] = []
+    for part in env.values():
+        body = FclBody.build(part.pieces)
+        body.set_pose(np.asarray(part.origin), np.array([0.0, 0.0, 0.0, 1.0]))
+        centre, extent = np.asarray(part.origin), np.asarray(part.size) / 2
+        obstacles.append((body, centre - extent, centre + extent))
+    lo = np.asarray(shelf.origin) - np.asarray(shelf.size) / 2
+    hi = np.asarray(shelf.origin) + np.asarray(shelf.size) / 2
+    placed: list[_Placed] = []
+    out = []
+    for obj in scene.objects:
+        body = FclBody.build(object_pieces(obj.cls, obj.size, obj.mesh))
+        z = hi[2] + obj.size[2] / 2 + PLACE_CLEARANCE
+        for _ in range(tries):
+            yaw = float(rng.choice((0.0, math.pi / 2)))
+            quat = np.asarray(quat_about_z(yaw))
+            half = world_aabbs(np.zeros((1, 3)), quat[None], np.asarray(obj.size)[None])[1][0]
+            low, high = lo[:2] + half[:2] + CLEARANCE, hi[:2] - half[:2] - CLEARANCE
+            if np.any(low > high):
+                continue
+            centre = np.array([*rng.uniform(low, high), z])
+            body.set_pose(centre, quat)
+            c_lo, c_hi = centre - half, centre + half
+            if _collides(body, c_lo, c_hi, placed, CLEARANCE) or _collides(
+                body, c_lo, c_hi, obstacles, STRUCTURE_CLEARANCE
+            ):
+                continue
+            placed.append((body, c_lo, c_hi))
+            out.append(Placement(obj.name, (float(centre[0]), float(centre[1]), z), yaw))
+            break
+        else:
+            return None
+    return tuple(out)
+
+
 def _greedy(
     objs: list[SceneObject], obstacles: list[_Placed], lo: np.ndarray, hi: np.ndarray
 ) -> tuple[Placement, ...] | None:

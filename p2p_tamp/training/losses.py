@@ -25,7 +25,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from p2p_tamp.model.decoders import RelationLogits
-from p2p_tamp.model.rd_model import RDModel, StepOutput
+from p2p_tamp.model.rd_model import RDModel, StepOutput, action_input
 from p2p_tamp.training.batch import TransitionBatch
 
 
@@ -115,9 +115,8 @@ def forward_pass(
     both_slots = None if slots is None else torch.cat([slots, slots])
     z_both = model.encode(both_points, both_mask, both_slots)
     z_t, z_t1 = z_both[:b], z_both[b:]
-    step = model.step(
-        z_t, batch.mask, batch.primitive, batch.moved, batch.surface, batch.params, slots
-    )
+    params = action_input(model, batch.points_t, batch.primitive, batch.moved, batch.params)
+    step = model.step(z_t, batch.mask, batch.primitive, batch.moved, batch.surface, params, slots)
     logits_both = model.decode_logits(z_both)
     logits_t = RelationLogits(*(getattr(logits_both, f)[:b] for f in _LOGIT_FIELDS))
     logits_t1 = RelationLogits(*(getattr(logits_both, f)[b:] for f in _LOGIT_FIELDS))

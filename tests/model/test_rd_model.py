@@ -1,3 +1,5 @@
+import dataclasses
+
 import pytest
 import torch
 
@@ -163,3 +165,20 @@ def test_config_round_trip() -> None:
         assert ModelConfig.from_dict(config.to_dict()) == config
     with pytest.raises(ValueError, match="unknown ModelConfig keys: bogus"):
         ModelConfig.from_dict({**ModelConfig().to_dict(), "bogus": 1})
+
+
+def test_action_input_makes_place_targets_relative_to_the_moved_cloud() -> None:
+    from p2p_tamp.model.rd_model import action_input
+    from p2p_tamp.vocabulary import PRIMITIVES
+
+    model = RDModel(ModelConfig.small(), "delta")
+    points = torch.zeros(2, 3, 128, 3)
+    points[:, 1, :, 0] = torch.linspace(0.2, 0.4, 128)  # object 1 spans x 0.2..0.4: centre 0.3
+    points[:, 1, :, 1] = -0.1
+    primitive = torch.tensor([PRIMITIVES.index("pick_and_place"), PRIMITIVES.index("open")])
+    params = torch.tensor([[0.5, 0.2], [0.15, 0.0]])
+    out = action_input(model, points, primitive, torch.tensor([1, 1]), params)
+    assert torch.allclose(out[0], torch.tensor([0.2, 0.3]))
+    assert torch.equal(out[1], params[1]), "an opening distance is already relative"
+    world = RDModel(dataclasses.replace(ModelConfig.small(), relative_actions=False), "delta")
+    assert torch.equal(action_input(world, points, primitive, torch.tensor([1, 1]), params), params)

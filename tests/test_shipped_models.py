@@ -1,0 +1,60 @@
+"""The checkpoints in learned_models/ load (weights only) and beat a floor on fresh held-out data.
+
+The held-out transitions are generated here with a seed no shipped dataset used (train 0, val 1,
+trajectories 2, test 3), so the floor is measured on scenes the models never saw.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from p2p_tamp.data.generate import GenerateConfig, generate_shard
+from p2p_tamp.evaluation.model_eval import evaluate_single_step
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.training.batch import TransitionBatch
+from p2p_tamp.training.checkpoint import load_checkpoint
+
+ROOT = Path(__file__).resolve().parents[1] / "learned_models"
+SHIPPED = sorted(p.parent for p in ROOT.glob("*/weights.pt"))
+HELD_OUT_SEED = 99
+#: Spatial F1 (relations detected at t, calibrated thresholds) every shipped model must reach.
+SPATIAL_F1_FLOOR = 0.6
+
+pytestmark = [pytest.mark.sim, pytest.mark.slow]
+
+
+@pytest.fixture(scope="module")
+def held_out() -> TransitionBatch:
+    arrays, _ = generate_shard(GenerateConfig(task="mixed", seed=HELD_OUT_SEED), 0, 48)
+    return TransitionBatch.from_numpy(
+        {k: v for k, v in arrays.items() if k not in ("stable", "names")}
+    )
+
+
+def test_the_delta_model_is_shipped() -> None:
+    assert ROOT / "delta" in SHIPPED
+
+
+def test_learned_models_fit_the_budget() -> None:
+    total = sum(f.stat().st_size for f in ROOT.rglob("*") if f.is_file())
+    assert total < 40e6
+
+
+@pytest.mark.parametrize("directory", SHIPPED, ids=lambda p: p.name)
+def test_shipped_model_beats_floor_and_untrained(
+    directory: Path, held_out: TransitionBatch
+) -> None:
+    loaded = load_checkpoint(directory)
+    assert loaded.model.variant == json.loads((directory / "config.json").read_text())["variant"]
+    thresholds = loaded.config.thresholds or None
+    trained = evaluate_single_step(loaded.model, held_out, thresholds=thresholds)
+    torch.manual_seed(0)
+    untrained = evaluate_single_step(RDModel(loaded.model.config, loaded.model.variant), held_out)
+    spatial = trained["current"]["per_group"]["spatial"]
+    assert spatial >= SPATIAL_F1_FLOOR
+    assert spatial > untrained["current"]["per_group"]["spatial"] + 0.2
+    moved = trained["pose_error_cm"]["moved_object"]["median"]
+    assert np.isfinite(moved) and moved < untrained["pose_error_cm"]["moved_object"]["median"]
