@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final, Literal
 
@@ -119,6 +119,21 @@ def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
     )
 
 
+def _rotation(quat: np.ndarray | tuple[float, ...]) -> np.ndarray:
+    """One quaternion (xyzw) to a 3×3 matrix; scalar arithmetic, several times faster than the
+    batched :func:`quat_to_matrix` on a single quaternion (set_pose is on the simulator's hot path)."""
+    x, y, z, w = (float(v) for v in quat)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
 def world_aabbs(
     positions: np.ndarray, quats: np.ndarray, sizes: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -209,6 +224,10 @@ class FclBody:
     pieces: tuple[Piece, ...]
     objects: tuple[fcl.CollisionObject, ...]
     has_mesh: bool
+    # Pieces never move within their body: (rotation, offset) per piece, computed once.
+    _local: list[tuple[np.ndarray, np.ndarray]] = field(
+        default_factory=list, init=False, repr=False
+    )
 
     @classmethod
     def build(cls, pieces: tuple[Piece, ...]) -> FclBody:
@@ -223,11 +242,14 @@ class FclBody:
 
     def set_pose(self, position: np.ndarray, quat: np.ndarray) -> None:
         """Place the body frame at ``position`` (3,) with orientation ``quat`` (4, xyzw)."""
-        rot = quat_to_matrix(np.asarray(quat))
+        rot = _rotation(quat)
         pos = np.asarray(position, dtype=np.float64)
-        for piece, obj in zip(self.pieces, self.objects, strict=True):
-            local = quat_to_matrix(np.asarray(piece.quat))
-            obj.setTransform(fcl.Transform(rot @ local, pos + rot @ np.asarray(piece.offset)))
+        if not self._local:
+            self._local = [
+                (_rotation(p.quat), np.asarray(p.offset, np.float64)) for p in self.pieces
+            ]
+        for (local, offset), obj in zip(self._local, self.objects, strict=True):
+            obj.setTransform(fcl.Transform(rot @ local, pos + rot @ offset))
 
 
 _SIGNED = fcl.DistanceRequest(enable_signed_distance=True)
