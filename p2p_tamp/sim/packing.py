@@ -56,18 +56,7 @@ def pack_on_shelf(
     largest-footprint-first order, then ``orders − 1`` random orders from ``rng``.
     """
     objs = [scene.object(n) for n in (names or tuple(o.name for o in scene.objects))]
-    env = {p.name: p for p in environment_parts(scene.environment)}
-    if surface not in env:
-        raise ValueError(f"no surface {surface!r} in the scene")
-    shelf = env[surface]
-    obstacles: list[_Placed] = []
-    for part in env.values():
-        body = FclBody.build(part.pieces)
-        body.set_pose(np.asarray(part.origin), np.array([0.0, 0.0, 0.0, 1.0]))
-        centre, extent = np.asarray(part.origin), np.asarray(part.size) / 2
-        obstacles.append((body, centre - extent, centre + extent))
-    lo = np.asarray(shelf.origin) - np.asarray(shelf.size) / 2
-    hi = np.asarray(shelf.origin) + np.asarray(shelf.size) / 2
+    obstacles, lo, hi = _structure(scene, surface)
     order = sorted(objs, key=lambda o: -o.size[0] * o.size[1])
     generator = rng if rng is not None else np.random.default_rng(0)
     for attempt in range(orders):
@@ -79,22 +68,30 @@ def pack_on_shelf(
     return None
 
 
-def pack_myopically(
-    scene: Scene, rng: np.random.Generator, *, surface: str = SHELF_LOW, tries: int = 50
-) -> tuple[Placement, ...] | None:
-    """The myopic baseline the constrained-packing task is built to defeat: objects in scene order,
-    each at a uniformly random collision-free spot on ``surface`` (``tries`` samples), without
-    regard for the objects still to come. None when some object finds no room."""
+def _structure(scene: Scene, surface: str) -> tuple[list[_Placed], np.ndarray, np.ndarray]:
+    """The environment's fcl bodies (obstacles) and the box lo, hi of ``surface``'s board."""
     env = {p.name: p for p in environment_parts(scene.environment)}
-    shelf = env[surface]
+    if surface not in env:
+        raise ValueError(f"no surface {surface!r} in the scene")
     obstacles: list[_Placed] = []
     for part in env.values():
         body = FclBody.build(part.pieces)
         body.set_pose(np.asarray(part.origin), np.array([0.0, 0.0, 0.0, 1.0]))
         centre, extent = np.asarray(part.origin), np.asarray(part.size) / 2
         obstacles.append((body, centre - extent, centre + extent))
+    shelf = env[surface]
     lo = np.asarray(shelf.origin) - np.asarray(shelf.size) / 2
     hi = np.asarray(shelf.origin) + np.asarray(shelf.size) / 2
+    return obstacles, lo, hi
+
+
+def pack_myopically(
+    scene: Scene, rng: np.random.Generator, *, surface: str = SHELF_LOW, tries: int = 50
+) -> tuple[Placement, ...] | None:
+    """The myopic baseline the constrained-packing task is built to defeat: objects in scene order,
+    each at a uniformly random collision-free spot on ``surface`` (``tries`` samples), without
+    regard for the objects still to come. None when some object finds no room."""
+    obstacles, lo, hi = _structure(scene, surface)
     placed: list[_Placed] = []
     out = []
     for obj in scene.objects:
