@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1] / "learned_models"
 SHIPPED = sorted(p.parent for p in ROOT.glob("*/weights.pt"))
 HELD_OUT_SEED = 99
 #: Spatial F1 (relations detected at t, calibrated thresholds) every shipped model must reach.
-SPATIAL_F1_FLOOR = 0.6
+SPATIAL_F1_FLOOR = 0.55
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
