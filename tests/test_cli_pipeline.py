@@ -56,7 +56,15 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert again.returncode == 2 and "--resume" in again.stderr
 
     out = p2p(
-        "eval-model", "--model", str(model), "--data", str(data), "--data", str(traj), "--json"
+        "eval-model",
+        "--model",
+        str(model),
+        "--data",
+        str(data),
+        "--data",
+        str(traj),
+        "--card",
+        "--json",
     )
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
