@@ -167,8 +167,8 @@ class Dynamics(nn.Module):
         raise NotImplementedError
 
 
-class _TwoTokenTransformer(Dynamics):
-    """Points2Plans dynamics body: per-primitive transformer over M + 2 tokens."""
+class _PerPrimitiveTransformers(Dynamics):
+    """Dynamics with one transformer T_si and one action encoder MLP_si per primitive."""
 
     def __init__(self, config: ModelConfig) -> None:
         super().__init__(config)
@@ -176,6 +176,10 @@ class _TwoTokenTransformer(Dynamics):
         self.transformers = nn.ModuleList(
             _transformer(config, config.transformer_layers) for _ in PRIMITIVES
         )
+
+
+class _TwoTokenTransformer(_PerPrimitiveTransformers):
+    """Points2Plans dynamics body: per-primitive transformer over M + 2 tokens."""
 
     def _forward_primitive(
         self,
@@ -211,7 +215,7 @@ class AbsoluteDynamics(_TwoTokenTransformer):
 
 
 @register_dynamics("erd")
-class ERDDynamics(Dynamics):
+class ERDDynamics(_PerPrimitiveTransformers):
     """eRDTransformer-style: object transformer, then T_si over M + 1 tokens, absolute state.
 
     The single action token is (I_m + I_p) ⊕ MLP_si(a): one token as in eRDTransformer, while the
@@ -223,10 +227,6 @@ class ERDDynamics(Dynamics):
     def __init__(self, config: ModelConfig) -> None:
         super().__init__(config)
         self.object_transformer = _transformer(config, config.erd_object_layers)
-        self.action_encoder = ActionEncoder(config.action_hidden, config.feature_dim)
-        self.transformers = nn.ModuleList(
-            _transformer(config, config.transformer_layers) for _ in PRIMITIVES
-        )
 
     def _forward_primitive(
         self,

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from p2p_tamp.perception.clouds import segment_clouds
 from p2p_tamp.sim.generate import random_scene
 from p2p_tamp.sim.world import World
 
@@ -48,15 +47,7 @@ def transitions_per_second(
             t2 = time.perf_counter()
             obs = world.render()
             t3 = time.perf_counter()
-            segment_clouds(
-                obs.depth,
-                obs.seg,
-                obs.intrinsics,
-                obs.world_from_camera,
-                obs.names,
-                rng,
-                on_empty="flag",
-            )
+            world.clouds(obs, rng, on_empty="flag")
             t4 = time.perf_counter()
             stages += (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
         total = time.perf_counter() - start

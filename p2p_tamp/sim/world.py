@@ -518,7 +518,26 @@ class World:
         on_empty: str = "raise",
     ) -> SceneClouds:
         """Render and segment: per-object clouds (M, 128, 3) float32, world frame."""
-        obs = self.render(camera)
+        return self.clouds(
+            self.render(camera),
+            rng,
+            camera,
+            mask_kernel=mask_kernel,
+            depth_noise_std=depth_noise_std,
+            on_empty=on_empty,
+        )
+
+    def clouds(
+        self,
+        obs: Observation,
+        rng: np.random.Generator,
+        camera: CameraSpec | None = None,
+        *,
+        mask_kernel: int = 0,
+        depth_noise_std: float = 0.0,
+        on_empty: str = "raise",
+    ) -> SceneClouds:
+        """Segment a rendered view `obs` (taken with `camera`, default the scene's) into clouds."""
         spec = camera if camera is not None else self._scene.camera
         assert spec is not None
         return segment_clouds(
