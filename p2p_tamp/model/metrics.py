@@ -84,14 +84,3 @@ def merge_counts(
 def f1_scores(counts: Mapping[str, PredicateCounts]) -> dict[str, float]:
     """Per-predicate F1 from accumulated counts."""
     return {name: c.f1 for name, c in counts.items()}
-
-
-def pose_error_cm(dp: Tensor, target_dp: Tensor, mask: Tensor) -> float:
-    """Mean Euclidean error (cm) of predicted displacements over present objects.
-
-    dp, target_dp: (K, M, d) metres (target may have more columns; the first d are compared).
-    """
-    d = dp.shape[-1]
-    error = torch.linalg.vector_norm(dp - target_dp[..., :d], dim=-1)
-    count = int(mask.sum())
-    return 0.0 if count == 0 else float((error * mask).sum()) / count * 100.0

@@ -1,6 +1,6 @@
 """Shapes of objects and environment parts, shared by the PyBullet world and the fcl queries.
 
-Every body is a set of primitive pieces (boxes, cylinders, triangle meshes) expressed in the body
+Every body is a set of convex pieces (boxes, cylinders, convex hulls of meshes) in the body
 frame. The body frame sits at the centre of the body's local axis-aligned bounding box, so a body of
 ``size`` (x, y, z) always spans ``±size/2`` in its own frame, whatever its class. That convention
 lets predicates compute world AABBs from pose + size alone, without asking the simulator.
@@ -20,6 +20,7 @@ from typing import Final, Literal
 import fcl
 import numpy as np
 import pybullet_data
+from scipy.spatial import ConvexHull
 
 #: Movable object classes a scene may contain. Names are ``<class>_<k>`` (e.g. ``cup_1``).
 OBJECT_CLASSES: Final = ("box", "cylinder", "cup", "bowl", "mug", "mesh")
@@ -52,10 +53,9 @@ class Piece:
 
 @dataclass(frozen=True, eq=False)
 class MeshData:
-    """A triangle mesh: ``vertices`` (V, 3) float64 in the file's frame, ``faces`` (F, 3) int64."""
+    """A mesh's ``vertices`` (V, 3) float64 in the file's frame (its collision shape is their hull)."""
 
     vertices: np.ndarray
-    faces: np.ndarray
 
     @property
     def lower(self) -> np.ndarray:
@@ -76,22 +76,17 @@ def resolve_mesh_path(mesh: str) -> Path:
 
 @functools.lru_cache(maxsize=256)
 def load_obj(mesh: str) -> MeshData:
-    """Parse the vertices and faces of a Wavefront OBJ (polygons are fanned into triangles)."""
-    vertices: list[list[float]] = []
-    faces: list[list[int]] = []
+    """Parse the vertices of a Wavefront OBJ (faces are not needed: bodies collide as hulls)."""
     with resolve_mesh_path(mesh).open() as handle:
-        for line in handle:
-            if line.startswith("v "):
-                vertices.append([float(v) for v in line.split()[1:4]])
-            elif line.startswith("f "):
-                idx = [int(tok.split("/")[0]) - 1 for tok in line.split()[1:]]
-                faces.extend([idx[0], idx[i], idx[i + 1]] for i in range(1, len(idx) - 1))
-    if not vertices or not faces:
-        raise ValueError(f"mesh {mesh!r} has no vertices or faces")
+        vertices = [
+            [float(v) for v in line.split()[1:4]] for line in handle if line.startswith("v ")
+        ]
+    if len(vertices) < 4:
+        raise ValueError(f"mesh {mesh!r} has fewer than 4 vertices")
     points = np.asarray(vertices, dtype=np.float64)
     if not np.all(np.isfinite(points)):  # pybullet_data's random_urdfs/168 has NaN vertices
         raise ValueError(f"mesh {mesh!r} has non-finite vertices")
-    return MeshData(points, np.asarray(faces, dtype=np.int64))
+    return MeshData(points)
 
 
 def mesh_file_for(cls: str, mesh: str) -> str:
@@ -199,19 +194,26 @@ def container_floor(cls: str) -> float:
     return BOWL_WALL if cls in CONTAINER_CLASSES else 0.0
 
 
+def convex_hull(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Convex hull of a point set: (hull vertices (H, 3), triangles (T, 3) indexing them)."""
+    hull = ConvexHull(vertices)
+    used = np.unique(hull.simplices)
+    remap = np.full(len(vertices), -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    return np.asarray(vertices[used]), remap[hull.simplices]
+
+
 @functools.lru_cache(maxsize=512)
 def _fcl_geometry(piece: Piece) -> fcl.CollisionGeometry:
     if piece.kind == "box":
         return fcl.Box(*(2.0 * d for d in piece.dims))
     if piece.kind == "cylinder":
         return fcl.Cylinder(piece.dims[0], piece.dims[1])
-    data = load_obj(piece.mesh_file)
-    vertices = data.vertices * np.asarray(piece.dims)
-    model = fcl.BVHModel()
-    model.beginModel(len(vertices), len(data.faces))
-    model.addSubModel(vertices, data.faces)
-    model.endModel()
-    return model
+    # PyBullet collides a dynamic body's mesh as its convex hull; fcl does the same here, which
+    # also gives true penetration depths (fcl reports mesh–mesh overlaps of triangle soups as 0).
+    vertices, triangles = convex_hull(load_obj(piece.mesh_file).vertices * np.asarray(piece.dims))
+    faces = np.hstack([np.full((len(triangles), 1), 3), triangles]).ravel()
+    return fcl.Convex(vertices, len(triangles), faces)
 
 
 @dataclass(eq=False)
@@ -223,7 +225,6 @@ class FclBody:
 
     pieces: tuple[Piece, ...]
     objects: tuple[fcl.CollisionObject, ...]
-    has_mesh: bool
     # Pieces never move within their body: (rotation, offset) per piece, computed once.
     _local: list[tuple[np.ndarray, np.ndarray]] = field(
         default_factory=list, init=False, repr=False
@@ -236,7 +237,7 @@ class FclBody:
             fcl.CollisionObject(_fcl_geometry(p), fcl.Transform(np.eye(3), np.zeros(3)))
             for p in pieces
         )
-        body = cls(pieces, objects, any(p.kind == "mesh" for p in pieces))
+        body = cls(pieces, objects)
         body.set_pose(np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
         return body
 
@@ -253,26 +254,14 @@ class FclBody:
 
 
 _SIGNED = fcl.DistanceRequest(enable_signed_distance=True)
-_CONTACTS = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
 
 
 def body_distance(a: FclBody, b: FclBody) -> float:
     """Smallest signed distance (m) between two bodies; negative is penetration depth.
 
-    fcl gives signed distances for primitive pairs; for meshes it reports only that they touch
-    (0.0 for mesh–mesh overlaps, a negative value for mesh–primitive ones), so the depth then
-    comes from the deepest collision contact. Known limit: contact depths of intersecting
-    triangles are far below the true overlap (two mugs 1 cm apart read 0.4 mm), so mesh–mesh
-    overlaps are under-reported; convex hulls in fcl would fix it.
+    Every piece is convex (box, cylinder, or a mesh's convex hull), so fcl's GJK/EPA gives
+    signed distances for every pair.
     """
-    best = math.inf
-    for oa in a.objects:
-        for ob in b.objects:
-            d = fcl.distance(oa, ob, _SIGNED, fcl.DistanceResult())
-            if d <= 0.0 and (a.has_mesh or b.has_mesh):
-                result = fcl.CollisionResult()
-                fcl.collide(oa, ob, _CONTACTS, result)
-                depths = [c.penetration_depth for c in result.contacts]
-                d = -max(depths) if depths else 0.0
-            best = min(best, d)
-    return best
+    return min(
+        fcl.distance(oa, ob, _SIGNED, fcl.DistanceResult()) for oa in a.objects for ob in b.objects
+    )

@@ -114,14 +114,14 @@ def evaluate(
     device: torch.device,
     thresholds: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
-    """Mean losses, per-predicate F1 (current: D_r(E(o_t)); predicted: D_r(z'_{t+1})) and pose
-    error (cm) over `data`, with slot ids 0..M−1."""
+    """Mean losses, per-predicate F1 (current: D_r(E(o_t)); predicted: D_r(z'_{t+1})) and mean
+    pose errors (cm) of the moved object and of all objects over `data`, with slot ids 0..M−1."""
     was_training = model.training
     model.eval()
     sums: dict[str, float] = {}
     current: dict[str, PredicateCounts] = {}
     predicted: dict[str, PredicateCounts] = {}
-    pose_error_sum, object_count = 0.0, 0
+    pose_error_sum, moved_error_sum, object_count = 0.0, 0.0, 0
     with torch.inference_mode():
         for start in range(0, len(data), batch_size):
             batch = data.index(torch.arange(start, min(start + batch_size, len(data)))).to(device)
@@ -144,6 +144,7 @@ def evaluate(
             target = (batch.positions_t1 - batch.positions_t)[..., : dp.shape[-1]]
             error = torch.linalg.vector_norm(dp - target, dim=-1)
             pose_error_sum += float((error * batch.mask).sum())
+            moved_error_sum += float(error[torch.arange(len(batch)), batch.moved].sum())
             object_count += int(batch.mask.sum())
     model.train(was_training)
     n = max(len(data), 1)
@@ -151,7 +152,11 @@ def evaluate(
         "loss": {k: v / n for k, v in sums.items()},
         "f1_current": f1_scores(current),
         "f1_predicted": f1_scores(predicted),
-        "pose_error_cm": 100.0 * pose_error_sum / max(object_count, 1),
+        # Means (cm); the moved object's is the honest one, as most objects never move.
+        "pose_error_cm": {
+            "moved_object": 100.0 * moved_error_sum / n,
+            "all_objects": 100.0 * pose_error_sum / max(object_count, 1),
+        },
     }
 
 

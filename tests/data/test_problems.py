@@ -131,12 +131,10 @@ def test_committed_catalogue_is_complete_and_small() -> None:
 
 
 def _scene_beside(tmp_path: Path, edit: str) -> Path:
-    # A scene whose first two objects are primitives: fcl reports no depth for mesh–mesh overlap.
     data = next(
         d
         for d in (json.loads(p.read_text()) for p in sorted(PROBLEMS.glob("train/*/*.scene.json")))
         if len(d["objects"]) > 1
-        and all(o["class"] in ("box", "cylinder") for o in d["objects"][:2])
     )
     if edit == "class":
         data["objects"][0]["class"] = "banana"

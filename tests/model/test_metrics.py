@@ -5,7 +5,6 @@ from p2p_tamp.model.metrics import (
     PredicateCounts,
     f1_scores,
     merge_counts,
-    pose_error_cm,
     predicate_counts,
 )
 
@@ -32,10 +31,3 @@ def test_predicate_f1_counts_only_real_pairs() -> None:
     )
     assert strict["left"] == PredicateCounts(tp=0, fp=0, fn=1)
     assert merge_counts(counts, strict)["left"] == PredicateCounts(1, 1, 1)
-
-
-def test_pose_error_in_cm_over_present_objects() -> None:
-    dp = torch.tensor([[[0.03, 0.04], [1.0, 1.0]]])
-    target = torch.tensor([[[0.0, 0.0, 0.5], [0.0, 0.0, 0.0]]])
-    mask = torch.tensor([[True, False]])
-    assert abs(pose_error_cm(dp, target, mask) - 5.0) < 1e-5
