@@ -21,7 +21,10 @@ ROOT = Path(__file__).resolve().parents[1] / "learned_models"
 SHIPPED = sorted(p.parent for p in ROOT.glob("*/weights.pt"))
 HELD_OUT_SEED = 99
 #: Spatial F1 (relations detected at t, calibrated thresholds) every shipped model must reach.
-SPATIAL_F1_FLOOR = 0.55
+SPATIAL_F1_FLOOR = 0.85
+#: The delta model (the planner's default) on the same data; measured 0.972 and 2.6 cm.
+DELTA_SPATIAL_F1_FLOOR = 0.9
+DELTA_MOVED_ERROR_CM_CEILING = 5.0
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
@@ -56,7 +59,15 @@ def test_shipped_model_beats_floor_and_untrained(
     spatial = trained["current"]["per_group"]["spatial"]
     assert spatial >= SPATIAL_F1_FLOOR
     assert spatial > untrained["current"]["per_group"]["spatial"] + 0.2
-    # The 1-epoch checkpoints have learned that untouched objects stay put, not yet where the
-    # manipulated one goes (see learned_models/README.md): compare over all objects.
-    error = trained["pose_error_cm"]["all_objects"]["mean"]
-    assert np.isfinite(error) and error < 0.5 * untrained["pose_error_cm"]["all_objects"]["mean"]
+    # Where the manipulated object goes is what matters (most objects never move).
+    moved = trained["pose_error_cm"]["moved_object"]["median"]
+    assert (
+        np.isfinite(moved) and moved < 0.25 * untrained["pose_error_cm"]["moved_object"]["median"]
+    )
+
+
+def test_delta_model_meets_its_floor(held_out: TransitionBatch) -> None:
+    loaded = load_checkpoint(ROOT / "delta", variant="delta")
+    report = evaluate_single_step(loaded.model, held_out, thresholds=loaded.config.thresholds)
+    assert report["current"]["per_group"]["spatial"] >= DELTA_SPATIAL_F1_FLOOR
+    assert report["pose_error_cm"]["moved_object"]["median"] <= DELTA_MOVED_ERROR_CM_CEILING

@@ -60,6 +60,11 @@ class ModelConfig:
     # 1024 so all four shipped variants fit the 40 MB checkpoint budget (2048: 39.9 MB in int8).
     transformer_ff: int = 1024
     dropout: float = 0.1
+    # Pre-norm transformers whose result is their residual update T(x) − x on the object tokens.
+    # PyTorch's default post-norm layer ends in a LayerNorm, so every output token has the same
+    # norm: a delta model then cannot say "this object does not change" (measured: |δz| 14.8 for
+    # moved and static objects alike, true 4.5 vs 0.26). The paper does not say which it used.
+    pre_norm: bool = True
     action_hidden: int = 128
     # eRDTransformer baseline: object transformer before the dynamics.
     erd_object_layers: int = 2

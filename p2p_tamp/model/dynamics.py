@@ -9,6 +9,10 @@ Variants live in one registry filled by `@register_dynamics`:
   transformer with a single action token, absolute state.
 - ``pairwise``: a per-primitive MLP over ordered object pairs instead of a transformer, absolute.
 
+Transformers are pre-norm and contribute their residual update T(x) − x on the object tokens
+(``ModelConfig.pre_norm``): δz for ``delta``, z_{t+1} for ``absolute`` and ``erd``, so the delta and
+absolute variants differ only in what that output means.
+
 All share one call signature, batched over K scenes with mixed primitives (grouped internally):
 
     forward(z (K, M, D), mask (K, M) bool, primitive (K,) long, moved (K,) long,
@@ -93,6 +97,7 @@ def _transformer(config: ModelConfig, layers: int) -> nn.TransformerEncoder:
         dim_feedforward=config.transformer_ff,
         dropout=config.dropout,
         batch_first=True,
+        norm_first=config.pre_norm,
     )
     # No nested tensors: outputs keep the padded (k, tokens, D) layout at every position.
     return nn.TransformerEncoder(layer, num_layers=layers, enable_nested_tensor=False)
@@ -177,6 +182,14 @@ class _PerPrimitiveTransformers(Dynamics):
             _transformer(config, config.transformer_layers) for _ in PRIMITIVES
         )
 
+    def _object_outputs(self, primitive: int, tokens: Tensor, padding: Tensor, m: int) -> Tensor:
+        """T_si over tokens (k, M + A, D) -> (k, M, D) for the object tokens (action tokens are
+        dropped): the residual update T(x) − x with pre-norm, the layer output with post-norm."""
+        out: Tensor = self.transformers[primitive](tokens, src_key_padding_mask=padding)
+        if self.config.pre_norm:
+            return out[:, :m] - tokens[:, :m]
+        return out[:, :m]
+
 
 class _TwoTokenTransformer(_PerPrimitiveTransformers):
     """Points2Plans dynamics body: per-primitive transformer over M + 2 tokens."""
@@ -196,8 +209,7 @@ class _TwoTokenTransformer(_PerPrimitiveTransformers):
         a_surface = torch.cat([_pick(identity, surface), encoded], -1)  # zero I_p when no surface
         tokens = torch.cat([z, a_moved.unsqueeze(1), a_surface.unsqueeze(1)], 1)
         padding = torch.cat([~mask, mask.new_zeros(mask.shape[0], 2)], 1)
-        out: Tensor = self.transformers[primitive](tokens, src_key_padding_mask=padding)
-        return out[:, : z.shape[1]]  # action tokens discarded
+        return self._object_outputs(primitive, tokens, padding, z.shape[1])
 
 
 @register_dynamics("delta")
@@ -248,8 +260,7 @@ class ERDDynamics(_PerPrimitiveTransformers):
         )
         tokens = torch.cat([objects, token.unsqueeze(1)], 1)
         padding = torch.cat([~mask, mask.new_zeros(mask.shape[0], 1)], 1)
-        out: Tensor = self.transformers[primitive](tokens, src_key_padding_mask=padding)
-        return out[:, : z.shape[1]]
+        return self._object_outputs(primitive, tokens, padding, z.shape[1])
 
 
 class _PairwiseNet(nn.Module):

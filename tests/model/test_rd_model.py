@@ -182,3 +182,22 @@ def test_action_input_makes_place_targets_relative_to_the_moved_cloud() -> None:
     assert torch.equal(out[1], params[1]), "an opening distance is already relative"
     world = RDModel(dataclasses.replace(ModelConfig.small(), relative_actions=False), "delta")
     assert torch.equal(action_input(world, points, primitive, torch.tensor([1, 1]), params), params)
+
+
+@pytest.mark.parametrize("pre_norm", [True, False])
+def test_delta_dynamics_can_predict_no_change(pre_norm: bool) -> None:
+    # With the transformers' output projections at zero, a pre-norm delta model predicts δz = 0
+    # exactly (z' = z). A post-norm one still ends in LayerNorm, so every token's δz keeps a
+    # fixed, non-zero norm: why pre-norm is the default.
+    torch.manual_seed(0)
+    model = RDModel(dataclasses.replace(ModelConfig.small(), pre_norm=pre_norm), "delta").eval()
+    for name, parameter in model.dynamics.named_parameters():
+        if "out_proj" in name or "linear2" in name:
+            torch.nn.init.zeros_(parameter)
+    x = _inputs(4, 3)
+    z, out, _ = _run(model, x, torch.ones(4, 3, dtype=torch.bool))
+    norms = out.dz.norm(dim=-1)
+    if pre_norm:
+        assert torch.equal(out.z_next, z) and float(norms.max()) == 0.0
+    else:
+        assert float(norms.min()) > 1.0
