@@ -47,7 +47,7 @@ def test_learned_models_fit_the_budget() -> None:
 
 
 @pytest.mark.parametrize("directory", SHIPPED, ids=lambda p: p.name)
-def test_shipped_model_beats_floor_and_untrained(
+def test_shipped_model_beats_floors_and_untrained(
     directory: Path, held_out: TransitionBatch
 ) -> None:
     loaded = load_checkpoint(directory)
@@ -64,10 +64,6 @@ def test_shipped_model_beats_floor_and_untrained(
     assert (
         np.isfinite(moved) and moved < 0.25 * untrained["pose_error_cm"]["moved_object"]["median"]
     )
-
-
-def test_delta_model_meets_its_floor(held_out: TransitionBatch) -> None:
-    loaded = load_checkpoint(ROOT / "delta", variant="delta")
-    report = evaluate_single_step(loaded.model, held_out, thresholds=loaded.config.thresholds)
-    assert report["current"]["per_group"]["spatial"] >= DELTA_SPATIAL_F1_FLOOR
-    assert report["pose_error_cm"]["moved_object"]["median"] <= DELTA_MOVED_ERROR_CM_CEILING
+    if loaded.model.variant == "delta":
+        assert spatial >= DELTA_SPATIAL_F1_FLOOR
+        assert moved <= DELTA_MOVED_ERROR_CM_CEILING
