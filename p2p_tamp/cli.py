@@ -151,6 +151,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         variant=args.variant,
         model=ModelConfig.small() if args.small else ModelConfig(),
         learning_rate=args.lr,
+        lr_decay_epochs=args.lr_decay_epochs,
         batch_size=args.batch_size,
         epochs=args.epochs,
         seed=args.seed,
@@ -332,6 +333,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--epochs", type=int, default=10)
     tr.add_argument("--batch-size", type=int, default=32)
     tr.add_argument("--lr", type=float, default=1e-4)
+    tr.add_argument(
+        "--lr-decay-epochs",
+        type=int,
+        default=0,
+        help="cosine-anneal the learning rate to zero over the last N epochs (default 0: constant)",
+    )
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--device", default="cpu", choices=("cpu", "cuda"))
     tr.add_argument("--small", action="store_true", help="tiny model (smoke runs, tests)")

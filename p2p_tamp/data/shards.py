@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import warnings
 import zipfile
 from collections.abc import Mapping
@@ -19,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from p2p_tamp.files import atomic_write, atomic_write_bytes
 
 SCHEMA_VERSION = 1
 MANIFEST = "manifest.json"
@@ -145,17 +146,8 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
-
-
 def write_manifest(directory: Path, manifest: Manifest) -> None:
-    _atomic_write_bytes(directory / MANIFEST, manifest.to_json().encode())
+    atomic_write_bytes(directory / MANIFEST, manifest.to_json().encode())
 
 
 def read_manifest(directory: Path | str) -> Manifest:
@@ -179,12 +171,7 @@ def write_shard(
         if value.dtype == object:
             raise ValueError(f"shard {index}: {key} has dtype object, which would need pickling")
     path = directory / shard_name(index)
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("wb") as handle:
-        np.savez(handle, **arrays)  # type: ignore[arg-type]
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    atomic_write(path, lambda handle: np.savez(handle, **arrays))  # type: ignore[arg-type]
     return ShardInfo(path.name, counts.pop(), _sha256(path), seed)
 
 

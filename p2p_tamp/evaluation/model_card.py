@@ -31,6 +31,11 @@ _TARGETS = (
 )
 
 
+def _schedule(train: dict[str, Any]) -> str:
+    decay = int(train.get("lr_decay_epochs", 0))
+    return f" (cosine-annealed to 0 over the last {decay} epochs)" if decay else " (constant)"
+
+
 def _data_line(directory: str) -> str:
     m = read_manifest(directory)
     settings = m.settings
@@ -60,8 +65,8 @@ def model_card(
         lines.append(f"- data: {_data_line(data_dir)}")
     lines.append(
         f"- {len(history)} epoch(s), {history[-1]['step'] if history else 0} steps of batch "
-        f"{train.get('batch_size')}, Adam lr {train.get('learning_rate')}, seed {train.get('seed')}, "
-        f"device {train.get('device')}"
+        f"{train.get('batch_size')}, Adam lr {train.get('learning_rate')}{_schedule(train)}, "
+        f"seed {train.get('seed')}, device {train.get('device')}"
     )
     seconds = [h["train_seconds"] for h in history if "train_seconds" in h]
     if seconds:

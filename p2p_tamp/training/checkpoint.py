@@ -27,6 +27,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from p2p_tamp.files import atomic_write, atomic_write_bytes
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.rd_model import RDModel
 
@@ -148,10 +149,7 @@ def save_checkpoint(
         extra=dict(extra or {}),
     )
     stored = encode_state(model.state_dict(), storage)
-    # Write to temporaries then rename, so a killed run never leaves a half-written checkpoint.
-    tmp = path / (WEIGHTS_FILE + ".tmp")
-    torch.save(stored, tmp)
-    tmp.replace(path / WEIGHTS_FILE)
+    atomic_write(path / WEIGHTS_FILE, lambda handle: torch.save(stored, handle))
     write_json(path / CONFIG_FILE, config.to_dict())
     if metrics is not None:
         write_json(path / METRICS_FILE, dict(metrics))
@@ -159,9 +157,7 @@ def save_checkpoint(
 
 
 def write_json(path: Path, data: Mapping[str, Any]) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
-    tmp.replace(path)
+    atomic_write_bytes(path, (json.dumps(data, indent=2, sort_keys=True) + "\n").encode())
 
 
 def read_config(directory: str | Path) -> CheckpointConfig:

@@ -22,6 +22,7 @@ from typing import Any, TextIO
 import torch
 from torch import Tensor
 
+from p2p_tamp.files import atomic_write
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.metrics import PredicateCounts, f1_scores, merge_counts, predicate_counts
 from p2p_tamp.model.rd_model import RDModel
@@ -45,6 +46,8 @@ class TrainConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
     loss: LossConfig = field(default_factory=LossConfig)
     learning_rate: float = 1e-4
+    # Cosine-anneal the learning rate to zero over the last lr_decay_epochs epochs (0: constant).
+    lr_decay_epochs: int = 0
     batch_size: int = 32
     epochs: int = 10
     seed: int = 0
@@ -62,6 +65,21 @@ class TrainConfig:
                 raise ValueError(f"{key}: must be at least 1, got {getattr(self, key)}")
         if not self.learning_rate > 0:
             raise ValueError(f"learning_rate: must be positive, got {self.learning_rate}")
+        if not 0 <= self.lr_decay_epochs <= self.epochs:
+            raise ValueError(
+                f"lr_decay_epochs: must be in 0..epochs ({self.epochs}), got {self.lr_decay_epochs}"
+            )
+
+    def learning_rate_at(self, step: int, steps_per_epoch: int) -> float:
+        """The learning rate of optimiser step `step` (0-based): constant, then the cosine decay.
+
+        A pure function of the step, so a resumed run follows the same schedule.
+        """
+        decay_steps = self.lr_decay_epochs * steps_per_epoch
+        into = step - (self.epochs * steps_per_epoch - decay_steps)
+        if decay_steps == 0 or into < 0:
+            return self.learning_rate
+        return self.learning_rate * 0.5 * (1.0 + math.cos(math.pi * into / decay_steps))
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
@@ -185,9 +203,7 @@ def _save_training_state(
         "rng": _rng_state(generator, device),
         "history": history,
     }
-    tmp = path.with_suffix(".tmp")
-    torch.save(state, tmp)
-    tmp.replace(path)
+    atomic_write(path, lambda handle: torch.save(state, handle))
 
 
 def train(
@@ -200,8 +216,9 @@ def train(
 ) -> TrainResult:
     """Train `config.variant` on `dataset`; checkpoint to out_dir; resume if a state is there.
 
-    Resuming requires the same TrainConfig as the interrupted run (except `epochs`, which may be
-    raised to train longer) and continues bit-for-bit: weights, optimizer, epoch and RNG states.
+    Resuming requires the same TrainConfig as the interrupted run, except `epochs` and
+    `lr_decay_epochs` (train longer, annealing at the end), and continues bit-for-bit: weights,
+    optimizer, epoch and RNG states. Each epoch's record holds the learning rate it ended on.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -249,6 +266,9 @@ def train(
             terms, _ = compute_losses(model, batch, config.loss, slots)
             optimizer.zero_grad(set_to_none=True)
             terms.total.backward()
+            learning_rate = config.learning_rate_at(step, steps_per_epoch)
+            for group in optimizer.param_groups:
+                group["lr"] = learning_rate
             optimizer.step()
             step += 1
             for name, value in terms.as_floats().items():
@@ -259,6 +279,7 @@ def train(
             "step": step,
             "train_loss": {k: v / steps_per_epoch for k, v in sums.items()},
             "train_seconds": round(time.perf_counter() - epoch_start, 1),
+            "final_learning_rate": learning_rate,
         }
         last = epoch + 1 == config.epochs
         if validation is not None and ((epoch + 1) % config.validate_every == 0 or last):
@@ -295,8 +316,9 @@ def _check_resumable(out: Path, config: TrainConfig) -> None:
     stored = read_config(out).extra.get("train")
     if stored is None:
         raise CheckpointError(f"{out}/{CONFIG_FILE} has no training config to resume from")
-    # epochs may grow (train longer); progress and the data path are informational.
-    ignored = ("epochs", "progress", "data")
+    # The schedule may grow (train longer, anneal at the end); the history records each epoch's
+    # learning rate. progress and the data path are informational.
+    ignored = ("epochs", "lr_decay_epochs", "progress", "data")
     previous = {k: v for k, v in stored.items() if k not in ignored}
     # Through JSON, as stored, so tuples compare equal to the lists they became.
     current = {

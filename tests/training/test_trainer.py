@@ -1,4 +1,5 @@
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -78,3 +79,28 @@ def test_device_choice() -> None:
     if not torch.cuda.is_available():
         with pytest.raises(ValueError, match="CUDA is not available"):
             resolve_device("cuda")
+
+
+def test_learning_rate_is_constant_then_cosine_annealed_to_zero() -> None:
+    config = TrainConfig(learning_rate=1e-3, epochs=4, lr_decay_epochs=2)
+    rates = [config.learning_rate_at(step, 10) for step in range(40)]
+    assert rates[:20] == [1e-3] * 20
+    assert rates[30] == pytest.approx(5e-4)
+    assert all(a > b for a, b in zip(rates[20:], rates[21:], strict=False))
+    assert 0.0 < rates[-1] < 1e-5
+    constant = TrainConfig(learning_rate=1e-3, epochs=4)
+    assert {constant.learning_rate_at(step, 10) for step in range(40)} == {1e-3}
+    with pytest.raises(ValueError, match="lr_decay_epochs"):
+        TrainConfig(epochs=2, lr_decay_epochs=3)
+
+
+def test_resume_may_extend_the_run_with_an_annealed_tail(tmp_path: Path) -> None:
+    data = _data(8, 0)
+    train(_config(1), data, tmp_path)
+    annealed = TrainConfig(**{**_config(3).__dict__, "lr_decay_epochs": 2})
+    result = train(annealed, data, tmp_path)
+    rates = [h["final_learning_rate"] for h in result.history]
+    # Epoch 1 ran at the constant rate; epochs 2-3 anneal (2 steps of 4 per epoch: last step 1/4).
+    assert rates[0] == 1e-3
+    assert rates[1] == pytest.approx(5e-4 * (1 + math.cos(math.pi / 4)))
+    assert rates[2] == pytest.approx(5e-4 * (1 + math.cos(3 * math.pi / 4)))
