@@ -1,3 +1,4 @@
+import itertools
 import json
 import math
 from pathlib import Path
@@ -86,7 +87,7 @@ def test_learning_rate_is_constant_then_cosine_annealed_to_zero() -> None:
     rates = [config.learning_rate_at(step, 10) for step in range(40)]
     assert rates[:20] == [1e-3] * 20
     assert rates[30] == pytest.approx(5e-4)
-    assert all(a > b for a, b in zip(rates[20:], rates[21:], strict=False))
+    assert all(a > b for a, b in itertools.pairwise(rates[20:]))
     assert 0.0 < rates[-1] < 1e-5
     constant = TrainConfig(learning_rate=1e-3, epochs=4)
     assert {constant.learning_rate_at(step, 10) for step in range(40)} == {1e-3}
