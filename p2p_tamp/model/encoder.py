@@ -61,7 +61,8 @@ def _mlp(sizes: list[int], final: nn.Module | None) -> nn.Sequential:
     for i in range(len(sizes) - 1):
         layers.append(nn.Linear(sizes[i], sizes[i + 1]))
         if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
+            # In place on the Linear's fresh output (its backward needs only its input).
+            layers.append(nn.ReLU(inplace=True))
     if final is not None:
         layers.append(final)
     return nn.Sequential(*layers)
@@ -104,11 +105,15 @@ def _gather_rows(values: Tensor, index: Tensor) -> Tensor:
 class PointConvSetAbstraction(nn.Module):
     """PointConv density-weighted set abstraction (Wu et al. 2019), channels-last.
 
-    forward(xyz (B, N, 3), features (B, N, C)) -> (centres (B, S, 3), features (B, S, C')).
+    forward(xyz (B, N, 3), features (B, N, C), dist (B, N, N) squared distances of xyz)
+    -> (centres (B, S, 3), features (B, S, C'), squared distances of the centres (B, S, S), or None
+    after group-all).
 
     The first MLP layer acts on [x_j − x_s ⊕ f_j]; being linear, it is applied per input point
     before grouping (W·[x_j − x_s, f_j] = (W_x x_j + W_f f_j) − W_x x_s), so the gather moves
-    C'-wide rows once instead of running the layer K times per centre.
+    C'-wide rows once instead of running the layer K times per centre. Its GroupNorm statistics
+    over the S·K grouped rows follow from per-point and per-centre sums (see `_grouped_norm`), so
+    the normalisation is also applied before the gather, to N rows instead of S·K.
     """
 
     def __init__(self, spec: SetAbstractionConfig, in_channels: int, config: ModelConfig) -> None:
@@ -119,14 +124,15 @@ class PointConvSetAbstraction(nn.Module):
         out = spec.out_channels
         self.mlp = nn.Linear(3 + in_channels, out)
         self.mlp_norm = ChannelsLastGroupNorm(config.norm_groups, out)
-        self.weightnet = _mlp([3, *config.weightnet_hidden, config.weightnet_out], nn.ReLU())
+        self.weightnet = _mlp([3, *config.weightnet_hidden, config.weightnet_out], nn.ReLU(True))
         self.densitynet = _mlp([1, *config.densitynet_hidden, 1], nn.Sigmoid())
         self.linear = nn.Linear(out * config.weightnet_out, out)
         self.linear_norm = ChannelsLastGroupNorm(config.norm_groups, out)
 
-    def forward(self, xyz: Tensor, features: Tensor) -> tuple[Tensor, Tensor]:
+    def forward(
+        self, xyz: Tensor, features: Tensor, dist: Tensor
+    ) -> tuple[Tensor, Tensor, Tensor | None]:
         batch, n, _ = xyz.shape
-        dist = squared_distances(xyz)
         # Kernel density estimate per input point; its inverse up-weights sparse regions.
         density = torch.exp(dist * (-0.5 / self.bandwidth**2)).mean(-1) / (2.5 * self.bandwidth)
         inverse_density = density.reciprocal().unsqueeze(-1)  # (B, N, 1)
@@ -139,36 +145,87 @@ class PointConvSetAbstraction(nn.Module):
             self.mlp.weight.t(),
         ).view(batch, n, -1)
 
+        # In place when no autograd graph is being recorded (planning): saves (B, S, K, C') copies.
+        inplace = not torch.is_grad_enabled()
+        centre_dist: Tensor | None = None
         if self.npoint is None:
             # Group-all: one centre at the origin, so offsets are world coordinates.
+            hidden = self.mlp_norm(projected.unsqueeze(1), inplace=inplace)  # (B, 1, N, C')
             centres = xyz.new_zeros(batch, 1, 3)
-            hidden = projected.unsqueeze(1)  # (B, 1, N, C')
             offsets = xyz.unsqueeze(1)
             inv_grouped = inverse_density.unsqueeze(1)
         else:
             if self.npoint >= n:
                 centres, centre_dist = xyz, dist
+                rows = dist
             else:
                 centre_idx = farthest_point_indices(dist, self.npoint)
                 centres = _gather_rows(xyz, centre_idx.unsqueeze(-1)).squeeze(2)
-                centre_dist = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)
+                rows = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)  # (B, S, N)
+                centre_dist = rows.gather(2, centre_idx.unsqueeze(1).expand(-1, self.npoint, -1))
             k = min(self.nsample, n)
-            neighbours = centre_dist.topk(k, dim=-1, largest=False, sorted=False).indices
-            # In place on the fresh gather result: one less (B, S, K, C') temporary.
-            hidden = _gather_rows(projected, neighbours).sub_((centres @ w_xyz.t()).unsqueeze(2))
+            neighbours = rows.topk(k, dim=-1, largest=False, sorted=False).indices  # (B, S, K)
+            # q_s = W_x x_s. p_j − q_s is unchanged by a common shift of both; removing their
+            # mean world-position term keeps the moment sums below free of cancellation.
+            centre_part = centres @ w_xyz.t()
+            reference = centre_part.mean(1, keepdim=True)
+            centre_part = centre_part - reference
+            projected = projected - reference
+            scale, shift = self._grouped_norm(projected, centre_part, neighbours)
+            # normalised (p_j − q_s) = (a·p_j + b) − a·q_s
+            point_part = torch.addcmul(shift, projected, scale)
+            hidden = _gather_rows(point_part, neighbours).sub_((centre_part * scale).unsqueeze(2))
             offsets = _gather_rows(xyz, neighbours) - centres.unsqueeze(2)
             inv_grouped = _gather_rows(inverse_density, neighbours)
 
-        # In place when no autograd graph is being recorded (planning): saves (B, S, K, C') copies.
-        inplace = not torch.is_grad_enabled()
-        hidden = self.mlp_norm(hidden, inplace=inplace).relu_()  # (B, S, K, C')
+        hidden = hidden.relu_()  # (B, S, K, C')
         density_scale = self.densitynet(inv_grouped / inv_grouped.amax(dim=2, keepdim=True))
-        weights = self.weightnet(offsets) * density_scale  # (B, S, K, W): density folded in here
-        s, k = hidden.shape[1], hidden.shape[2]
+        weights = self.weightnet(offsets)  # (B, S, K, W); density folded in next
+        # (The ReLU's backward needs its output: scale in place only without autograd.)
+        weights = weights.mul_(density_scale) if inplace else weights * density_scale
+        s = hidden.shape[1]
         # PointConv's density-weighted conv as one batched matmul: (C', K) x (K, W) per centre.
         conv = torch.matmul(hidden.transpose(-1, -2), weights)  # (B, S, C', W)
         out = self.linear(conv.reshape(batch, s, -1))
-        return centres, self.linear_norm(out, inplace=inplace).relu_()
+        return centres, self.linear_norm(out, inplace=inplace).relu_(), centre_dist
+
+    def _grouped_norm(
+        self, projected: Tensor, centre_part: Tensor, neighbours: Tensor
+    ) -> tuple[Tensor, Tensor]:
+        """Per-(sample, channel) scale a and shift b, (B, 1, C') each, such that
+        a·(p_j − q_s) + b is mlp_norm of the grouped rows p_j − q_s (j a neighbour of centre s).
+
+        projected p: (B, N, C'); centre_part q: (B, S, C'); neighbours: (B, S, K) distinct per s.
+        Sums over the S·K rows follow from per-point counts c_j and neighbourhood sums
+        G_s = Σ_k p_j: Σ (p − q) = Σ_j c_j p_j − K Σ_s q_s, and
+        Σ (p − q)² = Σ_j c_j p_j² − 2 Σ_s q_s·G_s + K Σ_s q_s². The second moment is taken about
+        the group mean (p shifted by it), as a two-pass variance is, to avoid cancellation.
+        """
+        norm = self.mlp_norm
+        batch, s, k = neighbours.shape
+        channels = projected.shape[-1]
+        count = s * k * (channels // norm.groups)
+
+        def group_mean(per_channel: Tensor) -> Tensor:  # (B, C') sums -> (B, 1, C') group means
+            means = per_channel.view(batch, norm.groups, -1).sum(-1, keepdim=True) / count
+            return means.expand(-1, -1, channels // norm.groups).reshape(batch, 1, channels)
+
+        member = projected.new_zeros(batch, s, projected.shape[1]).scatter_(2, neighbours, 1.0)
+        counts = member.sum(1).unsqueeze(-1)  # (B, N, 1): c_j
+        centre_sum = centre_part.sum(1)
+        mean = group_mean((counts * projected).sum(1) - k * centre_sum)
+        shifted = projected - mean
+        neighbourhood = torch.bmm(member, shifted)  # (B, S, C'): G_s of the shifted p
+        residual_mean = group_mean((counts * shifted).sum(1) - k * centre_sum)  # ≈ 0
+        second_moment = group_mean(
+            (counts * shifted * shifted).sum(1)
+            - 2.0 * (centre_part * neighbourhood).sum(1)
+            + k * (centre_part * centre_part).sum(1)
+        )
+        var = (second_moment - residual_mean * residual_mean).clamp_min(0.0)
+        scale = torch.rsqrt(var + norm.eps) * norm.weight
+        # a·((p − q) − μ) + β, with the centre term left out: it is subtracted per row.
+        return scale, norm.bias - (mean + residual_mean) * scale
 
 
 class PointConvEncoder(nn.Module):
@@ -178,7 +235,7 @@ class PointConvEncoder(nn.Module):
     used as coordinates and as the first layer's features (3 + 3 input channels).
     """
 
-    def __init__(self, config: ModelConfig, chunk_size: int = 32) -> None:
+    def __init__(self, config: ModelConfig, chunk_size: int = 16) -> None:
         super().__init__()
         # Clouds go through in chunks so every intermediate stays cache-resident (≈ 2x faster
         # than one 512-cloud pass on CPU). Exact: no statistics are shared across clouds.
@@ -202,6 +259,10 @@ class PointConvEncoder(nn.Module):
 
     def _encode(self, points: Tensor) -> Tensor:
         xyz, features = points, points
+        # Squared distances once per chunk; each layer passes on those of its centres.
+        dist: Tensor | None = squared_distances(points)
         for layer in self.layers:
-            xyz, features = layer(xyz, features)
+            if dist is None:
+                raise ValueError("only the last set-abstraction layer may group all points")
+            xyz, features, dist = layer(xyz, features, dist)
         return features.squeeze(1)

@@ -5,6 +5,7 @@ from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.encoder import (
     ChannelsLastGroupNorm,
     PointConvEncoder,
+    PointConvSetAbstraction,
     farthest_point_indices,
     squared_distances,
 )
@@ -75,3 +76,23 @@ def test_inference_mode_path_matches_autograd_path() -> None:
     with torch.inference_mode():
         fast = encoder(clouds)
     assert torch.allclose(with_grad.detach(), fast, atol=1e-5)
+
+
+def test_grouped_norm_equals_group_norm_of_the_gathered_rows() -> None:
+    # The layer normalises N projected points instead of S·K grouped rows p_j − q_s; its scale and
+    # shift must give exactly the GroupNorm of those rows.
+    torch.manual_seed(0)
+    config = ModelConfig.small()
+    layer = PointConvSetAbstraction(config.set_abstraction[1], 8, config)
+    with torch.no_grad():
+        layer.mlp_norm.weight.uniform_(0.5, 1.5)
+        layer.mlp_norm.bias.uniform_(-1, 1)
+    projected = torch.randn(3, 20, 16) * 2 + 0.5
+    centre_part = torch.randn(3, 6, 16)
+    neighbours = torch.rand(3, 6, 20).topk(5, dim=-1).indices  # distinct per centre
+    rows = torch.stack([projected[b, neighbours[b]] for b in range(3)]) - centre_part.unsqueeze(2)
+    scale, shift = layer._grouped_norm(projected, centre_part, neighbours)
+    fast = torch.stack([(projected[b] * scale[b] + shift[b])[neighbours[b]] for b in range(3)]) - (
+        centre_part * scale
+    ).unsqueeze(2)
+    assert torch.allclose(fast, layer.mlp_norm(rows), atol=1e-4)
