@@ -128,6 +128,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _commanded_note(stats: dict[str, Any]) -> str:
+    if not stats["count"]:
+        return ""
+    return f" (commanded displacement, no model: {stats['median']:.2f} cm)"
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -209,6 +215,7 @@ def _cmd_eval_model(args: argparse.Namespace) -> int:
                 + "; predicted t+1: "
                 + ", ".join(f"{g} F1 {v:.3f}" for g, v in single["predicted"]["per_group"].items())
                 + f"; moved-object pose error median {pose['median']:.2f} cm"
+                + _commanded_note(single["pose_error_cm"]["commanded_offset"])
             )
         else:
             _, arrays = read_dataset(directory)

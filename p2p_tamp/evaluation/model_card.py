@@ -94,6 +94,22 @@ def model_card(
             f"(mean {pose['moved_object']['mean']:.2f}, p90 {pose['moved_object']['p90']:.2f}); "
             f"all objects median {pose['all_objects']['median']:.2f} cm."
         )
+        lines.append(
+            "Moved object by primitive (median cm, transitions): "
+            + ", ".join(
+                f"{name} {stats['median']:.2f} ({stats['count']})"
+                for name, stats in pose["moved_object_by_primitive"].items()
+            )
+            + "."
+        )
+        commanded = pose["commanded_offset"]
+        if commanded["count"]:
+            lines.append(
+                f"Reference without a model: taking a pick-and-place/-toss's commanded displacement "
+                f"(target minus the moved cloud's centre) as δp gives a median of "
+                f"{commanded['median']:.2f} cm (p90 {commanded['p90']:.2f}) on those "
+                f"{commanded['count']} transitions."
+            )
         per = single["current"]["per_predicate"]
         lines.append("")
         lines.append(

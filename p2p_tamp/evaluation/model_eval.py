@@ -1,7 +1,9 @@
 """`p2p eval-model`: single-step and multi-step (horizon) accuracy of a relational dynamics model.
 
 Single step, on held-out transitions: F1 per predicate and per group for the relations detected at
-t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), and the pose error |δp − Δp| in cm.
+t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), and the pose error |δp − Δp| in cm, for the
+moved object also per primitive and beside a model-free reference: for pick-and-place/-toss, the
+commanded displacement (target minus the moved cloud's centre) taken as the prediction.
 Multi step, on held-out trajectories: the hybrid and latent rollouts from o_1 along the recorded
 actions; per horizon h = 1..H, the xy position error (cm) of the movable objects and the F1 of
 the spatial + feasibility predicates decoded at step h (the paper's results figure, c–d).
@@ -18,10 +20,15 @@ from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
 from p2p_tamp.model.metrics import PredicateCounts, merge_counts, predicate_counts
-from p2p_tamp.model.rd_model import RDModel, action_input
+from p2p_tamp.model.rd_model import RDModel, action_input, is_translation, target_offset
 from p2p_tamp.rollout import ActionSequence, rollout
 from p2p_tamp.training.batch import TransitionBatch
-from p2p_tamp.vocabulary import FEASIBILITY_PREDICATES, SPATIAL_PREDICATES, UNARY_PREDICATES
+from p2p_tamp.vocabulary import (
+    FEASIBILITY_PREDICATES,
+    PRIMITIVES,
+    SPATIAL_PREDICATES,
+    UNARY_PREDICATES,
+)
 
 GROUPS = {
     "unary": UNARY_PREDICATES,
@@ -57,6 +64,7 @@ def evaluate_single_step(
     predicted: dict[str, PredicateCounts] = {}
     errors: list[Tensor] = []
     moved_errors: list[Tensor] = []
+    commanded_errors: list[Tensor] = []
     with torch.inference_mode():
         for start in range(0, len(data), batch_size):
             b = data.index(torch.arange(start, min(start + batch_size, len(data))))
@@ -75,8 +83,13 @@ def evaluate_single_step(
             truth = (b.positions_t1 - b.positions_t)[..., :2]
             error = torch.linalg.vector_norm(out.dp - truth, dim=-1) * 100.0
             errors.append(error[b.mask])
-            moved_errors.append(error[torch.arange(len(b)), b.moved])
+            rows = torch.arange(len(b))
+            moved_errors.append(error[rows, b.moved])
+            translation = is_translation(b.primitive)
+            commanded = target_offset(b.points_t, b.moved, b.params) - truth[rows, b.moved]
+            commanded_errors.append(torch.linalg.vector_norm(commanded[translation], dim=-1) * 100)
     every, moved = torch.cat(errors).numpy(), torch.cat(moved_errors).numpy()
+    primitive = data.primitive.numpy()
     return {
         "transitions": len(data),
         "current": _f1_table(current),
@@ -85,12 +98,22 @@ def evaluate_single_step(
         "pose_error_cm": {
             "moved_object": _stats(moved),
             "all_objects": _stats(every),
+            "moved_object_by_primitive": {
+                name: _stats(moved[primitive == k])
+                for k, name in enumerate(PRIMITIVES)
+                if (primitive == k).any()
+            },
+            # No model: the translation's commanded displacement as the moved object's δp.
+            "commanded_offset": _stats(torch.cat(commanded_errors).numpy()),
         },
     }
 
 
-def _stats(values: np.ndarray) -> dict[str, float]:
+def _stats(values: np.ndarray) -> dict[str, float | None]:
+    if values.size == 0:
+        return {"count": 0, "median": None, "mean": None, "p90": None}
     return {
+        "count": int(values.size),
         "median": round(float(np.median(values)), 3),
         "mean": round(float(values.mean()), 3),
         "p90": round(float(np.percentile(values, 90)), 3),

@@ -47,13 +47,24 @@ def action_input(
     """
     if not model.config.relative_actions:
         return params
+    out = params.clone()
+    out[:, :2] = torch.where(
+        is_translation(primitive).unsqueeze(-1), target_offset(points, moved, params), params[:, :2]
+    )
+    return out
+
+
+def is_translation(primitive: Tensor) -> Tensor:
+    """(K,) bool: the primitive carries the moved object to a target xy (pick-and-place/-toss)."""
+    return (primitive == _TRANSLATIONS[0]) | (primitive == _TRANSLATIONS[1])
+
+
+def target_offset(points: Tensor, moved: Tensor, params: Tensor) -> Tensor:
+    """(K, 2) xy offset of a translation's target (params[:, :2], world frame, m) from the moved
+    object's cloud centre (bounding-box centre in xy); points (K, M, P, 3)."""
     rows = torch.arange(points.shape[0], device=points.device)
     cloud = points[rows, moved]  # (K, P, 3)
-    centre = (cloud.amax(1) + cloud.amin(1))[:, :2] / 2
-    translate = (primitive == _TRANSLATIONS[0]) | (primitive == _TRANSLATIONS[1])
-    out = params.clone()
-    out[:, :2] = torch.where(translate.unsqueeze(-1), params[:, :2] - centre, params[:, :2])
-    return out
+    return params[:, :2] - (cloud.amax(1) + cloud.amin(1))[:, :2] / 2
 
 
 class RDModel(nn.Module):

@@ -1,0 +1,29 @@
+import numpy as np
+import pytest
+import torch
+
+from p2p_tamp.evaluation.model_eval import evaluate_single_step
+from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.training.batch import TransitionBatch
+from p2p_tamp.training.synthetic import synthetic_arrays
+from p2p_tamp.vocabulary import PRIMITIVES
+
+
+def test_pose_error_per_primitive_and_the_commanded_displacement_reference() -> None:
+    arrays = synthetic_arrays(16, 3, np.random.default_rng(0))
+    rows = np.arange(16)
+    cloud = arrays["points_t"][rows, arrays["moved"]]
+    centre = (cloud.max(1) + cloud.min(1))[:, :2] / 2
+    truth = (arrays["positions_t1"] - arrays["positions_t"])[rows, arrays["moved"], :2]
+    # World-frame targets that miss the true displacement by exactly 3 cm in x.
+    arrays["params"][:, :2] = centre + truth + np.array([0.03, 0.0], np.float32)
+    arrays["primitive"][:6] = PRIMITIVES.index("open")
+    torch.manual_seed(0)
+    model = RDModel(ModelConfig.small(), "delta")
+    pose = evaluate_single_step(model, TransitionBatch.from_numpy(arrays))["pose_error_cm"]
+    assert pose["commanded_offset"]["count"] == 10
+    assert pose["commanded_offset"]["median"] == pytest.approx(3.0, abs=1e-3)
+    by_primitive = pose["moved_object_by_primitive"]
+    assert {k: v["count"] for k, v in by_primitive.items()} == {"pick_and_place": 10, "open": 6}
+    assert pose["moved_object"]["count"] == 16
