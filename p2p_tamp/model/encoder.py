@@ -235,10 +235,12 @@ class PointConvEncoder(nn.Module):
     used as coordinates and as the first layer's features (3 + 3 input channels).
     """
 
-    def __init__(self, config: ModelConfig, chunk_size: int = 16) -> None:
+    def __init__(self, config: ModelConfig, chunk_size: int = 32) -> None:
         super().__init__()
         # Clouds go through in chunks so every intermediate stays cache-resident (≈ 2x faster
-        # than one 512-cloud pass on CPU). Exact: no statistics are shared across clouds.
+        # than one 512-cloud pass on CPU). Exact: no statistics are shared across clouds. 32 is
+        # the fastest at 2 threads; 16 loses a third there to glibc returning and re-faulting
+        # the freed heap between chunks (measured with `p2p bench encoder`).
         self.chunk_size = chunk_size
         layers = []
         in_channels = 3
