@@ -97,11 +97,15 @@ def test_learning_rate_is_constant_then_cosine_annealed_to_zero() -> None:
 
 def test_resume_may_extend_the_run_with_an_annealed_tail(tmp_path: Path) -> None:
     data = _data(8, 0)
-    train(_config(1), data, tmp_path)
+    train(_config(1), data, tmp_path / "resumed")
     annealed = TrainConfig(**{**_config(3).__dict__, "lr_decay_epochs": 2})
-    result = train(annealed, data, tmp_path)
+    result = train(annealed, data, tmp_path / "resumed")
+    straight = train(annealed, data, tmp_path / "straight")
+    for name, a in straight.model.state_dict().items():
+        assert torch.equal(a, result.model.state_dict()[name]), name
     rates = [h["final_learning_rate"] for h in result.history]
-    # Epoch 1 ran at the constant rate; epochs 2-3 anneal (2 steps of 4 per epoch: last step 1/4).
+    # Epoch 1 ran at the constant rate; epochs 2-3 (2 steps each) anneal over 4 steps, and an
+    # epoch records the rate of its last step: step 1 and step 3 of the 4.
     assert rates[0] == 1e-3
     assert rates[1] == pytest.approx(5e-4 * (1 + math.cos(math.pi / 4)))
     assert rates[2] == pytest.approx(5e-4 * (1 + math.cos(3 * math.pi / 4)))
