@@ -80,8 +80,12 @@ class ModelConfig:
     def __post_init__(self) -> None:
         if not self.set_abstraction:
             raise ValueError("ModelConfig.set_abstraction needs at least one layer")
-        if self.set_abstraction[-1].npoint is not None:
-            raise ValueError("the last set-abstraction layer must be group-all (npoint=None)")
+        if self.set_abstraction[-1].npoint is not None or any(
+            layer.npoint is None for layer in self.set_abstraction[:-1]
+        ):
+            raise ValueError(
+                "the last set-abstraction layer, and only it, must be group-all (npoint=None)"
+            )
         for layer in self.set_abstraction:
             if layer.out_channels % self.norm_groups:
                 raise ValueError(

@@ -157,14 +157,16 @@ class PointConvSetAbstraction(nn.Module):
         else:
             if self.npoint >= n:
                 centres, centre_dist = xyz, dist
-                rows = dist
+                to_points = dist
             else:
                 centre_idx = farthest_point_indices(dist, self.npoint)
                 centres = _gather_rows(xyz, centre_idx.unsqueeze(-1)).squeeze(2)
-                rows = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)  # (B, S, N)
-                centre_dist = rows.gather(2, centre_idx.unsqueeze(1).expand(-1, self.npoint, -1))
+                to_points = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)  # (B, S, N)
+                centre_dist = to_points.gather(
+                    2, centre_idx.unsqueeze(1).expand(-1, self.npoint, -1)
+                )
             k = min(self.nsample, n)
-            neighbours = rows.topk(k, dim=-1, largest=False, sorted=False).indices  # (B, S, K)
+            neighbours = to_points.topk(k, dim=-1, largest=False, sorted=False).indices
             # q_s = W_x x_s. p_j − q_s is unchanged by a common shift of both; removing their
             # mean world-position term keeps the moment sums below free of cancellation.
             centre_part = centres @ w_xyz.t()
@@ -264,7 +266,6 @@ class PointConvEncoder(nn.Module):
         # Squared distances once per chunk; each layer passes on those of its centres.
         dist: Tensor | None = squared_distances(points)
         for layer in self.layers:
-            if dist is None:
-                raise ValueError("only the last set-abstraction layer may group all points")
+            assert dist is not None  # ModelConfig: only the last layer groups all points
             xyz, features, dist = layer(xyz, features, dist)
         return features.squeeze(1)

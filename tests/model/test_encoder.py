@@ -1,3 +1,4 @@
+import pytest
 import torch
 import torch.nn.functional as F
 
@@ -96,3 +97,12 @@ def test_grouped_norm_equals_group_norm_of_the_gathered_rows() -> None:
         centre_part * scale
     ).unsqueeze(2)
     assert torch.allclose(fast, layer.mlp_norm(rows), atol=1e-4)
+
+
+def test_only_the_last_set_abstraction_layer_may_group_all() -> None:
+    layers = ModelConfig().set_abstraction
+    group_all = layers[-1]
+    with pytest.raises(ValueError, match="only it, must be group-all"):
+        ModelConfig(set_abstraction=(layers[0], group_all, group_all))
+    with pytest.raises(ValueError, match="only it, must be group-all"):
+        ModelConfig(set_abstraction=layers[:2])
