@@ -7,6 +7,7 @@ Exit codes: 0 success, 1 no plan (infeasible, timeout), 2 bad input (file, PDDL,
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from collections.abc import Sequence
@@ -151,11 +152,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise ValueError(f"{args.out}: no training state ({TRAINING_STATE_FILE}) to resume")
     if not args.resume and (state.exists() or (Path(args.out) / "weights.pt").exists()):
         raise ValueError(f"{args.out} already holds a model; pass --resume or choose another --out")
-    data = load_transitions(args.data, skip_corrupt=args.skip_corrupt)
-    validation = load_transitions(args.val, skip_corrupt=args.skip_corrupt) if args.val else None
+    model = ModelConfig.small() if args.small else ModelConfig()
+    if args.dropout is not None:
+        model = dataclasses.replace(model, dropout=args.dropout)
     config = TrainConfig(
         variant=args.variant,
-        model=ModelConfig.small() if args.small else ModelConfig(),
+        model=model,
         learning_rate=args.lr,
         lr_decay_epochs=args.lr_decay_epochs,
         batch_size=args.batch_size,
@@ -165,6 +167,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         progress=not args.json,
         data=str(args.data),
     )
+    data = load_transitions(args.data, skip_corrupt=args.skip_corrupt)
+    validation = load_transitions(args.val, skip_corrupt=args.skip_corrupt) if args.val else None
     result = train(config, data, args.out, validation=validation, resume=args.resume)
     final = result.history[-1] if result.history else {}
     payload = {
@@ -349,6 +353,11 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument("--device", default="cpu", choices=("cpu", "cuda"))
     tr.add_argument("--small", action="store_true", help="tiny model (smoke runs, tests)")
+    tr.add_argument(
+        "--dropout",
+        type=float,
+        help="transformer dropout (default 0; 0.1 is PyTorch's default and blurs the pose)",
+    )
     tr.add_argument(
         "--skip-corrupt", action="store_true", help="skip unreadable shards with a warning"
     )

@@ -47,10 +47,22 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
 
     out = p2p(
-        "train", "--data", str(data), "--small", "--epochs", "1", "--out", str(model), "--json"
+        "train",
+        "--data",
+        str(data),
+        "--small",
+        "--epochs",
+        "1",
+        "--dropout",
+        "0.25",
+        "--out",
+        str(model),
+        "--json",
     )
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["epochs"] == 1
+    stored = json.loads((model / "config.json").read_text())
+    assert stored["model"]["dropout"] == 0.25
     assert (model / "weights.pt").exists() and (model / "config.json").exists()
     again = p2p("train", "--data", str(data), "--small", "--epochs", "1", "--out", str(model))
     assert again.returncode == 2 and "--resume" in again.stderr
@@ -76,7 +88,20 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     card = (model / "MODEL_CARD.md").read_text()
     assert f"`{data}`: 16 transitions" in card and "--shard-size 8" in card
     assert "| 2 |" in card and "## Targets" in card
+    # Targets are judged on the one-step prediction D_r(z'_{t+1}), and show the measured value.
+    predicted_spatial = single["predicted"]["per_group"]["spatial"]
+    verdict = "met" if predicted_spatial >= 0.95 else "**missed**"
+    assert (
+        f"- single-step spatial F1 (predicted for t+1) ≥ 0.95: {verdict} ({predicted_spatial:.3g})"
+        in card
+    )
     assert json.loads((model / "eval.json").read_text()) == report
+
+
+def test_bad_dropout_is_named_before_data_is_read(tmp_path: Path) -> None:
+    out = p2p("train", "--data", str(tmp_path / "none"), "--dropout", "1", "--out", str(tmp_path))
+    assert out.returncode == 2
+    assert "dropout: must be in [0, 1), got 1.0" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_training_on_trajectories_is_refused(tmp_path: Path) -> None:

@@ -59,7 +59,10 @@ class ModelConfig:
     # The paper gives no feed-forward width; the authors' code uses PyTorch's default 2048. We use
     # 1024 so all four shipped variants fit the 40 MB checkpoint budget (2048: 39.9 MB in int8).
     transformer_ff: int = 1024
-    dropout: float = 0.1
+    # No dropout (PyTorch's default is 0.1): it drops the attention that carries the action to the
+    # moved object, which blurs δp. Fine-tuning the dropout-0.1 delta model 400 steps without it
+    # took the validation moved-object median pose error from 3.1 to 0.6 cm (0.1 kept: 3.1).
+    dropout: float = 0.0
     # Pre-norm transformers whose result is their residual update T(x) − x on the object tokens.
     # PyTorch's default post-norm layer ends in a LayerNorm, so every output token has the same
     # norm: a delta model then cannot say "this object does not change" (measured: |δz| 14.8 for
@@ -92,6 +95,8 @@ class ModelConfig:
                     f"out_channels {layer.out_channels} not divisible by norm_groups "
                     f"{self.norm_groups}"
                 )
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"dropout: must be in [0, 1), got {self.dropout}")
         if self.latent_dim % self.transformer_heads:
             raise ValueError("latent_dim must be divisible by transformer_heads")
 

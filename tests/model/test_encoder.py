@@ -106,3 +106,9 @@ def test_only_the_last_set_abstraction_layer_may_group_all() -> None:
         ModelConfig(set_abstraction=(layers[0], group_all, group_all))
     with pytest.raises(ValueError, match="only it, must be group-all"):
         ModelConfig(set_abstraction=layers[:2])
+
+
+@pytest.mark.parametrize("dropout", [-0.1, 1.0])
+def test_dropout_outside_unit_interval_is_refused(dropout: float) -> None:
+    with pytest.raises(ValueError, match=r"dropout: must be in \[0, 1\)"):
+        ModelConfig(dropout=dropout)
