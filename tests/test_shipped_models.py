@@ -22,9 +22,11 @@ SHIPPED = sorted(p.parent for p in ROOT.glob("*/weights.pt"))
 HELD_OUT_SEED = 99
 #: Spatial F1 (relations detected at t, calibrated thresholds) every shipped model must reach.
 SPATIAL_F1_FLOOR = 0.85
-#: The delta model (the planner's default) on the same data; measured 0.972 and 2.6 cm.
+#: The delta model (the planner's default) on the same data: spatial F1 detected at t and
+#: predicted for t+1 (measured 0.974 and 0.945), moved-object median pose error (measured 0.50 cm).
 DELTA_SPATIAL_F1_FLOOR = 0.9
-DELTA_MOVED_ERROR_CM_CEILING = 5.0
+DELTA_PREDICTED_SPATIAL_F1_FLOOR = 0.9
+DELTA_MOVED_ERROR_CM_CEILING = 1.5
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
@@ -66,4 +68,5 @@ def test_shipped_model_beats_floors_and_untrained(
     )
     if loaded.model.variant == "delta":
         assert spatial >= DELTA_SPATIAL_F1_FLOOR
+        assert trained["predicted"]["per_group"]["spatial"] >= DELTA_PREDICTED_SPATIAL_F1_FLOOR
         assert moved <= DELTA_MOVED_ERROR_CM_CEILING
