@@ -4,6 +4,7 @@ and an `eval-model` report, so every figure in it comes from a command that can 
 from __future__ import annotations
 
 import json
+import operator
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -11,39 +12,41 @@ from typing import Any
 from p2p_tamp.data.shards import read_manifest
 
 # The issue's targets, checked against the report (delta model; reported for every variant):
-# (text, measured value from (single-step report, multi-step report or None), bound, True when the
-# bound is an upper one). Single-step F1 is the dynamics' prediction D_r(z'_{t+1}) against the
-# t+1 labels, not the detection D_r(E(o_t)) (that one is in the table above, and easier).
-_TARGETS: tuple[tuple[str, Callable[[Any, Any], float], float, bool], ...] = (
+# (text, measured value from (single-step report, multi-step report), comparison, bound).
+# Single-step F1 is the dynamics' prediction D_r(z'_{t+1}) against the t+1 labels, not the
+# detection D_r(E(o_t)) (that one is in the table above, and easier).
+_TARGETS: tuple[
+    tuple[str, Callable[[Any, Any], float], Callable[[float, float], bool], float], ...
+] = (
     (
         "single-step spatial F1 (predicted for t+1) ≥ 0.95",
         lambda s, h: s["predicted"]["per_group"]["spatial"],
+        operator.ge,
         0.95,
-        False,
     ),
     (
         "single-step feasibility F1 (predicted for t+1) ≥ 0.95",
         lambda s, h: s["predicted"]["per_group"]["feasibility"],
+        operator.ge,
         0.95,
-        False,
     ),
     (
         "median pose error (moved object) ≤ 1.0 cm",
         lambda s, h: s["pose_error_cm"]["moved_object"]["median"],
+        operator.le,
         1.0,
-        True,
     ),
     (
         "hybrid H=6 median position error ≤ 2.5 cm",
         lambda s, h: h["hybrid"][5]["position_error_cm_median"],
+        operator.le,
         2.5,
-        True,
     ),
     (
         "hybrid H=6 F1 ≥ 0.90",
         lambda s, h: h["hybrid"][5]["f1_spatial_feasibility"],
+        operator.ge,
         0.90,
-        False,
     ),
 )
 
@@ -154,15 +157,15 @@ def model_card(
         lines.append("")
     if singles:
         single = next(iter(singles.values()))
-        multi = next(iter(horizons.values())) if horizons else None
+        multi = next(iter(horizons.values())) if horizons else {}
         lines.append("## Targets (issue 4, for the delta model)")
         lines.append("")
-        for text, measured, bound, upper in _TARGETS:
+        for text, measured, compare, bound in _TARGETS:
             try:
                 value = measured(single, multi)
-            except (KeyError, IndexError, TypeError):  # TypeError: no multi-step report
+            except (KeyError, IndexError):
                 lines.append(f"- {text}: not measured")
                 continue
-            met = value <= bound if upper else value >= bound
-            lines.append(f"- {text}: {'met' if met else '**missed**'} ({value:.3g})")
+            verdict = "met" if compare(value, bound) else "**missed**"
+            lines.append(f"- {text}: {verdict} ({value:.3g})")
     return "\n".join(lines) + "\n"
