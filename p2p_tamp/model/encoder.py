@@ -31,16 +31,12 @@ class ChannelsLastGroupNorm(nn.Module):
         batch, channels = x.shape[0], x.shape[-1]
         flat = x.reshape(batch, -1, channels)
         count = flat.shape[1] * (channels // self.groups)
-        # Per-channel sums then per-group: much faster on CPU than var_mean over strided dims,
-        # and vector_norm needs no (B, L, C) temporary for the squares.
+        # Per-channel sums then per-group: much faster on CPU than var_mean over strided dims.
+        # (flat * flat).sum(1) costs a (B, L, C) temporary but is 10–30x faster than
+        # vector_norm(flat, dim=1), whose reduction over the strided dim is not vectorised.
         # E[x²] − E[x]² is safe here: activations are O(1) with spreads far above fp32 epsilon.
         total = flat.sum(1).view(batch, self.groups, -1).sum(-1, keepdim=True)
-        total_sq = (
-            torch.linalg.vector_norm(flat, dim=1)
-            .square()
-            .view(batch, self.groups, -1)
-            .sum(-1, True)
-        )
+        total_sq = (flat * flat).sum(1).view(batch, self.groups, -1).sum(-1, True)
         mean = total / count
         var = (total_sq / count - mean * mean).clamp_min(0.0)
         # Fold normalisation and affine into one scale/shift per (sample, channel): y = x·a + b.
@@ -75,23 +71,28 @@ def squared_distances(xyz: Tensor) -> Tensor:
     return dist.clamp_min_(0.0)
 
 
-def farthest_point_indices(dist: Tensor, count: int) -> Tensor:
-    """Batched farthest-point sampling from precomputed squared distances.
+def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:
+    """Batched farthest-point sampling: xyz (B, N, 3) -> (B, count) long indices.
 
-    dist: (B, N, N). Returns (B, count) long indices; the first pick is point 0, so the result is
-    deterministic for a given cloud order.
+    The first pick is point 0, so the result is deterministic for a given cloud order. Each
+    iteration is a handful of small tensor ops, so the loop's cost is mostly per-call overhead:
+    run it over as many clouds at once as possible (the encoder runs it before chunking).
+    Coordinates go in as three (B, N) planes so every op is contiguous and elementwise; a cloud's
+    picks do not depend on the other clouds in the batch.
     """
-    batch, n, _ = dist.shape
-    row_offset = torch.arange(batch, device=dist.device) * n
-    flat = dist.reshape(batch * n, n)
-    picked = torch.empty(batch, count, dtype=torch.long, device=dist.device)
-    nearest = torch.full((batch, n), float("inf"), dtype=dist.dtype, device=dist.device)
-    current = torch.zeros(batch, dtype=torch.long, device=dist.device)
-    for i in range(count):
-        picked[:, i] = current
-        nearest = torch.minimum(nearest, flat.index_select(0, row_offset + current))
+    batch, n, _ = xyz.shape
+    row_offset = torch.arange(batch, device=xyz.device) * n
+    planes = xyz.permute(2, 0, 1).contiguous()  # (3, B, N)
+    flat = planes.view(3, batch * n)
+    nearest = torch.full((batch, n), float("inf"), dtype=xyz.dtype, device=xyz.device)
+    current = torch.zeros(batch, dtype=torch.long, device=xyz.device)
+    picked = []
+    for _ in range(count):
+        picked.append(current)
+        point = flat.index_select(1, row_offset + current).unsqueeze(-1)  # (3, B, 1)
+        torch.minimum(nearest, (planes - point).square_().sum(0), out=nearest)
         current = nearest.argmax(-1)
-    return picked
+    return torch.stack(picked, 1)
 
 
 def _gather_rows(values: Tensor, index: Tensor) -> Tensor:
@@ -105,7 +106,9 @@ def _gather_rows(values: Tensor, index: Tensor) -> Tensor:
 class PointConvSetAbstraction(nn.Module):
     """PointConv density-weighted set abstraction (Wu et al. 2019), channels-last.
 
-    forward(xyz (B, N, 3), features (B, N, C), dist (B, N, N) squared distances of xyz)
+    forward(xyz (B, N, 3), features (B, N, C), dist (B, N, N) squared distances of xyz,
+    centre_idx (B, S) farthest-point samples of xyz when the layer samples S < N centres,
+    neighbours (B, S, K) indices of each centre's K nearest points, if already known)
     -> (centres (B, S, 3), features (B, S, C'), squared distances of the centres (B, S, S), or None
     after group-all).
 
@@ -130,7 +133,12 @@ class PointConvSetAbstraction(nn.Module):
         self.linear_norm = ChannelsLastGroupNorm(config.norm_groups, out)
 
     def forward(
-        self, xyz: Tensor, features: Tensor, dist: Tensor
+        self,
+        xyz: Tensor,
+        features: Tensor,
+        dist: Tensor,
+        centre_idx: Tensor | None = None,
+        neighbours: Tensor | None = None,
     ) -> tuple[Tensor, Tensor, Tensor | None]:
         batch, n, _ = xyz.shape
         # Kernel density estimate per input point; its inverse up-weights sparse regions.
@@ -159,14 +167,16 @@ class PointConvSetAbstraction(nn.Module):
                 centres, centre_dist = xyz, dist
                 to_points = dist
             else:
-                centre_idx = farthest_point_indices(dist, self.npoint)
+                if centre_idx is None:
+                    centre_idx = farthest_point_indices(xyz, self.npoint)
                 centres = _gather_rows(xyz, centre_idx.unsqueeze(-1)).squeeze(2)
                 to_points = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)  # (B, S, N)
                 centre_dist = to_points.gather(
                     2, centre_idx.unsqueeze(1).expand(-1, self.npoint, -1)
                 )
             k = min(self.nsample, n)
-            neighbours = to_points.topk(k, dim=-1, largest=False, sorted=False).indices
+            if neighbours is None:
+                neighbours = to_points.topk(k, dim=-1, largest=False, sorted=False).indices
             # q_s = W_x x_s. p_j − q_s is unchanged by a common shift of both; removing their
             # mean world-position term keeps the moment sums below free of cancellation.
             centre_part = centres @ w_xyz.t()
@@ -250,6 +260,7 @@ class PointConvEncoder(nn.Module):
             layers.append(PointConvSetAbstraction(spec, in_channels, config))
             in_channels = spec.out_channels
         self.layers = nn.ModuleList(layers)
+        self.specs: tuple[SetAbstractionConfig, ...] = tuple(config.set_abstraction)
         self.feature_dim = config.feature_dim
 
     def forward(self, points: Tensor) -> Tensor:
@@ -257,15 +268,57 @@ class PointConvEncoder(nn.Module):
             raise ValueError(f"points must be (N, P, 3), got {tuple(points.shape)}")
         if points.shape[0] == 0:
             return points.new_zeros(0, self.feature_dim)
-        if points.shape[0] > self.chunk_size:
-            return torch.cat([self._encode(chunk) for chunk in points.split(self.chunk_size)])
-        return self._encode(points)
+        centres = self.centre_indices(points)
+        if points.shape[0] <= self.chunk_size:
+            return self._encode(points, centres)
+        chunks = []
+        for start in range(0, points.shape[0], self.chunk_size):
+            rows = slice(start, start + self.chunk_size)
+            chunks.append(
+                self._encode(points[rows], [None if c is None else c[rows] for c in centres])
+            )
+        return torch.cat(chunks)
 
-    def _encode(self, points: Tensor) -> Tensor:
+    def centre_indices(self, points: Tensor) -> list[Tensor | None]:
+        """Per layer, the farthest-point-sampled centres as (N, S) indices into that layer's input
+        points; None where a layer keeps every point or groups all. Run on all N clouds at once,
+        before chunking: sampling is a loop of small ops that a chunk would not amortise."""
+        xyz, centres = points, list[Tensor | None]()
+        for spec in self.specs:
+            if spec.npoint is None or spec.npoint >= xyz.shape[1]:
+                centres.append(None)
+                continue
+            index = farthest_point_indices(xyz, spec.npoint)
+            centres.append(index)
+            xyz = _gather_rows(xyz, index.unsqueeze(-1)).squeeze(2)
+        return centres
+
+    def _encode(self, points: Tensor, centres: list[Tensor | None]) -> Tensor:
         xyz, features = points, points
         # Squared distances once per chunk; each layer passes on those of its centres.
         dist: Tensor | None = squared_distances(points)
-        for layer in self.layers:
+        # When a layer keeps every point, the next one groups over the same points: one sorted
+        # top-k search, as deep as the deeper of the two, serves both (topk is the costliest op).
+        shared: Tensor | None = None
+        for i, (layer, spec, centre_idx) in enumerate(
+            zip(self.layers, self.specs, centres, strict=True)
+        ):
             assert dist is not None  # ModelConfig: only the last layer groups all points
-            xyz, features, dist = layer(xyz, features, dist)
+            n, neighbours = xyz.shape[1], None
+            following = self.specs[i + 1] if i + 1 < len(self.specs) else None
+            if shared is not None:
+                if centre_idx is not None:  # rows of this layer's centres
+                    expand = centre_idx.unsqueeze(-1).expand(-1, -1, shared.shape[-1])
+                    shared = shared.gather(1, expand)
+                neighbours, shared = shared[..., : min(spec.nsample, n)], None
+            elif (
+                spec.npoint is not None
+                and spec.npoint >= n
+                and following is not None
+                and following.npoint is not None
+            ):
+                depth = min(max(spec.nsample, following.nsample), n)
+                shared = dist.topk(depth, dim=-1, largest=False, sorted=True).indices
+                neighbours = shared[..., : min(spec.nsample, n)]
+            xyz, features, dist = layer(xyz, features, dist, centre_idx, neighbours)
         return features.squeeze(1)

@@ -28,11 +28,25 @@ def test_farthest_point_sampling_spreads_points() -> None:
     a = torch.randn(1, 10, 3) * 0.01
     b = torch.randn(1, 10, 3) * 0.01 + 5.0
     xyz = torch.cat([a, b], 1)
-    idx = farthest_point_indices(squared_distances(xyz), 2)
+    idx = farthest_point_indices(xyz, 2)
     assert idx[0, 0] == 0
     assert idx[0, 1] >= 10
-    picked = farthest_point_indices(squared_distances(torch.rand(4, 128, 3)), 64)
+    picked = farthest_point_indices(torch.rand(4, 128, 3), 64)
     assert all(len(set(row.tolist())) == 64 for row in picked)
+
+
+def test_farthest_point_sampling_matches_a_per_cloud_reference() -> None:
+    clouds = torch.rand(6, 40, 3, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
+    picked = farthest_point_indices(clouds, 12)
+    for cloud, row in zip(clouds, picked, strict=True):
+        chosen = [0]
+        while len(chosen) < 12:
+            # Distance of every point to its nearest chosen point; take the farthest.
+            nearest = torch.cdist(cloud, cloud[chosen]).min(1).values
+            chosen.append(int(nearest.argmax()))
+        assert row.tolist() == chosen
+    # A cloud's picks do not depend on the rest of the batch (re-encoding one cloud is exact).
+    assert torch.equal(farthest_point_indices(clouds[2:4], 12), picked[2:4])
 
 
 def test_encoder_shape_and_default_sizes() -> None:
@@ -112,3 +126,16 @@ def test_only_the_last_set_abstraction_layer_may_group_all() -> None:
 def test_dropout_outside_unit_interval_is_refused(dropout: float) -> None:
     with pytest.raises(ValueError, match=r"dropout: must be in \[0, 1\)"):
         ModelConfig(dropout=dropout)
+
+
+def test_sampling_before_chunking_and_shared_neighbours_match_layer_by_layer() -> None:
+    """The encoder samples centres for all clouds first and shares one neighbour search between
+    the layer that keeps every point and the next; running each layer on its own must agree."""
+    encoder = PointConvEncoder(ModelConfig(), chunk_size=3).double().eval()
+    points = torch.rand(7, 128, 3, generator=torch.Generator().manual_seed(5), dtype=torch.float64)
+    with torch.inference_mode():
+        xyz, features, dist = points, points, squared_distances(points)
+        for layer in encoder.layers:
+            assert dist is not None
+            xyz, features, dist = layer(xyz, features, dist)
+        assert torch.allclose(encoder(points), features.squeeze(1), atol=1e-9)
