@@ -29,6 +29,8 @@ SPATIAL_PREDICATES: Final = (
 )
 #: Feasibility binary predicates, decoded per ordered pair (a, b): (M, M, 2).
 FEASIBILITY_PREDICATES: Final = ("blocking_behind", "blocking_inside")
+#: Every decoded predicate, unary then spatial then feasibility.
+PREDICATES: Final = (*UNARY_PREDICATES, *SPATIAL_PREDICATES, *FEASIBILITY_PREDICATES)
 
 #: Manipulation primitives (skills). Each has its own dynamics transformer and action encoder.
 PRIMITIVES: Final = ("pick_and_place", "pick_and_toss", "open", "close")

@@ -92,7 +92,7 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     predicted_spatial = single["predicted"]["per_group"]["spatial"]
     verdict = "met" if predicted_spatial >= 0.95 else "**missed**"
     assert (
-        f"- single-step spatial F1 (predicted for t+1) ≥ 0.95: {verdict} ({predicted_spatial:.3g})"
+        f"- single-step spatial F1 (predicted for t+1) ≥ 0.95: {verdict} ({predicted_spatial:.3f})"
         in card
     )
     assert json.loads((model / "eval.json").read_text()) == report

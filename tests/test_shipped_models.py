@@ -7,7 +7,6 @@ trajectories 2, test 3), so the floor is measured on scenes the models never saw
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 import torch
 
@@ -20,13 +19,12 @@ from p2p_tamp.training.checkpoint import load_checkpoint
 ROOT = Path(__file__).resolve().parents[1] / "learned_models"
 SHIPPED = sorted(p.parent for p in ROOT.glob("*/weights.pt"))
 HELD_OUT_SEED = 99
-#: Spatial F1 (relations detected at t, calibrated thresholds) every shipped model must reach.
-SPATIAL_F1_FLOOR = 0.85
-#: The delta model (the planner's default) on the same data: spatial F1 detected at t and
-#: predicted for t+1 (measured 0.974 and 0.945), moved-object median pose error (measured 0.50 cm).
-DELTA_SPATIAL_F1_FLOOR = 0.9
-DELTA_PREDICTED_SPATIAL_F1_FLOOR = 0.9
-DELTA_MOVED_ERROR_CM_CEILING = 1.5
+#: Every shipped model on these 48 transitions (calibrated thresholds): spatial F1 detected at t
+#: (measured 0.975–0.978) and predicted for t+1 (0.939–0.952), moved-object median pose error
+#: (0.44–0.52 cm).
+SPATIAL_F1_FLOOR = 0.9
+PREDICTED_SPATIAL_F1_FLOOR = 0.9
+MOVED_ERROR_CM_CEILING = 1.5
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
@@ -61,12 +59,8 @@ def test_shipped_model_beats_floors_and_untrained(
     spatial = trained["current"]["per_group"]["spatial"]
     assert spatial >= SPATIAL_F1_FLOOR
     assert spatial > untrained["current"]["per_group"]["spatial"] + 0.2
+    assert trained["predicted"]["per_group"]["spatial"] >= PREDICTED_SPATIAL_F1_FLOOR
     # Where the manipulated object goes is what matters (most objects never move).
     moved = trained["pose_error_cm"]["moved_object"]["median"]
-    assert (
-        np.isfinite(moved) and moved < 0.25 * untrained["pose_error_cm"]["moved_object"]["median"]
-    )
-    if loaded.model.variant == "delta":
-        assert spatial >= DELTA_SPATIAL_F1_FLOOR
-        assert trained["predicted"]["per_group"]["spatial"] >= DELTA_PREDICTED_SPATIAL_F1_FLOOR
-        assert moved <= DELTA_MOVED_ERROR_CM_CEILING
+    assert moved <= MOVED_ERROR_CM_CEILING
+    assert moved < 0.25 * untrained["pose_error_cm"]["moved_object"]["median"]

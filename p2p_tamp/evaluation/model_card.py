@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from p2p_tamp.data.shards import read_manifest
+from p2p_tamp.vocabulary import PREDICATES, PRIMITIVES
 
 # The issue's targets, checked against the report (delta model; reported for every variant):
 # (text, measured value from (single-step report, multi-step report), comparison, bound).
@@ -102,7 +103,18 @@ def model_card(
         lines.append("")
         lines.append("| relations | unary F1 | spatial F1 | feasibility F1 |")
         lines.append("|---|---|---|---|")
-        for which, label in (("current", "detected at t"), ("predicted", "predicted for t+1")):
+        rows = (
+            ("current", "detected at t"),
+            ("predicted", "predicted for t+1"),
+            ("predicted_moved_object", "… of which the moved object's relations"),
+            ("predicted_other_objects", "… of which the other objects' relations"),
+            ("persistence", "no model: relations at t kept for t+1"),
+            ("persistence_moved_object", "… of which the moved object's relations"),
+            ("persistence_other_objects", "… of which the other objects' relations"),
+        )
+        for which, label in rows:
+            if which not in single:  # reports written before the split
+                continue
             g = single[which]["per_group"]
             lines.append(
                 f"| {label} | {g['unary']:.3f} | {g['spatial']:.3f} | {g['feasibility']:.3f} |"
@@ -114,11 +126,13 @@ def model_card(
             f"(mean {pose['moved_object']['mean']:.2f}, p90 {pose['moved_object']['p90']:.2f}); "
             f"all objects median {pose['all_objects']['median']:.2f} cm."
         )
+        by_primitive = pose["moved_object_by_primitive"]
         lines.append(
             "Moved object by primitive (median cm, transitions): "
             + ", ".join(
-                f"{name} {stats['median']:.2f} ({stats['count']})"
-                for name, stats in pose["moved_object_by_primitive"].items()
+                f"{name} {by_primitive[name]['median']:.2f} ({by_primitive[name]['count']})"
+                for name in PRIMITIVES
+                if name in by_primitive
             )
             + "."
         )
@@ -133,7 +147,9 @@ def model_card(
         per = single["current"]["per_predicate"]
         lines.append("")
         lines.append(
-            "Per predicate (detected at t): " + ", ".join(f"{k} {v:.2f}" for k, v in per.items())
+            # Vocabulary order: the card reads the same from memory or from eval.json.
+            "Per predicate (detected at t): "
+            + ", ".join(f"{name} {per[name]:.2f}" for name in PREDICATES if name in per)
         )
         lines.append("")
     horizons = report.get("multi_step", {})
@@ -167,5 +183,5 @@ def model_card(
                 lines.append(f"- {text}: not measured")
                 continue
             verdict = "met" if compare(value, bound) else "**missed**"
-            lines.append(f"- {text}: {verdict} ({value:.3g})")
+            lines.append(f"- {text}: {verdict} ({value:.3f})")
     return "\n".join(lines) + "\n"

@@ -1,9 +1,12 @@
 """`p2p eval-model`: single-step and multi-step (horizon) accuracy of a relational dynamics model.
 
 Single step, on held-out transitions: F1 per predicate and per group for the relations detected at
-t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), and the pose error |δp − Δp| in cm, for the
-moved object also per primitive and beside a model-free reference: for pick-and-place/-toss, the
-commanded displacement (target minus the moved cloud's centre) taken as the prediction.
+t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), the latter also split into the moved
+object's relations (its unary predicates and every pair it belongs to) and the other objects', and
+beside the model-free reference of persistence (the labels at t taken as those at t+1); and the
+pose error |δp − Δp| in cm, for the moved object also per primitive and beside a model-free
+reference: for pick-and-place/-toss, the commanded displacement (target minus the moved cloud's
+centre) taken as the prediction.
 Multi step, on held-out trajectories: the hybrid and latent rollouts from o_1 along the recorded
 actions; per horizon h = 1..H, the xy position error (cm) of the movable objects and the F1 of
 the spatial + feasibility predicates decoded at step h (the paper's results figure, c–d).
@@ -16,10 +19,11 @@ from typing import Any
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
-from p2p_tamp.model.metrics import PredicateCounts, merge_counts, predicate_counts
+from p2p_tamp.model.metrics import PredicateCounts, merge_counts, pair_mask, predicate_counts
 from p2p_tamp.model.rd_model import RDModel, action_input, is_translation, target_offset
 from p2p_tamp.rollout import ActionSequence, rollout
 from p2p_tamp.training.batch import TransitionBatch
@@ -61,7 +65,10 @@ def evaluate_single_step(
     """F1 tables for current and predicted relations, and pose-error statistics (cm)."""
     model.eval()
     current: dict[str, PredicateCounts] = {}
-    predicted: dict[str, PredicateCounts] = {}
+    # The t+1 prediction, and the model-free reference of keeping the relations at t, each over all
+    # relations and split into the moved object's and the other objects': where the dynamics'
+    # errors are, and what it adds over persistence.
+    split: dict[str, dict[str, PredicateCounts]] = {}
     errors: list[Tensor] = []
     moved_errors: list[Tensor] = []
     commanded_errors: list[Tensor] = []
@@ -76,10 +83,14 @@ def evaluate_single_step(
             current = merge_counts(
                 current, predicate_counts(model.decode(z), *labels_t, b.mask, thresholds)
             )
-            predicted = merge_counts(
-                predicted,
-                predicate_counts(model.decode(out.z_next), *labels_t1, b.mask, thresholds),
-            )
+            moved_slot = F.one_hot(b.moved, b.mask.shape[1]).bool() & b.mask
+            for name, relations, used in (
+                ("predicted", model.decode(out.z_next), thresholds),
+                ("persistence", Relations(*labels_t), None),
+            ):
+                parts = _split_counts(relations, labels_t1, b.mask, moved_slot, used)
+                for suffix, counts in parts.items():
+                    split[name + suffix] = merge_counts(split.get(name + suffix, {}), counts)
             truth = (b.positions_t1 - b.positions_t)[..., :2]
             error = torch.linalg.vector_norm(out.dp - truth, dim=-1) * 100.0
             errors.append(error[b.mask])
@@ -93,7 +104,7 @@ def evaluate_single_step(
     return {
         "transitions": len(data),
         "current": _f1_table(current),
-        "predicted": _f1_table(predicted),
+        **{name: _f1_table(counts) for name, counts in split.items()},
         # The manipulated object is the honest figure: most other objects do not move at all.
         "pose_error_cm": {
             "moved_object": _stats(moved),
@@ -106,6 +117,26 @@ def evaluate_single_step(
             # No model: the translation's commanded displacement as the moved object's δp.
             "commanded_offset": _stats(torch.cat(commanded_errors).numpy()),
         },
+    }
+
+
+def _split_counts(
+    relations: Relations,
+    labels: tuple[Tensor, Tensor, Tensor],
+    mask: Tensor,
+    moved: Tensor,
+    thresholds: Mapping[str, float] | None,
+) -> dict[str, dict[str, PredicateCounts]]:
+    """Counts keyed by report-name suffix: every relation (""), the moved object's relations (its
+    unary predicates and every pair it is in) and the rest. moved: (K, M) bool, one per row."""
+    pairs = pair_mask(mask)
+    involved = (moved.unsqueeze(2) | moved.unsqueeze(1)) & pairs
+    return {
+        "": predicate_counts(relations, *labels, mask, thresholds),
+        "_moved_object": predicate_counts(relations, *labels, moved, thresholds, pairs=involved),
+        "_other_objects": predicate_counts(
+            relations, *labels, mask & ~moved, thresholds, pairs=pairs & ~involved
+        ),
     }
 
 

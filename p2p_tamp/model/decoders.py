@@ -12,7 +12,12 @@ import torch
 from torch import Tensor, nn
 
 from p2p_tamp.model.config import ModelConfig
-from p2p_tamp.vocabulary import FEASIBILITY_PREDICATES, SPATIAL_PREDICATES, UNARY_PREDICATES
+from p2p_tamp.vocabulary import (
+    FEASIBILITY_PREDICATES,
+    PREDICATES,
+    SPATIAL_PREDICATES,
+    UNARY_PREDICATES,
+)
 
 
 @dataclass(frozen=True)
@@ -40,8 +45,7 @@ class Relations:
             return self.spatial[:, a, b, SPATIAL_PREDICATES.index(name)]
         if name in FEASIBILITY_PREDICATES:
             return self.feasibility[:, a, b, FEASIBILITY_PREDICATES.index(name)]
-        known = (*UNARY_PREDICATES, *SPATIAL_PREDICATES, *FEASIBILITY_PREDICATES)
-        raise ValueError(f"unknown predicate {name!r}; known: {', '.join(known)}")
+        raise ValueError(f"unknown predicate {name!r}; known: {', '.join(PREDICATES)}")
 
 
 @dataclass(frozen=True)

@@ -51,15 +51,17 @@ def predicate_counts(
     feasibility: Tensor,
     mask: Tensor,
     thresholds: Mapping[str, float] | None = None,
+    pairs: Tensor | None = None,
 ) -> dict[str, PredicateCounts]:
-    """Counts per predicate name over present objects / ordered pairs of distinct present objects.
+    """Counts per predicate name over the objects in `mask` (unary) and over `pairs` (binary).
 
     relations: probabilities; unary (K, M, 3), spatial (K, M, M, 9), feasibility (K, M, M, 2) 0/1
-    labels; mask (K, M) bool; thresholds per predicate name (default 0.5).
+    labels; mask (K, M) bool; thresholds per predicate name (default 0.5); pairs (K, M, M) bool,
+    by default every ordered pair of distinct objects in `mask`.
     """
     thresholds = thresholds or {}
-    eye = torch.eye(mask.shape[1], dtype=torch.bool, device=mask.device)
-    pairs = mask.unsqueeze(2) & mask.unsqueeze(1) & ~eye
+    if pairs is None:
+        pairs = pair_mask(mask)
     result: dict[str, PredicateCounts] = {}
     heads = (
         (UNARY_PREDICATES, relations.unary, unary, mask),
@@ -71,6 +73,12 @@ def predicate_counts(
             threshold = thresholds.get(name, 0.5)
             result[name] = _counts(probs[..., i], labels[..., i], valid, threshold)
     return result
+
+
+def pair_mask(mask: Tensor) -> Tensor:
+    """(B, M) object mask -> (B, M, M) mask of ordered pairs of distinct present objects."""
+    eye = torch.eye(mask.shape[1], dtype=torch.bool, device=mask.device)
+    return mask.unsqueeze(2) & mask.unsqueeze(1) & ~eye
 
 
 def merge_counts(

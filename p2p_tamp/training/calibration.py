@@ -16,9 +16,7 @@ from p2p_tamp.model.metrics import PredicateCounts, merge_counts, predicate_coun
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.checkpoint import CONFIG_FILE, read_config, write_json
-from p2p_tamp.vocabulary import FEASIBILITY_PREDICATES, SPATIAL_PREDICATES, UNARY_PREDICATES
-
-PREDICATES = (*UNARY_PREDICATES, *SPATIAL_PREDICATES, *FEASIBILITY_PREDICATES)
+from p2p_tamp.vocabulary import PREDICATES
 
 GRID = tuple(round(0.05 * i, 2) for i in range(1, 20))  # 0.05 … 0.95
 

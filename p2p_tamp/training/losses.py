@@ -25,6 +25,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from p2p_tamp.model.decoders import RelationLogits
+from p2p_tamp.model.metrics import pair_mask
 from p2p_tamp.model.rd_model import RDModel, StepOutput, action_input
 from p2p_tamp.training.batch import TransitionBatch
 
@@ -78,12 +79,6 @@ class ForwardPass:
     logits_t: RelationLogits
     logits_t1: RelationLogits
     logits_pred: RelationLogits
-
-
-def pair_mask(mask: Tensor) -> Tensor:
-    """(B, M) object mask -> (B, M, M) mask of ordered pairs of distinct present objects."""
-    eye = torch.eye(mask.shape[1], dtype=torch.bool, device=mask.device)
-    return mask.unsqueeze(2) & mask.unsqueeze(1) & ~eye
 
 
 def _masked_bce(logits: Tensor, labels: Tensor, mask: Tensor) -> Tensor:

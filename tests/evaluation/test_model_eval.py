@@ -27,3 +27,31 @@ def test_pose_error_per_primitive_and_the_commanded_displacement_reference() -> 
     by_primitive = pose["moved_object_by_primitive"]
     assert {k: v["count"] for k, v in by_primitive.items()} == {"pick_and_place": 10, "open": 6}
     assert pose["moved_object"]["count"] == 16
+
+
+def test_persistence_reference_and_the_moved_object_split() -> None:
+    """t+1 labels = t labels with every relation of the moved object negated: persistence is
+    perfect on the other objects and gets none of the moved object's relations right."""
+    arrays = synthetic_arrays(24, 4, np.random.default_rng(1))
+    rows = np.arange(24)
+    for key in ("unary", "spatial", "feasibility"):
+        arrays[f"{key}_t1"] = arrays[f"{key}_t"].copy()
+    moved = arrays["moved"]
+    arrays["unary_t1"][rows, moved] = 1 - arrays["unary_t"][rows, moved]
+    for key in ("spatial_t1", "feasibility_t1"):
+        arrays[key][rows, moved] = 1 - arrays[key.replace("t1", "t")][rows, moved]
+        arrays[key][rows, :, moved] = 1 - arrays[key.replace("t1", "t")][rows, :, moved]
+    torch.manual_seed(0)
+    report = evaluate_single_step(
+        RDModel(ModelConfig.small(), "delta"), TransitionBatch.from_numpy(arrays)
+    )
+    other = report["persistence_other_objects"]["per_group"]
+    assert other == {"unary": 1.0, "spatial": 1.0, "feasibility": 1.0}
+    assert report["persistence_moved_object"]["per_group"] == {
+        "unary": 0.0,
+        "spatial": 0.0,
+        "feasibility": 0.0,
+    }
+    assert 0.0 < report["persistence"]["per_group"]["spatial"] < 1.0
+    for name in ("predicted", "predicted_moved_object", "predicted_other_objects"):
+        assert set(report[name]["per_group"]) == {"unary", "spatial", "feasibility"}

@@ -2,9 +2,10 @@ import numpy as np
 import torch
 
 from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.metrics import pair_mask
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
-from p2p_tamp.training.losses import LossConfig, compute_losses, pair_mask
+from p2p_tamp.training.losses import LossConfig, compute_losses
 from p2p_tamp.training.synthetic import synthetic_arrays
 
 
