@@ -3,7 +3,8 @@
 Single step, on held-out transitions: F1 per predicate and per group for the relations detected at
 t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), the latter also split into the moved
 object's relations (its unary predicates and every pair it belongs to) and the other objects', and
-beside the model-free reference of persistence (the labels at t taken as those at t+1); and the
+beside two references: the relations detected on the real t+1 clouds (D_r(E(o_t+1))) and
+persistence (the labels at t taken as those at t+1, no model); and the
 pose error |δp − Δp| in cm, for the moved object also per primitive and beside a model-free
 reference: for pick-and-place/-toss, the commanded displacement (target minus the moved cloud's
 centre) taken as the prediction.
@@ -65,9 +66,9 @@ def evaluate_single_step(
     """F1 tables for current and predicted relations, and pose-error statistics (cm)."""
     model.eval()
     current: dict[str, PredicateCounts] = {}
-    # The t+1 prediction, and the model-free reference of keeping the relations at t, each over all
-    # relations and split into the moved object's and the other objects': where the dynamics'
-    # errors are, and what it adds over persistence.
+    # The t+1 prediction, the relations detected on the t+1 clouds, and the model-free reference
+    # of keeping the relations at t, each over all relations and split into the moved object's and
+    # the other objects': where the dynamics' errors are, and what it adds over persistence.
     split: dict[str, dict[str, PredicateCounts]] = {}
     errors: list[Tensor] = []
     moved_errors: list[Tensor] = []
@@ -86,6 +87,9 @@ def evaluate_single_step(
             moved_slot = F.one_hot(b.moved, b.mask.shape[1]).bool() & b.mask
             for name, relations, used in (
                 ("predicted", model.decode(out.z_next), thresholds),
+                # What the decoder makes of the real t+1 clouds: the reference the prediction
+                # would reach with a perfect latent dynamics.
+                ("detected_t1", model.decode(model.encode(b.points_t1, b.mask)), thresholds),
                 ("persistence", Relations(*labels_t), None),
             ):
                 parts = _split_counts(relations, labels_t1, b.mask, moved_slot, used)

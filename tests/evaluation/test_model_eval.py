@@ -53,5 +53,17 @@ def test_persistence_reference_and_the_moved_object_split() -> None:
         "feasibility": 0.0,
     }
     assert 0.0 < report["persistence"]["per_group"]["spatial"] < 1.0
-    for name in ("predicted", "predicted_moved_object", "predicted_other_objects"):
-        assert set(report[name]["per_group"]) == {"unary", "spatial", "feasibility"}
+    for name in ("predicted", "detected_t1"):
+        for part in ("", "_moved_object", "_other_objects"):
+            assert set(report[name + part]["per_group"]) == {"unary", "spatial", "feasibility"}
+
+
+def test_detection_on_the_t1_clouds_is_the_detection_at_t_when_nothing_moves() -> None:
+    arrays = synthetic_arrays(12, 3, np.random.default_rng(2))
+    for key in ("points", "unary", "spatial", "feasibility"):
+        arrays[f"{key}_t1"] = arrays[f"{key}_t"].copy()
+    torch.manual_seed(0)
+    model = RDModel(ModelConfig.small(), "delta")
+    report = evaluate_single_step(model, TransitionBatch.from_numpy(arrays))
+    assert report["detected_t1"] == report["current"]
+    assert report["persistence"]["per_group"] == {"unary": 1.0, "spatial": 1.0, "feasibility": 1.0}
