@@ -4,10 +4,10 @@ Single step, on held-out transitions: F1 per predicate and per group for the rel
 t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), the latter also split into the moved
 object's relations (its unary predicates and every pair it belongs to) and the other objects', and
 beside two references: the relations detected on the real t+1 clouds (D_r(E(o_t+1))) and
-persistence (the labels at t taken as those at t+1, no model); and the
-pose error |δp − Δp| in cm, for the moved object also per primitive and beside a model-free
-reference: for pick-and-place/-toss, the commanded displacement (target minus the moved cloud's
-centre) taken as the prediction.
+persistence (the labels at t taken as those at t+1, no model); and the pose error |δp − Δp| in
+cm, for the moved object also per primitive and beside a model-free reference: for
+pick-and-place/-toss, the commanded displacement (target minus the moved cloud's centre) taken as
+the prediction.
 Multi step, on held-out trajectories: the hybrid and latent rollouts from o_1 along the recorded
 actions; per horizon h = 1..H, the xy position error (cm) of the movable objects and the F1 of
 the spatial + feasibility predicates decoded at step h (the paper's results figure, c–d).
@@ -63,7 +63,8 @@ def evaluate_single_step(
     batch_size: int = 64,
     thresholds: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
-    """F1 tables for current and predicted relations, and pose-error statistics (cm)."""
+    """F1 tables ("current", "predicted", "detected_t1", "persistence", the last three also with
+    "_moved_object" and "_other_objects" parts) and pose-error statistics (cm)."""
     model.eval()
     current: dict[str, PredicateCounts] = {}
     # The t+1 prediction, the relations detected on the t+1 clouds, and the model-free reference
