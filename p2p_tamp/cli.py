@@ -237,12 +237,12 @@ def _cmd_eval_model(args: argparse.Namespace) -> int:
     if args.card:
         from pathlib import Path
 
-        from p2p_tamp.evaluation.model_card import model_card
+        from p2p_tamp.evaluation.model_card import EVAL_FILE, model_card
 
         command = "p2p " + " ".join(args.argv)
         card = Path(args.model) / "MODEL_CARD.md"
         card.write_text(model_card(args.model, report, command, args.train_data))
-        (Path(args.model) / "eval.json").write_text(json.dumps(report, indent=1, sort_keys=True))
+        (Path(args.model) / EVAL_FILE).write_text(json.dumps(report, indent=1, sort_keys=True))
         lines.append(f"wrote {card}")
     _emit(args, report, "\n".join(lines))
     return EXIT_OK
@@ -266,6 +266,21 @@ def _cmd_render_scene(args: argparse.Namespace) -> int:
 
     out = render_scene_picture(args.problem, args.out, seed=args.seed)
     _emit(args, {"status": "ok", "picture": str(out)}, f"wrote {out}")
+    return EXIT_OK
+
+
+def _cmd_plot_horizons(args: argparse.Namespace) -> int:
+    from p2p_tamp.evaluation.horizon_plot import plot_horizons, read_report
+
+    reports = dict(read_report(path) for path in args.reports)
+    if len(reports) != len(args.reports):
+        raise ValueError("two reports have the same label (checkpoint directory name)")
+    out = plot_horizons(reports, args.out)
+    _emit(
+        args,
+        {"status": "ok", "picture": str(out), "models": list(reports)},
+        f"wrote {out} ({', '.join(reports)})",
+    )
     return EXIT_OK
 
 
@@ -397,6 +412,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--json", action="store_true", help="one JSON object on stdout")
     ev.set_defaults(func=_cmd_eval_model)
+
+    ph = sub.add_parser(
+        "plot-horizons", help="picture: position error and F1 per horizon, from eval-model reports"
+    )
+    ph.add_argument(
+        "reports", nargs="+", help="checkpoint directories (their eval.json) or report files"
+    )
+    ph.add_argument("--out", required=True, help="PNG file to write")
+    ph.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    ph.set_defaults(func=_cmd_plot_horizons)
 
     bench = sub.add_parser("bench", help="measure a speed target and print the figure")
     bench.add_argument("what", choices=("datagen", "encoder"))

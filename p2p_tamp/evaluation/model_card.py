@@ -12,6 +12,9 @@ from typing import Any
 from p2p_tamp.data.shards import read_manifest
 from p2p_tamp.vocabulary import PREDICATES, PRIMITIVES
 
+#: The eval-model report written beside a checkpoint's weights and MODEL_CARD.md.
+EVAL_FILE = "eval.json"
+
 # The targets, checked against the report (delta model; reported for every variant):
 # (text, measured value from (single-step report, multi-step report), comparison, bound).
 # Single-step F1 is the dynamics' prediction D_r(z'_{t+1}) against the t+1 labels, not the
