@@ -270,11 +270,15 @@ def _cmd_render_scene(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot_horizons(args: argparse.Namespace) -> int:
+    from collections import Counter
+
     from p2p_tamp.evaluation.horizon_plot import plot_horizons, read_report
 
-    reports = dict(read_report(path) for path in args.reports)
-    if len(reports) != len(args.reports):
-        raise ValueError("two reports have the same label (checkpoint directory name)")
+    labelled = [read_report(path) for path in args.reports]
+    twice = [label for label, n in Counter(label for label, _ in labelled).items() if n > 1]
+    if twice:
+        raise ValueError(f"reports share a label (checkpoint directory name): {', '.join(twice)}")
+    reports = dict(labelled)
     out = plot_horizons(reports, args.out)
     _emit(
         args,

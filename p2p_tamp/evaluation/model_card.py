@@ -15,6 +15,17 @@ from p2p_tamp.vocabulary import PREDICATES, PRIMITIVES
 #: The eval-model report written beside a checkpoint's weights and MODEL_CARD.md.
 EVAL_FILE = "eval.json"
 
+# The report's t+1 tables, each also split into the moved object's and the other objects' parts.
+_SPLIT_TABLES = (
+    ("predicted", "predicted for t+1"),
+    ("detected_t1", "detected on the t+1 clouds"),
+    ("persistence", "no model: relations at t kept for t+1"),
+)
+_SPLIT_PARTS = (
+    ("_moved_object", "the moved object's relations"),
+    ("_other_objects", "the other objects' relations"),
+)
+
 # The issue's targets, checked against the report (delta model; reported for every variant):
 # (text, measured value from (single-step report, multi-step report), comparison, bound).
 # Single-step F1 is the dynamics' prediction D_r(z'_{t+1}) against the t+1 labels, not the
@@ -106,18 +117,10 @@ def model_card(
         lines.append("")
         lines.append("| relations | unary F1 | spatial F1 | feasibility F1 |")
         lines.append("|---|---|---|---|")
-        rows = (
-            ("current", "detected at t"),
-            ("predicted", "predicted for t+1"),
-            ("predicted_moved_object", "… of which the moved object's relations"),
-            ("predicted_other_objects", "… of which the other objects' relations"),
-            ("detected_t1", "detected on the t+1 clouds"),
-            ("detected_t1_moved_object", "… of which the moved object's relations"),
-            ("detected_t1_other_objects", "… of which the other objects' relations"),
-            ("persistence", "no model: relations at t kept for t+1"),
-            ("persistence_moved_object", "… of which the moved object's relations"),
-            ("persistence_other_objects", "… of which the other objects' relations"),
-        )
+        rows = [("current", "detected at t")]
+        for name, label in _SPLIT_TABLES:
+            rows.append((name, label))
+            rows += [(name + suffix, f"… of which {part}") for suffix, part in _SPLIT_PARTS]
         for which, label in rows:
             if which not in single:  # reports written before the split
                 continue

@@ -77,4 +77,6 @@ def test_cli_plot_horizons_json_and_duplicate_labels(tmp_path: Path) -> None:
         text=True,
     )
     assert same.returncode == 2
-    assert "same label" in same.stderr and "Traceback" not in same.stderr
+    assert (
+        "share a label" in same.stderr and "delta" in same.stderr and "Traceback" not in same.stderr
+    )
