@@ -95,6 +95,12 @@ class ModelConfig:
                     f"out_channels {layer.out_channels} not divisible by norm_groups "
                     f"{self.norm_groups}"
                 )
+        if len(self.weightnet_hidden) != len(self.densitynet_hidden):
+            # The encoder evaluates the two as one block-diagonal MLP, layer by layer.
+            raise ValueError(
+                "weightnet_hidden and densitynet_hidden must have the same number of layers, got "
+                f"{self.weightnet_hidden} and {self.densitynet_hidden}"
+            )
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout: must be in [0, 1), got {self.dropout}")
         if self.latent_dim % self.transformer_heads:

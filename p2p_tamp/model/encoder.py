@@ -191,15 +191,48 @@ class PointConvSetAbstraction(nn.Module):
             inv_grouped = _gather_rows(inverse_density, neighbours)
 
         hidden = hidden.relu_()  # (B, S, K, C')
-        density_scale = self.densitynet(inv_grouped / inv_grouped.amax(dim=2, keepdim=True))
-        weights = self.weightnet(offsets)  # (B, S, K, W); density folded in next
-        # (The ReLU's backward needs its output: scale in place only without autograd.)
-        weights = weights.mul_(density_scale) if inplace else weights * density_scale
+        weights = self._kernel_weights(
+            offsets, inv_grouped / inv_grouped.amax(dim=2, keepdim=True), inplace
+        )
         s = hidden.shape[1]
         # PointConv's density-weighted conv as one batched matmul: (C', K) x (K, W) per centre.
         conv = torch.matmul(hidden.transpose(-1, -2), weights)  # (B, S, C', W)
         out = self.linear(conv.reshape(batch, s, -1))
         return centres, self.linear_norm(out, inplace=inplace).relu_(), centre_dist
+
+    def _kernel_weights(self, offsets: Tensor, density: Tensor, inplace: bool) -> Tensor:
+        """weightnet(offsets) · densitynet(density): (B, S, K, 3), (B, S, K, 1) -> (B, S, K, W).
+
+        The two nets run as one block-diagonal MLP whose biases are an extra weight column
+        against a constant-1 input (each hidden layer passes the 1 on). Their inputs and widths
+        are tiny (3 and 1 in, 8–16 wide) over B·S·K rows, so as six nn.Linear calls the time
+        went to per-call work and to broadcasting the biases into the outputs, not to the GEMMs.
+        """
+        weight_layers = [m for m in self.weightnet if isinstance(m, nn.Linear)]
+        density_layers = [m for m in self.densitynet if isinstance(m, nn.Linear)]
+        x = torch.cat([offsets, density, torch.ones_like(density)], -1)
+        x = x.view(-1, x.shape[-1])
+        last = len(weight_layers) - 1
+        for i, (w, d) in enumerate(zip(weight_layers, density_layers, strict=True)):
+            matrix = torch.cat(
+                [torch.block_diag(w.weight, d.weight), torch.cat([w.bias, d.bias]).unsqueeze(1)], 1
+            )
+            if i < last:  # a row that carries the constant 1 to the next layer
+                one = matrix.new_zeros(1, matrix.shape[1])
+                one[0, -1] = 1.0
+                matrix = torch.cat([matrix, one])
+            x = x @ matrix.t()
+            if (
+                i < last
+            ):  # ReLU in place on the matmul's fresh output (its backward needs its input)
+                x = x.relu_()
+        width = weight_layers[-1].out_features
+        kernel, scale = x[:, :width], x[:, width:]
+        if inplace:
+            weights = kernel.relu_().mul_(scale.sigmoid_())
+        else:
+            weights = kernel.relu() * scale.sigmoid()
+        return weights.view(*offsets.shape[:-1], width)
 
     def _grouped_norm(
         self, projected: Tensor, centre_part: Tensor, neighbours: Tensor

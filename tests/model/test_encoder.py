@@ -139,3 +139,81 @@ def test_sampling_before_chunking_and_shared_neighbours_match_layer_by_layer() -
             assert dist is not None
             xyz, features, dist = layer(xyz, features, dist)
         assert torch.allclose(encoder(points), features.squeeze(1), atol=1e-9)
+
+
+def _reference_set_abstraction(
+    layer: PointConvSetAbstraction, xyz: torch.Tensor, features: torch.Tensor
+) -> torch.Tensor:
+    """PointConv's layer written out directly, one cloud at a time: group [x_j − x_s ⊕ f_j],
+    MLP + GroupNorm + ReLU, kernel weightnet(x_j − x_s) · densitynet(inverse density / its max
+    in the neighbourhood), conv over the neighbours, linear, GroupNorm, ReLU."""
+    outputs = []
+    for cloud, feats in zip(xyz, features, strict=True):
+        dist = ((cloud[:, None] - cloud[None]) ** 2).sum(-1)
+        density = torch.exp(-dist / (2 * layer.bandwidth**2)).mean(-1) / (2.5 * layer.bandwidth)
+        if layer.npoint is None:
+            centres, neighbours = cloud.new_zeros(1, 3), torch.arange(len(cloud))[None]
+        else:
+            index = (
+                farthest_point_indices(cloud[None], layer.npoint)[0]
+                if layer.npoint < len(cloud)
+                else torch.arange(len(cloud))
+            )
+            centres = cloud[index]
+            neighbours = (
+                ((centres[:, None] - cloud[None]) ** 2)
+                .sum(-1)
+                .topk(min(layer.nsample, len(cloud)), largest=False)
+                .indices
+            )
+        offsets = cloud[neighbours] - centres[:, None]  # (S, K, 3)
+        grouped = torch.cat([offsets, feats[neighbours]], -1)
+        hidden = (
+            F.group_norm(
+                layer.mlp(grouped).permute(2, 0, 1)[None],
+                layer.mlp_norm.groups,
+                layer.mlp_norm.weight,
+                layer.mlp_norm.bias,
+                eps=layer.mlp_norm.eps,
+            )[0]
+            .permute(1, 2, 0)
+            .relu()
+        )
+        inverse = 1.0 / density[neighbours]  # (S, K)
+        scale = layer.densitynet((inverse / inverse.amax(-1, keepdim=True))[..., None])
+        kernel = layer.weightnet(offsets) * scale  # (S, K, W)
+        conv = torch.einsum("skc,skw->scw", hidden, kernel).reshape(len(centres), -1)
+        out = F.group_norm(
+            layer.linear(conv).t()[None],
+            layer.linear_norm.groups,
+            layer.linear_norm.weight,
+            layer.linear_norm.bias,
+            eps=layer.linear_norm.eps,
+        )[0].t()
+        outputs.append(out.relu())
+    return torch.stack(outputs)
+
+
+@pytest.mark.parametrize("grad", [False, True])
+def test_set_abstraction_layers_match_a_direct_pointconv(grad: bool) -> None:
+    # The layers fold the first MLP layer and its GroupNorm before the gather and run weightnet and
+    # densitynet as one block-diagonal matmul chain; the direct form must give the same features.
+    config = ModelConfig.small()
+    encoder = PointConvEncoder(config).double()
+    torch.manual_seed(3)
+    with torch.no_grad():
+        for parameter in encoder.parameters():
+            parameter.add_(torch.randn_like(parameter) * 0.1)
+    generator = torch.Generator().manual_seed(4)
+    points = torch.rand(3, 48, 3, generator=generator, dtype=torch.float64) * 0.1 + 0.4
+    xyz, features = points, points
+    with torch.set_grad_enabled(grad):
+        for layer in encoder.layers:
+            expected = _reference_set_abstraction(layer, xyz, features)
+            xyz, features, _ = layer(xyz, features, squared_distances(xyz))
+            assert torch.allclose(features, expected, atol=1e-9)
+
+
+def test_weightnet_and_densitynet_need_the_same_depth() -> None:
+    with pytest.raises(ValueError, match="weightnet_hidden and densitynet_hidden"):
+        ModelConfig(weightnet_hidden=(8,), densitynet_hidden=(16, 8))
