@@ -139,7 +139,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from p2p_tamp.model.config import ModelConfig
-    from p2p_tamp.training.checkpoint import TRAINING_STATE_FILE
+    from p2p_tamp.training.checkpoint import TRAINING_STATE_FILE, read_config
     from p2p_tamp.training.dataset import load_transitions
     from p2p_tamp.training.trainer import TrainConfig, train
 
@@ -152,7 +152,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise ValueError(f"{args.out}: no training state ({TRAINING_STATE_FILE}) to resume")
     if not args.resume and (state.exists() or (Path(args.out) / "weights.pt").exists()):
         raise ValueError(f"{args.out} already holds a model; pass --resume or choose another --out")
-    model = ModelConfig.small() if args.small else ModelConfig()
+    if args.init:
+        if args.small:
+            raise ValueError("--init takes the model config from the checkpoint; drop --small")
+        model = read_config(args.init).model
+    else:
+        model = ModelConfig.small() if args.small else ModelConfig()
     if args.dropout is not None:
         model = dataclasses.replace(model, dropout=args.dropout)
     config = TrainConfig(
@@ -166,6 +171,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         device=args.device,
         progress=not args.json,
         data=str(args.data),
+        init=str(args.init or ""),
     )
     data = load_transitions(args.data, skip_corrupt=args.skip_corrupt)
     validation = load_transitions(args.val, skip_corrupt=args.skip_corrupt) if args.val else None
@@ -389,6 +395,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument(
         "--resume", action="store_true", help="continue from the training state in --out"
+    )
+    tr.add_argument(
+        "--init",
+        metavar="CHECKPOINT",
+        help="fine-tune: start from this checkpoint's weights (same variant; its model config is "
+        "used) with a fresh optimiser and schedule",
     )
     tr.add_argument("--json", action="store_true", help="one JSON object on stdout")
     tr.set_defaults(func=_cmd_train)

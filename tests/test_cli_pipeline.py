@@ -97,6 +97,23 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     )
     assert json.loads((model / "eval.json").read_text()) == report
 
+    # Fine-tuning from that checkpoint: its card tells both runs apart.
+    tuned = tmp_path / "tuned"
+    out = p2p(
+        "train", "--data", str(data), "--init", str(model), "--epochs", "1", "--out", str(tuned)
+    )
+    assert out.returncode == 0, out.stderr
+    out = p2p("eval-model", "--model", str(tuned), "--data", str(data), "--card", "--json")
+    assert out.returncode == 0, out.stderr
+    card = (tuned / "MODEL_CARD.md").read_text()
+    assert f"Started from the weights of `{model}`, trained as follows:" in card
+    assert card.count(f"`{data}`: 16 transitions") >= 2 and "Then fine-tuned" in card
+    other = p2p(
+        "train", "--data", str(data), "--init", str(model), "--variant", "erd",
+        "--out", str(tmp_path / "erd"),
+    )  # fmt: skip
+    assert other.returncode == 2 and "holds variant 'delta', requested 'erd'" in other.stderr
+
 
 def test_bad_dropout_is_named_before_data_is_read(tmp_path: Path) -> None:
     out = p2p("train", "--data", str(tmp_path / "none"), "--dropout", "1", "--out", str(tmp_path))

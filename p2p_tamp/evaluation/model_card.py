@@ -82,6 +82,38 @@ def _data_line(directory: str) -> str:
     )
 
 
+def _run_lines(
+    train: dict[str, Any], history: list[dict[str, Any]], data_dir: str | None
+) -> list[str]:
+    """Data, schedule and wall time of one training run."""
+    lines = [f"- data: {_data_line(data_dir)}"] if data_dir else []
+    lines.append(
+        f"- {len(history)} epoch(s), {history[-1]['step'] if history else 0} steps of batch "
+        f"{train.get('batch_size')}, Adam lr {train.get('learning_rate')}{_schedule(train)}, "
+        f"seed {train.get('seed')}, device {train.get('device')}"
+    )
+    seconds = [h["train_seconds"] for h in history if "train_seconds" in h]
+    if seconds:
+        lines.append(f"- wall time: {sum(seconds) / 60:.1f} min of training (validation excluded)")
+    return lines
+
+
+def _origin_lines(origin: dict[str, Any]) -> list[str]:
+    """The runs a fine-tuned checkpoint started from, earliest first."""
+    earlier = _origin_lines(origin["init"]) if "init" in origin else []
+    train = origin.get("train", {})
+    data_dir = train.get("data")
+    if data_dir and not Path(data_dir).is_dir():  # the card still names it, without its manifest
+        lines = [f"- data: `{data_dir}`", *_run_lines(train, origin.get("history", []), None)]
+    else:
+        lines = _run_lines(train, origin.get("history", []), data_dir)
+    return [
+        *earlier,
+        f"Started from the weights of `{origin['directory']}`, trained as follows:",
+        *lines,
+    ]
+
+
 def model_card(
     directory: Path | str, report: dict[str, Any], command: str, train_data: str | None = None
 ) -> str:
@@ -95,17 +127,12 @@ def model_card(
     size_mb = (directory / "weights.pt").stat().st_size / 1e6
     lines = [f"# `{config['variant']}` relational dynamics model", ""]
     lines.append("## Training")
-    data_dir = train.get("data") or train_data
-    if data_dir:
-        lines.append(f"- data: {_data_line(data_dir)}")
-    lines.append(
-        f"- {len(history)} epoch(s), {history[-1]['step'] if history else 0} steps of batch "
-        f"{train.get('batch_size')}, Adam lr {train.get('learning_rate')}{_schedule(train)}, "
-        f"seed {train.get('seed')}, device {train.get('device')}"
-    )
-    seconds = [h["train_seconds"] for h in history if "train_seconds" in h]
-    if seconds:
-        lines.append(f"- wall time: {sum(seconds) / 60:.1f} min of training (validation excluded)")
+    origin = config.get("extra", {}).get("init")
+    if origin is not None:
+        lines += _origin_lines(origin)
+        lines.append("")
+        lines.append("Then fine-tuned from those weights with a fresh optimiser:")
+    lines += _run_lines(train, history, train.get("data") or train_data)
     if history:
         loss = history[-1]["train_loss"]
         lines.append("- final train loss: " + ", ".join(f"{k} {v:.3f}" for k, v in loss.items()))

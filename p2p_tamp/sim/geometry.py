@@ -2,8 +2,11 @@
 
 Every body is a set of convex pieces (boxes, cylinders, convex hulls of meshes) in the body
 frame. The body frame sits at the centre of the body's local axis-aligned bounding box, so a body of
-``size`` (x, y, z) always spans ``±size/2`` in its own frame, whatever its class. That convention
-lets predicates compute world AABBs from pose + size alone, without asking the simulator.
+``size`` (x, y, z) always spans ``±size/2`` in its own frame, whatever its class; scene generation
+and packing plan with that box. The world (predicates, placement heights) uses the exact world AABB
+of the shape itself (:func:`hull_points`, :func:`hull_aabbs`): the rotated size box is loose once a
+body tilts or turns (a mesh leaning 25° on a shelf has a box corner 1–2 cm below the board, which
+made it "not above" the shelf).
 
 Frames: world frame, z up, metres. Quaternions are (x, y, z, w), as PyBullet uses them.
 """
@@ -201,6 +204,57 @@ def convex_hull(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     remap = np.full(len(vertices), -1, dtype=np.int64)
     remap[used] = np.arange(len(used))
     return np.asarray(vertices[used]), remap[hull.simplices]
+
+
+#: Sides of the prism that stands in for a cylinder in :func:`hull_points`. It is circumscribed,
+#: so its bounding box exceeds the cylinder's by at most r·(1/cos(π/32) − 1) ≈ 0.5 % of r.
+CYLINDER_SIDES: Final = 32
+
+
+def hull_points(pieces: tuple[Piece, ...]) -> np.ndarray:
+    """(P, 3) points in the body frame whose convex hull is the body's collision shape.
+
+    Boxes give their corners, meshes their hull vertices (bodies collide as hulls), cylinders a
+    circumscribed :data:`CYLINDER_SIDES`-sided prism. The world AABB of these points at any pose is
+    the body's own AABB (:func:`hull_aabbs`).
+    """
+    out = []
+    for piece in pieces:
+        if piece.kind == "box":
+            signs = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
+            local = signs * np.asarray(piece.dims)
+        elif piece.kind == "cylinder":
+            radius, height = piece.dims
+            angle = 2 * np.pi * np.arange(CYLINDER_SIDES) / CYLINDER_SIDES
+            ring = (
+                radius
+                / math.cos(math.pi / CYLINDER_SIDES)
+                * np.stack([np.cos(angle), np.sin(angle)], -1)
+            )
+            local = np.concatenate(
+                [np.column_stack([ring, np.full(len(ring), z)]) for z in (-height / 2, height / 2)]
+            )
+        else:
+            local = convex_hull(load_obj(piece.mesh_file).vertices * np.asarray(piece.dims))[0]
+        rotation = quat_to_matrix(np.asarray(piece.quat, dtype=np.float64)[None])[0]
+        out.append(local @ rotation.T + np.asarray(piece.offset))
+    return np.concatenate(out)
+
+
+def hull_aabbs(
+    hulls: list[np.ndarray], positions: np.ndarray, quats: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact world AABBs of bodies given their :func:`hull_points`.
+
+    hulls: N arrays (P_i, 3), body frame; positions (N, 3), quats (N, 4) xyzw
+    → (lower (N, 3), upper (N, 3)), world frame.
+    """
+    rotations = quat_to_matrix(np.asarray(quats, dtype=np.float64))
+    world = [
+        hull @ rotation.T + position
+        for hull, rotation, position in zip(hulls, rotations, positions, strict=True)
+    ]
+    return np.stack([w.min(0) for w in world]), np.stack([w.max(0) for w in world])
 
 
 @functools.lru_cache(maxsize=512)

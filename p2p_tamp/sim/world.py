@@ -37,10 +37,11 @@ from p2p_tamp.sim.geometry import (
     Piece,
     body_distance,
     container_floor,
+    hull_aabbs,
+    hull_points,
     object_pieces,
     quat_to_matrix,
     resolve_mesh_path,
-    world_aabbs,
 )
 from p2p_tamp.sim.predicates import CONTACT_DISTANCE, Relations, compute_relations, pddl_facts
 from p2p_tamp.sim.scene import CameraSpec, Scene, SceneObject, validate_scene
@@ -128,6 +129,7 @@ class _Part:
     support: float
     position: np.ndarray
     quat: np.ndarray
+    hull: np.ndarray  # (P, 3) body-frame hull points: exact world AABBs at any pose
 
 
 def _signature(scene: Scene) -> tuple[object, ...]:
@@ -297,6 +299,7 @@ class World:
             container_floor(obj.cls),
             np.asarray(obj.position, dtype=np.float64),
             np.asarray(obj.orientation, dtype=np.float64),
+            hull_points(pieces),
         )
         part.fcl.set_pose(part.position, part.quat)
         return part
@@ -330,6 +333,7 @@ class World:
             env_part.support,
             np.asarray(env_part.origin, dtype=np.float64),
             _IDENTITY_QUAT.copy(),
+            hull_points(env_part.pieces),
         )
         part.fcl.set_pose(part.position, part.quat)
         return part
@@ -393,13 +397,16 @@ class World:
         )
 
     def aabbs(self, names: tuple[str, ...] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """World AABBs (lower (N, 3), upper (N, 3)) of ``names`` (default: the segments)."""
+        """Exact world AABBs (lower (N, 3), upper (N, 3)) of ``names`` (default: the segments)."""
         idx = self._segments if names is None else tuple(self._index[n] for n in names)
+        return self._aabbs(idx)
+
+    def _aabbs(self, idx: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
         parts = [self._parts[i] for i in idx]
-        return world_aabbs(
+        return hull_aabbs(
+            [pt.hull for pt in parts],
             np.stack([pt.position for pt in parts]),
             np.stack([pt.quat for pt in parts]),
-            np.stack([pt.size for pt in parts]),
         )
 
     def _sync(self) -> None:
@@ -444,11 +451,7 @@ class World:
         static–static pairs never touch in the simulator either.
         """
         parts = [self._parts[i] for i in idx]
-        lower, upper = world_aabbs(
-            np.stack([pt.position for pt in parts]),
-            np.stack([pt.quat for pt in parts]),
-            np.stack([pt.size for pt in parts]),
-        )
+        lower, upper = self._aabbs(idx)
         movable = np.array([pt.movable for pt in parts])
         near = np.all(
             (lower[:, None] <= upper[None] + CONTACT_DISTANCE)
@@ -588,12 +591,13 @@ class World:
             if support is part:
                 raise ValueError(f"{primitive}: cannot place {obj!r} on itself")
             lower, upper = self.aabbs((obj, target))
-            height = upper[0, 2] - lower[0, 2]
+            # The body origin need not be the centre of its world AABB (a tilted mesh).
+            bottom_to_origin = part.position[2] - lower[0, 2]
             if support.movable and support.cls not in CONTAINER_CLASSES:
                 top = upper[1, 2]  # stacking on an object: its top face
             else:
                 top = lower[1, 2] + support.support
-            goal = np.array([params[0], params[1], top + height / 2 + PLACE_CLEARANCE])
+            goal = np.array([params[0], params[1], top + bottom_to_origin + PLACE_CLEARANCE])
             delta = goal - part.position
             carried = [names[i] for i in np.flatnonzero(inside[:, names.index(obj)])]
             moved = (obj, *carried)

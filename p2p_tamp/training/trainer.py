@@ -30,8 +30,10 @@ from p2p_tamp.progress import ProgressBar
 from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.checkpoint import (
     CONFIG_FILE,
+    METRICS_FILE,
     TRAINING_STATE_FILE,
     CheckpointError,
+    load_checkpoint,
     read_config,
     save_checkpoint,
 )
@@ -58,6 +60,9 @@ class TrainConfig:
     storage: str = "int8"
     progress: bool = True
     data: str = ""  # the training dataset directory, recorded for the model card
+    # Fine-tuning: the checkpoint directory whose weights the run starts from ("" = random init).
+    # Same variant and ModelConfig; the optimiser and the schedule start afresh.
+    init: str = ""
 
     def __post_init__(self) -> None:
         for key in ("batch_size", "epochs", "validate_every", "checkpoint_every"):
@@ -232,6 +237,11 @@ def train(
     history: list[dict[str, Any]] = []
     start_epoch, step = 0, 0
     state_path = out / TRAINING_STATE_FILE
+    origin: dict[str, Any] | None = None
+    if config.init:
+        start = load_checkpoint(config.init, variant=config.variant, expected_config=config.model)
+        model.load_state_dict(start.model.state_dict())
+        origin = _origin(Path(config.init))
     if resume and state_path.exists():
         _check_resumable(out, config)
         state = torch.load(state_path, map_location="cpu", weights_only=True)
@@ -288,26 +298,35 @@ def train(
             )
         history.append(record)
         if (epoch + 1) % config.checkpoint_every == 0 or last:
-            _write_checkpoint(out, model, config, history)
+            _write_checkpoint(out, model, config, history, origin)
             _save_training_state(
                 state_path, model, optimizer, epoch + 1, step, generator, device, history
             )
     if not history or start_epoch >= config.epochs:
-        _write_checkpoint(out, model, config, history)
+        _write_checkpoint(out, model, config, history, origin)
     return TrainResult(model=model, history=history, out_dir=out)
 
 
+def _origin(directory: Path) -> dict[str, Any]:
+    """What a fine-tuning run started from: the checkpoint's training record (its own origin
+    included, if it was fine-tuned too) and epoch history, kept for the model card."""
+    extra = read_config(directory).extra
+    history = json.loads((directory / METRICS_FILE).read_text()).get("history", [])
+    return {"directory": str(directory), **extra, "history": history}
+
+
 def _write_checkpoint(
-    out: Path, model: RDModel, config: TrainConfig, history: list[dict[str, Any]]
+    out: Path,
+    model: RDModel,
+    config: TrainConfig,
+    history: list[dict[str, Any]],
+    origin: dict[str, Any] | None,
 ) -> None:
     metrics = {"history": history, "final": history[-1] if history else {}}
-    save_checkpoint(
-        model,
-        out,
-        storage=config.storage,
-        metrics=metrics,
-        extra={"train": config.to_dict()},
-    )
+    extra: dict[str, Any] = {"train": config.to_dict()}
+    if origin is not None:
+        extra["init"] = origin
+    save_checkpoint(model, out, storage=config.storage, metrics=metrics, extra=extra)
 
 
 def _check_resumable(out: Path, config: TrainConfig) -> None:

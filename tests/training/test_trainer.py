@@ -109,3 +109,30 @@ def test_resume_may_extend_the_run_with_an_annealed_tail(tmp_path: Path) -> None
     assert rates[0] == 1e-3
     assert rates[1] == pytest.approx(5e-4 * (1 + math.cos(math.pi / 4)))
     assert rates[2] == pytest.approx(5e-4 * (1 + math.cos(3 * math.pi / 4)))
+
+
+def test_fine_tuning_starts_from_the_checkpoint_weights(tmp_path: Path) -> None:
+    data = _data(8, 0)
+    first = train(_config(1), data, tmp_path / "a")
+    # A learning rate too small to move the weights: the run ends where the checkpoint was.
+    tuned_config = TrainConfig(
+        **{**_config(1).__dict__, "learning_rate": 1e-12, "seed": 7, "init": str(tmp_path / "a")}
+    )
+    tuned = train(tuned_config, data, tmp_path / "b")
+    fresh = train(TrainConfig(**{**tuned_config.__dict__, "init": ""}), data, tmp_path / "c")
+    start, end, fresh_end = (list(r.model.state_dict().values()) for r in (first, tuned, fresh))
+    assert all(torch.allclose(a, b, atol=1e-6) for a, b in zip(start, end, strict=True))
+    # Without --init the same run ends at its own random initialisation.
+    assert not all(torch.allclose(a, c, atol=1e-6) for a, c in zip(start, fresh_end, strict=True))
+    origin = json.loads((tmp_path / "b" / CONFIG_FILE).read_text())["extra"]["init"]
+    assert origin["directory"] == str(tmp_path / "a") and len(origin["history"]) == 1
+    assert origin["train"]["seed"] == 0
+
+
+def test_fine_tuning_from_another_model_config_is_refused(tmp_path: Path) -> None:
+    train(_config(1), _data(4, 0), tmp_path / "a")
+    other = TrainConfig(
+        **{**_config(1).__dict__, "model": ModelConfig(), "init": str(tmp_path / "a")}
+    )
+    with pytest.raises(CheckpointError, match="incompatible model config"):
+        train(other, _data(4, 0), tmp_path / "b")

@@ -14,6 +14,7 @@
   )
   (:init
     (blocking bowl_1 cup_1)
+    (blocking cup_1 mesh_1)
     (container bin_1)
     (container bowl_1)
     (hand-empty)

@@ -15,7 +15,6 @@
   (:init
     (blocking bowl_1 cylinder_1)
     (blocking cylinder_1 cup_1)
-    (blocking mug_1 bowl_1)
     (blocking mug_1 cup_1)
     (blocking mug_1 cylinder_1)
     (container bin_1)

@@ -14,6 +14,7 @@
   )
   (:init
     (blocking bowl_1 cup_1)
+    (blocking cup_1 mug_1)
     (blocking cylinder_1 bowl_1)
     (blocking cylinder_1 cup_1)
     (blocking cylinder_1 mug_1)

@@ -14,6 +14,7 @@
   )
   (:init
     (blocking bowl_1 cylinder_1)
+    (blocking mesh_1 mesh_2)
     (container bin_1)
     (container bowl_1)
     (hand-empty)

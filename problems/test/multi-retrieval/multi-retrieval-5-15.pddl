@@ -15,6 +15,7 @@
   (:init
     (blocking bowl_1 cylinder_1)
     (blocking bowl_1 mesh_1)
+    (blocking cup_1 cylinder_1)
     (blocking cup_1 mesh_1)
     (blocking cylinder_1 mesh_1)
     (blocking mesh_2 cylinder_1)

@@ -15,6 +15,7 @@
   (:init
     (blocking bowl_1 box_1)
     (blocking box_1 box_2)
+    (blocking box_1 cylinder_1)
     (blocking cup_1 bowl_1)
     (blocking cup_1 box_1)
     (blocking cup_1 box_2)

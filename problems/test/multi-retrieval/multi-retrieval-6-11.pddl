@@ -22,6 +22,7 @@
     (blocking cylinder_1 mug_1)
     (blocking mesh_1 cup_2)
     (blocking mesh_1 mug_1)
+    (blocking mug_1 cup_2)
     (container bin_1)
     (container bowl_1)
     (hand-empty)

@@ -18,6 +18,7 @@
     (blocking bowl_1 mug_1)
     (blocking cup_1 mesh_1)
     (blocking cup_1 mug_1)
+    (blocking cylinder_1 cup_1)
     (blocking cylinder_1 mesh_1)
     (blocking cylinder_1 mug_1)
     (blocking mug_2 mesh_1)

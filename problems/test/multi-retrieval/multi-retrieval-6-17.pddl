@@ -21,6 +21,7 @@
     (blocking cup_1 box_1)
     (blocking cup_1 cup_2)
     (blocking cup_1 cylinder_1)
+    (blocking cup_2 cylinder_1)
     (blocking cup_3 bowl_1)
     (blocking cup_3 box_1)
     (blocking cup_3 cup_2)

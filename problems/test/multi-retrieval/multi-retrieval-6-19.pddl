@@ -14,7 +14,6 @@
   )
   (:init
     (blocking bowl_1 cup_1)
-    (blocking cup_1 cylinder_1)
     (blocking cup_2 cylinder_1)
     (blocking cup_2 mesh_1)
     (blocking cylinder_2 bowl_1)

@@ -16,6 +16,7 @@
     (blocking bowl_1 box_1)
     (blocking bowl_1 cylinder_1)
     (blocking bowl_1 mug_1)
+    (blocking box_1 mug_1)
     (blocking cup_1 box_1)
     (blocking cup_1 mug_1)
     (blocking cylinder_1 box_1)

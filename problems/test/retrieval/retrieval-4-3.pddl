@@ -16,6 +16,7 @@
     (blocking box_1 mesh_1)
     (blocking box_1 mesh_2)
     (blocking cylinder_1 mesh_1)
+    (blocking cylinder_1 mesh_2)
     (blocking mesh_2 mesh_1)
     (container bin_1)
     (hand-empty)

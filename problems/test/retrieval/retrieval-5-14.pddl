@@ -19,6 +19,7 @@
     (blocking cup_1 box_2)
     (blocking cup_1 mesh_1)
     (blocking mesh_2 box_2)
+    (blocking mesh_2 cup_1)
     (blocking mesh_2 mesh_1)
     (container bin_1)
     (hand-empty)

@@ -20,6 +20,7 @@
     (blocking mesh_2 mesh_1)
     (blocking mesh_2 mug_1)
     (blocking mug_1 cup_1)
+    (blocking mug_1 cup_2)
     (container bin_1)
     (hand-empty)
     (on cup_1 shelf_low)

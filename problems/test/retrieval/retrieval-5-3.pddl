@@ -19,6 +19,7 @@
     (blocking cup_1 mesh_2)
     (blocking mesh_2 mesh_1)
     (blocking mug_1 box_1)
+    (blocking mug_1 cup_1)
     (blocking mug_1 mesh_1)
     (blocking mug_1 mesh_2)
     (container bin_1)

@@ -15,6 +15,7 @@
   (:init
     (blocking cylinder_1 box_1)
     (blocking cylinder_2 box_1)
+    (blocking cylinder_2 cylinder_1)
     (container bin_1)
     (hand-empty)
     (on box_1 shelf_low)

@@ -14,6 +14,7 @@
   )
   (:init
     (blocking box_2 box_1)
+    (blocking box_2 mug_1)
     (blocking mug_1 box_1)
     (container bin_1)
     (hand-empty)

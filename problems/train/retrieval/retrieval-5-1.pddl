@@ -18,6 +18,7 @@
     (blocking cup_1 mesh_1)
     (blocking cup_1 mesh_3)
     (blocking mesh_2 box_1)
+    (blocking mesh_2 cup_1)
     (blocking mesh_2 mesh_1)
     (blocking mesh_2 mesh_3)
     (blocking mesh_3 mesh_1)
