@@ -106,7 +106,7 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     out = p2p("eval-model", "--model", str(tuned), "--data", str(data), "--card", "--json")
     assert out.returncode == 0, out.stderr
     card = (tuned / "MODEL_CARD.md").read_text()
-    assert f"Started from the weights of `{model}`, trained as follows:" in card
+    assert f"Started from the weights then in `{model}`, trained as follows:" in card
     assert card.count(f"`{data}`: 16 transitions") >= 2 and "Then fine-tuned" in card
     other = p2p(
         "train", "--data", str(data), "--init", str(model), "--variant", "erd",

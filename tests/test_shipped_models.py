@@ -20,8 +20,8 @@ ROOT = Path(__file__).resolve().parents[1] / "learned_models"
 SHIPPED = sorted(p.parent for p in ROOT.glob("*/weights.pt"))
 HELD_OUT_SEED = 99
 #: Every shipped model on these 48 transitions (calibrated thresholds): spatial F1 detected at t
-#: (measured 0.975–0.978) and predicted for t+1 (0.939–0.952), moved-object median pose error
-#: (0.44–0.52 cm).
+#: (measured 0.988) and predicted for t+1 (0.959–0.969), moved-object median pose error
+#: (0.58–0.72 cm).
 SPATIAL_F1_FLOOR = 0.9
 PREDICTED_SPATIAL_F1_FLOOR = 0.9
 MOVED_ERROR_CM_CEILING = 1.5

@@ -109,7 +109,7 @@ def _origin_lines(origin: dict[str, Any]) -> list[str]:
         lines = _run_lines(train, origin.get("history", []), data_dir)
     return [
         *earlier,
-        f"Started from the weights of `{origin['directory']}`, trained as follows:",
+        f"Started from the weights then in `{origin['directory']}`, trained as follows:",
         *lines,
     ]
 
