@@ -221,6 +221,8 @@ def train(
 ) -> TrainResult:
     """Train `config.variant` on `dataset`; checkpoint to out_dir; resume if a state is there.
 
+    With `config.init` the weights start from that checkpoint (fine-tuning), which must hold the
+    same variant and ModelConfig; its training record is kept in the new config.json.
     Resuming requires the same TrainConfig as the interrupted run, except `epochs` and
     `lr_decay_epochs` (train longer, annealing at the end), and continues bit-for-bit: weights,
     optimizer, epoch and RNG states. Each epoch's record holds the learning rate it ended on.
