@@ -68,8 +68,8 @@ def test_a_tilted_mesh_aabb_is_that_of_its_vertices() -> None:
 def test_a_tilted_cylinder_touching_the_shelf_is_above_it_and_blocks() -> None:
     # A cylinder tilted 50° about a diagonal stands where cup_1 does, in front of box_1 on
     # shelf_low, its shape touching the board. Its rotated size box dips below the board's
-    # centre, which made it "not above" the shelf and so blocking nothing (8 % of the objects
-    # touching shelf_low in the generated data, mostly tilted meshes, were labelled that way).
+    # centre, which made it "not above" the shelf and so blocking nothing (7 % of the objects
+    # touching shelf_low in the old test set, mostly tilted meshes, were labelled that way).
     scene = shelf_scene()
     cup = next(o for o in scene.objects if o.name == "cup_1")
     size = (0.08, 0.08, 0.06)
