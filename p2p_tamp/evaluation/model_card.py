@@ -86,7 +86,11 @@ def _run_lines(
     train: dict[str, Any], history: list[dict[str, Any]], data_dir: str | None
 ) -> list[str]:
     """Data, schedule and wall time of one training run."""
-    lines = [f"- data: {_data_line(data_dir)}"] if data_dir else []
+    lines = []
+    if data_dir:
+        # A run's data may be gone (an earlier run's): name it without its manifest then.
+        described = _data_line(data_dir) if Path(data_dir).is_dir() else f"`{data_dir}`"
+        lines.append(f"- data: {described}")
     lines.append(
         f"- {len(history)} epoch(s), {history[-1]['step'] if history else 0} steps of batch "
         f"{train.get('batch_size')}, Adam lr {train.get('learning_rate')}{_schedule(train)}, "
@@ -102,11 +106,7 @@ def _origin_lines(origin: dict[str, Any]) -> list[str]:
     """The runs a fine-tuned checkpoint started from, earliest first."""
     earlier = _origin_lines(origin["init"]) if "init" in origin else []
     train = origin.get("train", {})
-    data_dir = train.get("data")
-    if data_dir and not Path(data_dir).is_dir():  # the card still names it, without its manifest
-        lines = [f"- data: `{data_dir}`", *_run_lines(train, origin.get("history", []), None)]
-    else:
-        lines = _run_lines(train, origin.get("history", []), data_dir)
+    lines = _run_lines(train, origin.get("history", []), train.get("data"))
     return [
         *earlier,
         f"Started from the weights then in `{origin['directory']}`, trained as follows:",

@@ -235,7 +235,7 @@ def hull_points(pieces: tuple[Piece, ...]) -> np.ndarray:
                 [np.column_stack([ring, np.full(len(ring), z)]) for z in (-height / 2, height / 2)]
             )
         else:
-            local = convex_hull(load_obj(piece.mesh_file).vertices * np.asarray(piece.dims))[0]
+            local = _mesh_hull(piece)[0]
         rotation = quat_to_matrix(np.asarray(piece.quat, dtype=np.float64)[None])[0]
         out.append(local @ rotation.T + np.asarray(piece.offset))
     return np.concatenate(out)
@@ -258,6 +258,13 @@ def hull_aabbs(
 
 
 @functools.lru_cache(maxsize=512)
+def _mesh_hull(piece: Piece) -> tuple[np.ndarray, np.ndarray]:
+    """Convex hull (vertices, triangles) of a mesh piece, scaled, in the piece's frame. Cached:
+    the fcl shape and :func:`hull_points` both need it for every body built from the piece."""
+    return convex_hull(load_obj(piece.mesh_file).vertices * np.asarray(piece.dims))
+
+
+@functools.lru_cache(maxsize=512)
 def _fcl_geometry(piece: Piece) -> fcl.CollisionGeometry:
     if piece.kind == "box":
         return fcl.Box(*(2.0 * d for d in piece.dims))
@@ -265,7 +272,7 @@ def _fcl_geometry(piece: Piece) -> fcl.CollisionGeometry:
         return fcl.Cylinder(piece.dims[0], piece.dims[1])
     # PyBullet collides a dynamic body's mesh as its convex hull; fcl does the same here, which
     # also gives true penetration depths (fcl reports mesh–mesh overlaps of triangle soups as 0).
-    vertices, triangles = convex_hull(load_obj(piece.mesh_file).vertices * np.asarray(piece.dims))
+    vertices, triangles = _mesh_hull(piece)
     faces = np.hstack([np.full((len(triangles), 1), 3), triangles]).ravel()
     return fcl.Convex(vertices, len(triangles), faces)
 

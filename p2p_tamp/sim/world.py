@@ -124,7 +124,6 @@ class _Part:
     segment: bool
     body: int
     link: int
-    size: np.ndarray
     fcl: FclBody
     support: float
     position: np.ndarray
@@ -294,7 +293,6 @@ class World:
             True,
             body,
             -1,
-            np.asarray(obj.size, dtype=np.float64),
             FclBody.build(pieces),
             container_floor(obj.cls),
             np.asarray(obj.position, dtype=np.float64),
@@ -328,7 +326,6 @@ class World:
             env_part.segment,
             body,
             link,
-            np.asarray(env_part.size, dtype=np.float64),
             FclBody.build(env_part.pieces),
             env_part.support,
             np.asarray(env_part.origin, dtype=np.float64),

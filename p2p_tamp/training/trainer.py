@@ -239,12 +239,12 @@ def train(
     history: list[dict[str, Any]] = []
     start_epoch, step = 0, 0
     state_path = out / TRAINING_STATE_FILE
-    origin: dict[str, Any] | None = None
-    if config.init:
+    resuming = resume and state_path.exists()
+    origin = _origin(Path(config.init)) if config.init else None
+    if config.init and not resuming:  # a resumed run restores its own weights below
         start = load_checkpoint(config.init, variant=config.variant, expected_config=config.model)
         model.load_state_dict(start.model.state_dict())
-        origin = _origin(Path(config.init))
-    if resume and state_path.exists():
+    if resuming:
         _check_resumable(out, config)
         state = torch.load(state_path, map_location="cpu", weights_only=True)
         model.load_state_dict(state["model"])
