@@ -141,6 +141,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     from p2p_tamp.model.config import ModelConfig
     from p2p_tamp.training.checkpoint import TRAINING_STATE_FILE, read_config
     from p2p_tamp.training.dataset import load_transitions
+    from p2p_tamp.training.losses import LossConfig
     from p2p_tamp.training.trainer import TrainConfig, train
 
     if args.threads:
@@ -152,6 +153,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise ValueError(f"{args.out}: no training state ({TRAINING_STATE_FILE}) to resume")
     if not args.resume and (state.exists() or (Path(args.out) / "weights.pt").exists()):
         raise ValueError(f"{args.out} already holds a model; pass --resume or choose another --out")
+    if args.freeze_encoder and not args.init:
+        raise ValueError("--freeze-encoder keeps a trained encoder: give it with --init")
     if args.init:
         if args.small:
             raise ValueError("--init takes the model config from the checkpoint; drop --small")
@@ -163,6 +166,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     config = TrainConfig(
         variant=args.variant,
         model=model,
+        loss=LossConfig(moved_pair_weight=args.moved_weight),
         learning_rate=args.lr,
         lr_decay_epochs=args.lr_decay_epochs,
         batch_size=args.batch_size,
@@ -172,6 +176,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         progress=not args.json,
         data=str(args.data),
         init=str(args.init or ""),
+        freeze_encoder=args.freeze_encoder,
     )
     data = load_transitions(args.data, skip_corrupt=args.skip_corrupt)
     validation = load_transitions(args.val, skip_corrupt=args.skip_corrupt) if args.val else None
@@ -401,6 +406,19 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="CHECKPOINT",
         help="fine-tune: start from this checkpoint's weights (same variant; its model config is "
         "used) with a fresh optimiser and schedule",
+    )
+    tr.add_argument(
+        "--freeze-encoder",
+        action="store_true",
+        help="with --init: keep the checkpoint's encoder and train the rest on its features, "
+        "computed once before the first epoch (an epoch then takes seconds, not minutes)",
+    )
+    tr.add_argument(
+        "--moved-weight",
+        type=float,
+        default=1.0,
+        help="weight of the moved object's relations in the predicted-relation loss L_fp "
+        "(default 1: the paper's plain mean)",
     )
     tr.add_argument("--json", action="store_true", help="one JSON object on stdout")
     tr.set_defaults(func=_cmd_train)

@@ -108,6 +108,21 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     card = (tuned / "MODEL_CARD.md").read_text()
     assert f"Started from the weights then in `{model}`, trained as follows:" in card
     assert card.count(f"`{data}`: 16 transitions") >= 2 and "Then fine-tuned" in card
+    # Stage two: all but the encoder, on its cached features, the moved relations weighted.
+    frozen = tmp_path / "frozen"
+    out = p2p(
+        "train", "--data", str(data), "--init", str(tuned), "--freeze-encoder",
+        "--moved-weight", "4", "--epochs", "1", "--out", str(frozen),
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert p2p("eval-model", "--model", str(frozen), "--data", str(data), "--card").returncode == 0
+    card = (frozen / "MODEL_CARD.md").read_text()
+    assert card.count("Started from the weights then in") == 2
+    assert "encoder frozen (`--freeze-encoder`)" in card
+    assert "weigh 4× the others' in L_fp (`--moved-weight 4`)" in card
+    assert "encoding the clouds took" in card
+    alone = p2p("train", "--data", str(data), "--freeze-encoder", "--out", str(tmp_path / "x"))
+    assert alone.returncode == 2 and "give it with --init" in alone.stderr
     other = p2p(
         "train", "--data", str(data), "--init", str(model), "--variant", "erd",
         "--out", str(tmp_path / "erd"),

@@ -96,9 +96,23 @@ def _run_lines(
         f"{train.get('batch_size')}, Adam lr {train.get('learning_rate')}{_schedule(train)}, "
         f"seed {train.get('seed')}, device {train.get('device')}"
     )
+    if train.get("freeze_encoder"):
+        lines.append(
+            "- encoder frozen (`--freeze-encoder`): dynamics, decoders and slot embedding trained "
+            "on the clouds' features, encoded once"
+        )
+    weight = train.get("loss", {}).get("moved_pair_weight", 1.0)
+    if weight != 1.0:
+        lines.append(
+            f"- the moved object's relations weigh {weight:g}× the others' in L_fp "
+            f"(`--moved-weight {weight:g}`)"
+        )
     seconds = [h["train_seconds"] for h in history if "train_seconds" in h]
+    encoding = sum(h.get("encode_seconds", 0.0) for h in history)
     if seconds:
-        lines.append(f"- wall time: {sum(seconds) / 60:.1f} min of training (validation excluded)")
+        total = (sum(seconds) + encoding) / 60
+        note = f"; encoding the clouds took {encoding / 60:.1f} min of it" if encoding else ""
+        lines.append(f"- wall time: {total:.1f} min of training (validation excluded{note})")
     return lines
 
 

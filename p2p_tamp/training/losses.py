@@ -8,7 +8,9 @@
   target is not detached by default, as in the paper's end-to-end training: the encoder is pulled
   towards latents the dynamics can predict, while L_cp keeps them informative. `detach_target`
   turns that off.
-- L_fp: BCE of D_r(z'_{t+1}) vs r_{t+1}.
+- L_fp: BCE of D_r(z'_{t+1}) vs r_{t+1}. `moved_pair_weight` (default 1, the paper's plain mean)
+  weighs the moved object's relations (its unary predicates and every pair it is in) that many
+  times over the others': they are the few entries the dynamics must change, the rest mostly stay.
 
 Every term averages over real entries only: present objects, and ordered pairs of distinct present
 objects for binary predicates. BCE terms sum the unary, spatial and feasibility heads' means.
@@ -40,8 +42,13 @@ class LossConfig:
     pos_weight: float = 1.0
     reg_weight: float = 1.0
     fp_weight: float = 1.0
+    moved_pair_weight: float = 1.0
     detach_target: bool = False
     sqrt_eps: float = 1e-8  # keeps the gradient of sqrt finite at zero error
+
+    def __post_init__(self) -> None:
+        if not self.moved_pair_weight > 0:
+            raise ValueError(f"moved_pair_weight: must be positive, got {self.moved_pair_weight}")
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -81,34 +88,59 @@ class ForwardPass:
     logits_pred: RelationLogits
 
 
-def _masked_bce(logits: Tensor, labels: Tensor, mask: Tensor) -> Tensor:
-    """Mean BCE over entries where mask (logits.shape[:-1]) holds; 0 when nothing counts."""
+def _masked_bce(logits: Tensor, labels: Tensor, weight: Tensor) -> Tensor:
+    """Weighted mean BCE; weight (logits.shape[:-1]), bool or float, 0 for entries that do not
+    count. 0 when nothing counts."""
     per_entry = F.binary_cross_entropy_with_logits(logits, labels, reduction="none")
-    weight = mask.unsqueeze(-1).to(per_entry.dtype).expand_as(per_entry)
-    return (per_entry * weight).sum() / weight.sum().clamp_min(1.0)
+    w = weight.unsqueeze(-1).to(per_entry.dtype).expand_as(per_entry)
+    return (per_entry * w).sum() / w.sum().clamp_min(1.0)
 
 
 def relation_bce(
-    logits: RelationLogits, unary: Tensor, spatial: Tensor, feasibility: Tensor, mask: Tensor
+    logits: RelationLogits,
+    unary: Tensor,
+    spatial: Tensor,
+    feasibility: Tensor,
+    mask: Tensor,
+    moved: Tensor | None = None,
+    moved_weight: float = 1.0,
 ) -> Tensor:
-    """Sum over the three heads of the masked mean BCE."""
+    """Sum over the three heads of the masked mean BCE. With moved (B,) long object indices, the
+    moved object's entries (its unary row and the pairs it is in) weigh moved_weight each."""
     pairs = pair_mask(mask)
+    objects: Tensor = mask
+    if moved is not None and moved_weight != 1.0:
+        is_moved = torch.zeros_like(mask)
+        is_moved[torch.arange(mask.shape[0], device=mask.device), moved] = True
+        extra = moved_weight - 1.0
+        objects = mask + extra * (is_moved & mask)
+        pairs = pairs + extra * ((is_moved.unsqueeze(2) | is_moved.unsqueeze(1)) & pairs)
     return (
-        _masked_bce(logits.unary, unary, mask)
+        _masked_bce(logits.unary, unary, objects)
         + _masked_bce(logits.spatial, spatial, pairs)
         + _masked_bce(logits.feasibility, feasibility, pairs)
     )
 
 
 def forward_pass(
-    model: RDModel, batch: TransitionBatch, slots: Tensor | None = None
+    model: RDModel,
+    batch: TransitionBatch,
+    slots: Tensor | None = None,
+    features: tuple[Tensor, Tensor] | None = None,
 ) -> ForwardPass:
-    """Encode o_t and o_{t+1} (one encoder call), step the dynamics, decode all three latents."""
+    """Encode o_t and o_{t+1} (one encoder call), step the dynamics, decode all three latents.
+
+    features: the encoder's output for o_t and o_{t+1}, (B, M, feature_dim) each, when it is
+    already known (a frozen encoder, see `encode_features`); the clouds are then not encoded.
+    """
     b = batch.mask.shape[0]
-    both_points = torch.cat([batch.points_t, batch.points_t1])
     both_mask = torch.cat([batch.mask, batch.mask])
     both_slots = None if slots is None else torch.cat([slots, slots])
-    z_both = model.encode(both_points, both_mask, both_slots)
+    if features is None:
+        both_points = torch.cat([batch.points_t, batch.points_t1])
+        z_both = model.encode(both_points, both_mask, both_slots)
+    else:
+        z_both = model.attach_slots(torch.cat(features), both_mask, both_slots)
     z_t, z_t1 = z_both[:b], z_both[b:]
     params = action_input(model, batch.points_t, batch.primitive, batch.moved, batch.params)
     step = model.step(z_t, batch.mask, batch.primitive, batch.moved, batch.surface, params, slots)
@@ -133,9 +165,11 @@ def compute_losses(
     batch: TransitionBatch,
     config: LossConfig,
     slots: Tensor | None = None,
+    features: tuple[Tensor, Tensor] | None = None,
 ) -> tuple[LossTerms, ForwardPass]:
-    """All four terms for a batch; slots (B, M) long are the (possibly shuffled) slot ids."""
-    out = forward_pass(model, batch, slots)
+    """All four terms for a batch; slots (B, M) long are the (possibly shuffled) slot ids;
+    features as in `forward_pass`."""
+    out = forward_pass(model, batch, slots, features)
     return loss_terms(out, batch, config), out
 
 
@@ -145,7 +179,15 @@ def loss_terms(out: ForwardPass, batch: TransitionBatch, config: LossConfig) -> 
     cp = relation_bce(
         out.logits_t, batch.unary_t, batch.spatial_t, batch.feasibility_t, mask
     ) + relation_bce(out.logits_t1, batch.unary_t1, batch.spatial_t1, batch.feasibility_t1, mask)
-    fp = relation_bce(out.logits_pred, batch.unary_t1, batch.spatial_t1, batch.feasibility_t1, mask)
+    fp = relation_bce(
+        out.logits_pred,
+        batch.unary_t1,
+        batch.spatial_t1,
+        batch.feasibility_t1,
+        mask,
+        batch.moved,
+        config.moved_pair_weight,
+    )
     pose_dim = out.step.dp.shape[-1]
     target_dp = (batch.positions_t1 - batch.positions_t)[..., :pose_dim]
     object_weight = mask.unsqueeze(-1).to(target_dp.dtype)

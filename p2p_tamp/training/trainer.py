@@ -63,6 +63,10 @@ class TrainConfig:
     # Fine-tuning: the checkpoint directory whose weights the run starts from ("" = random init).
     # Same variant and ModelConfig; the optimiser and the schedule start afresh.
     init: str = ""
+    # Keep the init checkpoint's encoder as it is and train the rest (dynamics, decoders, slot
+    # embedding). Every cloud is then encoded once, before the first epoch, so an epoch costs
+    # seconds instead of minutes: the encoder is nearly all of a training step's time.
+    freeze_encoder: bool = False
 
     def __post_init__(self) -> None:
         for key in ("batch_size", "epochs", "validate_every", "checkpoint_every"):
@@ -70,6 +74,8 @@ class TrainConfig:
                 raise ValueError(f"{key}: must be at least 1, got {getattr(self, key)}")
         if not self.learning_rate > 0:
             raise ValueError(f"learning_rate: must be positive, got {self.learning_rate}")
+        if self.freeze_encoder and not self.init:
+            raise ValueError("freeze_encoder: needs init, the checkpoint whose encoder is kept")
         if not 0 <= self.lr_decay_epochs <= self.epochs:
             raise ValueError(
                 f"lr_decay_epochs: must be in 0..epochs ({self.epochs}), got {self.lr_decay_epochs}"
@@ -129,6 +135,38 @@ def shuffled_slots(
     return keys.argsort(dim=1)[:, :num_objects]
 
 
+#: The parts a frozen-encoder run keeps fixed (their output is computed once and cached).
+FROZEN_MODULES = ("encoder",)
+
+
+def encode_features(
+    model: RDModel,
+    data: TransitionBatch,
+    batch_size: int,
+    device: torch.device,
+    stream: TextIO | None = None,
+) -> tuple[Tensor, Tensor]:
+    """The encoder's features of every cloud in `data`, at t and at t+1: (N, M, feature_dim)
+    each, on `device`, zero for absent objects (as `RDModel.encode` gives them)."""
+    n, m = data.mask.shape
+    out_t = torch.zeros(n, m, model.config.feature_dim, device=device)
+    out_t1 = torch.zeros_like(out_t)
+    steps = math.ceil(n / batch_size)
+    progress = ProgressBar(steps, "encoding clouds", stream)
+    with torch.inference_mode():
+        for i in range(steps):
+            rows = torch.arange(i * batch_size, min((i + 1) * batch_size, n))
+            batch = data.index(rows).to(device)
+            for points, out in ((batch.points_t, out_t), (batch.points_t1, out_t1)):
+                out[rows.to(device)] = model.encode(points, batch.mask)[..., : out.shape[-1]]
+            progress.update(i + 1)
+    return out_t, out_t1
+
+
+def _slice(features: tuple[Tensor, Tensor] | None, rows: Tensor) -> tuple[Tensor, Tensor] | None:
+    return None if features is None else (features[0][rows], features[1][rows])
+
+
 def evaluate(
     model: RDModel,
     data: TransitionBatch,
@@ -136,9 +174,11 @@ def evaluate(
     batch_size: int,
     device: torch.device,
     thresholds: Mapping[str, float] | None = None,
+    features: tuple[Tensor, Tensor] | None = None,
 ) -> dict[str, Any]:
     """Mean losses, per-predicate F1 (current: D_r(E(o_t)); predicted: D_r(z'_{t+1})) and mean
-    pose errors (cm) of the moved object and of all objects over `data`, with slot ids 0..M−1."""
+    pose errors (cm) of the moved object and of all objects over `data`, with slot ids 0..M−1.
+    features: `encode_features` of `data`, to skip encoding (a frozen encoder)."""
     was_training = model.training
     model.eval()
     sums: dict[str, float] = {}
@@ -147,8 +187,11 @@ def evaluate(
     pose_error_sum, moved_error_sum, object_count = 0.0, 0.0, 0
     with torch.inference_mode():
         for start in range(0, len(data), batch_size):
-            batch = data.index(torch.arange(start, min(start + batch_size, len(data)))).to(device)
-            terms, out = compute_losses(model, batch, loss_config)
+            rows = torch.arange(start, min(start + batch_size, len(data)))
+            batch = data.index(rows).to(device)
+            terms, out = compute_losses(
+                model, batch, loss_config, features=_slice(features, rows.to(device))
+            )
             for name, value in terms.as_floats().items():
                 sums[name] = sums.get(name, 0.0) + value * len(batch)
             labels_t = (batch.unary_t, batch.spatial_t, batch.feasibility_t)
@@ -235,7 +278,11 @@ def train(
     torch.manual_seed(config.seed)
     generator = torch.Generator().manual_seed(config.seed)
     model = RDModel(config.model, config.variant).to(device)
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    if config.freeze_encoder:
+        for name in FROZEN_MODULES:
+            getattr(model, name).requires_grad_(False)
+    trained = [p for p in model.parameters() if p.requires_grad]
+    optimizer = torch.optim.Adam(trained, lr=config.learning_rate)
     history: list[dict[str, Any]] = []
     start_epoch, step = 0, 0
     state_path = out / TRAINING_STATE_FILE
@@ -257,6 +304,15 @@ def train(
 
     steps_per_epoch = math.ceil(len(dataset) / config.batch_size)
     m = dataset.num_objects
+    features = val_features = None
+    encode_seconds = 0.0
+    if config.freeze_encoder and start_epoch < config.epochs:
+        encode_start = time.perf_counter()
+        bar = stream if config.progress else None
+        features = encode_features(model, dataset, 256, device, bar)
+        encode_seconds = time.perf_counter() - encode_start
+        if validation is not None:
+            val_features = encode_features(model, validation, 256, device, bar)
     for epoch in range(start_epoch, config.epochs):
         epoch_start = time.perf_counter()
         model.train()
@@ -275,7 +331,9 @@ def train(
                 if config.shuffle_slots
                 else None
             )
-            terms, _ = compute_losses(model, batch, config.loss, slots)
+            terms, _ = compute_losses(
+                model, batch, config.loss, slots, _slice(features, rows.to(device))
+            )
             optimizer.zero_grad(set_to_none=True)
             terms.total.backward()
             learning_rate = config.learning_rate_at(step, steps_per_epoch)
@@ -293,10 +351,17 @@ def train(
             "train_seconds": round(time.perf_counter() - epoch_start, 1),
             "final_learning_rate": learning_rate,
         }
+        if encode_seconds:  # the run's one pass over the training clouds, before this epoch
+            record["encode_seconds"], encode_seconds = round(encode_seconds, 1), 0.0
         last = epoch + 1 == config.epochs
         if validation is not None and ((epoch + 1) % config.validate_every == 0 or last):
             record["validation"] = evaluate(
-                model, validation, config.loss, config.batch_size, device
+                model,
+                validation,
+                config.loss,
+                config.batch_size,
+                device,
+                features=val_features,
             )
         history.append(record)
         if (epoch + 1) % config.checkpoint_every == 0 or last:
@@ -353,8 +418,10 @@ def _check_resumable(out: Path, config: TrainConfig) -> None:
 
 
 __all__ = [
+    "FROZEN_MODULES",
     "TrainConfig",
     "TrainResult",
+    "encode_features",
     "evaluate",
     "resolve_device",
     "shuffled_slots",

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 import torch
 
 from p2p_tamp.model.config import ModelConfig
@@ -73,3 +74,55 @@ def test_pose_loss_formula_and_reg_detach() -> None:
     model.zero_grad()
     terms.reg.backward()
     assert not torch.allclose(grad_detached, model.encoder.layers[0].mlp.weight.grad)
+
+
+def test_moved_pair_weight_weighs_the_moved_objects_relations_in_l_fp() -> None:
+    torch.manual_seed(0)
+    model = RDModel(ModelConfig.small(), "delta").eval()
+    batch = _batch()
+    with torch.no_grad():
+        plain, out = compute_losses(model, batch, LossConfig())
+        weighted, _ = compute_losses(model, batch, LossConfig(moved_pair_weight=3.0))
+    # Only L_fp changes; written out here as a weighted mean per head.
+    assert torch.equal(plain.cp, weighted.cp) and torch.equal(plain.reg, weighted.reg)
+    rows = torch.arange(len(batch.moved))
+    moved = torch.zeros_like(batch.mask)
+    moved[rows, batch.moved] = True
+    pairs = pair_mask(batch.mask).float()
+    involved = (moved.unsqueeze(2) | moved.unsqueeze(1)).float() * pairs
+    objects = batch.mask.float() + 2.0 * moved.float()
+    logits = out.logits_pred
+
+    def mean(lg: torch.Tensor, labels: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
+        bce = torch.nn.functional.binary_cross_entropy_with_logits(lg, labels, reduction="none")
+        return (bce * w.unsqueeze(-1)).sum() / (w.sum() * lg.shape[-1])
+
+    expected = (
+        mean(logits.unary, batch.unary_t1, objects)
+        + mean(logits.spatial, batch.spatial_t1, pairs + 2.0 * involved)
+        + mean(logits.feasibility, batch.feasibility_t1, pairs + 2.0 * involved)
+    )
+    assert torch.allclose(weighted.fp, expected)
+    assert not torch.allclose(weighted.fp, plain.fp)
+
+
+def test_moved_pair_weight_must_be_positive() -> None:
+    with pytest.raises(ValueError, match="moved_pair_weight"):
+        LossConfig(moved_pair_weight=0.0)
+
+
+def test_given_features_replace_the_encoder_exactly() -> None:
+    torch.manual_seed(0)
+    model = RDModel(ModelConfig.small(), "delta").eval()
+    batch = _batch()
+    dim = model.config.feature_dim
+    with torch.no_grad():
+        features = (
+            model.encode(batch.points_t, batch.mask)[..., :dim],
+            model.encode(batch.points_t1, batch.mask)[..., :dim],
+        )
+        slots = torch.arange(4).flip(0).expand(len(batch), 4)
+        encoded, _ = compute_losses(model, batch, LossConfig(), slots)
+        given, _ = compute_losses(model, batch, LossConfig(), slots, features)
+    for name in ("total", "cp", "pos", "reg", "fp"):
+        assert torch.allclose(getattr(encoded, name), getattr(given, name), atol=1e-6), name

@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.checkpoint import (
     CONFIG_FILE,
@@ -18,7 +19,14 @@ from p2p_tamp.training.checkpoint import (
     load_checkpoint,
 )
 from p2p_tamp.training.synthetic import synthetic_arrays
-from p2p_tamp.training.trainer import TrainConfig, resolve_device, shuffled_slots, train
+from p2p_tamp.training.trainer import (
+    FROZEN_MODULES,
+    TrainConfig,
+    encode_features,
+    resolve_device,
+    shuffled_slots,
+    train,
+)
 
 
 def _data(n: int, seed: int) -> TransitionBatch:
@@ -136,3 +144,41 @@ def test_fine_tuning_from_another_model_config_is_refused(tmp_path: Path) -> Non
     )
     with pytest.raises(CheckpointError, match="incompatible model config"):
         train(other, _data(4, 0), tmp_path / "b")
+
+
+def test_frozen_encoder_run_trains_all_but_the_encoder(tmp_path: Path) -> None:
+    data, val = _data(8, 0), _data(4, 1)
+    first = train(_config(1), data, tmp_path / "a")
+    frozen_config = TrainConfig(
+        **{**_config(2).__dict__, "init": str(tmp_path / "a"), "freeze_encoder": True}
+    )
+    tuned = train(frozen_config, data, tmp_path / "b", val)
+    before, after = first.model.state_dict(), tuned.model.state_dict()
+    moved = {name for name, value in after.items() if not torch.equal(value, before[name])}
+    assert not {name for name in moved if name.split(".")[0] in FROZEN_MODULES}
+    # (a primitive the tiny set never uses keeps its action encoder: no gradient reaches it)
+    trained = {"dynamics", "pose_decoder", "relation_decoder", "slot_embedding"}
+    assert {name.split(".")[0] for name in moved} == trained
+    assert "validation" in tuned.history[-1]
+    # The cached features are the encoder's own: the same run resumed from epoch 1 re-encodes
+    # and ends bit-for-bit where the straight run did.
+    train(TrainConfig(**{**frozen_config.__dict__, "epochs": 1}), data, tmp_path / "c", val)
+    resumed = train(frozen_config, data, tmp_path / "c", val)
+    for name, value in after.items():
+        assert torch.equal(value, resumed.model.state_dict()[name]), name
+
+
+def test_encode_features_match_the_models_encoding() -> None:
+    torch.manual_seed(0)
+    model = RDModel(ModelConfig.small(), "delta").eval()
+    data = _data(5, 0)
+    features_t, features_t1 = encode_features(model, data, 2, torch.device("cpu"))
+    dim = model.config.feature_dim
+    with torch.no_grad():
+        assert torch.allclose(features_t, model.encode(data.points_t, data.mask)[..., :dim])
+        assert torch.allclose(features_t1, model.encode(data.points_t1, data.mask)[..., :dim])
+
+
+def test_freezing_the_encoder_needs_a_checkpoint_to_start_from() -> None:
+    with pytest.raises(ValueError, match="freeze_encoder: needs init"):
+        TrainConfig(freeze_encoder=True)
