@@ -106,8 +106,9 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     out = p2p("eval-model", "--model", str(tuned), "--data", str(data), "--card", "--json")
     assert out.returncode == 0, out.stderr
     card = (tuned / "MODEL_CARD.md").read_text()
-    assert f"Started from the weights then in `{model}`, trained as follows:" in card
-    assert card.count(f"`{data}`: 16 transitions") >= 2 and "Then fine-tuned" in card
+    assert f"Run 1 (its weights were then in `{model}`):" in card and "Run 2, this checkpoint:" in card
+    assert card.count(f"`{data}`: 16 transitions") >= 2
+    assert "- trained in ≤ 90 min wall time, all runs: met" in card
     # Stage two: all but the encoder, on its cached features, the moved relations weighted.
     frozen = tmp_path / "frozen"
     out = p2p(
@@ -117,7 +118,8 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     assert p2p("eval-model", "--model", str(frozen), "--data", str(data), "--card").returncode == 0
     card = (frozen / "MODEL_CARD.md").read_text()
-    assert card.count("Started from the weights then in") == 2
+    assert card.count("its weights were then in") == 2 and "Run 3, this checkpoint:" in card
+    assert "Training wall time over all 3 runs:" in card
     assert "encoder frozen (`--freeze-encoder`)" in card
     assert "weigh 4× the others' in L_fp (`--moved-weight 4`)" in card
     assert "encoding the clouds took" in card

@@ -66,6 +66,9 @@ _TARGETS: tuple[
 )
 
 
+_TRAINING_MINUTES = 90  # the shipped delta model's training budget on the 2-core machine
+
+
 def _schedule(train: dict[str, Any]) -> str:
     decay = int(train.get("lr_decay_epochs", 0))
     return f" (cosine-annealed to 0 over the last {decay} epochs)" if decay else " (constant)"
@@ -80,6 +83,11 @@ def _data_line(directory: str) -> str:
         f"`p2p generate --task {m.task} --transitions {m.transitions} --seed {m.seed} "
         f"--shard-size {m.shard_size}{horizon} --out {directory}`"
     )
+
+
+def _run_minutes(history: list[dict[str, Any]]) -> float:
+    """A run's training wall time: its epochs and its one encoding pass, validation excluded."""
+    return sum(h.get("train_seconds", 0.0) + h.get("encode_seconds", 0.0) for h in history) / 60
 
 
 def _run_lines(
@@ -107,25 +115,56 @@ def _run_lines(
             f"- the moved object's relations weigh {weight:g}× the others' in L_fp "
             f"(`--moved-weight {weight:g}`)"
         )
-    seconds = [h["train_seconds"] for h in history if "train_seconds" in h]
     encoding = sum(h.get("encode_seconds", 0.0) for h in history)
-    if seconds:
-        total = (sum(seconds) + encoding) / 60
+    if any("train_seconds" in h for h in history):
         note = f"; encoding the clouds took {encoding / 60:.1f} min of it" if encoding else ""
-        lines.append(f"- wall time: {total:.1f} min of training (validation excluded{note})")
+        lines.append(
+            f"- wall time: {_run_minutes(history):.1f} min of training (validation excluded{note})"
+        )
+    if history and "train_loss" in history[-1]:
+        loss = history[-1]["train_loss"]
+        lines.append("- final train loss: " + ", ".join(f"{k} {v:.3f}" for k, v in loss.items()))
     return lines
 
 
-def _origin_lines(origin: dict[str, Any]) -> list[str]:
-    """The runs a fine-tuned checkpoint started from, earliest first."""
-    earlier = _origin_lines(origin["init"]) if "init" in origin else []
-    train = origin.get("train", {})
-    lines = _run_lines(train, origin.get("history", []), train.get("data"))
-    return [
-        *earlier,
-        f"Started from the weights then in `{origin['directory']}`, trained as follows:",
-        *lines,
+def _origins(config: dict[str, Any]) -> list[dict[str, Any]]:
+    """The runs a fine-tuned checkpoint started from, earliest first: each run's record (its
+    `train` config, `history` and the `directory` its weights were in when the next run began)."""
+    chain = []
+    origin = config.get("extra", {}).get("init")
+    while origin is not None:
+        chain.append(origin)
+        origin = origin.get("init")
+    return chain[::-1]
+
+
+def _training_minutes(config: dict[str, Any], history: list[dict[str, Any]]) -> float:
+    """Training wall time of the checkpoint's run and every run it started from."""
+    earlier = _origins(config)
+    return sum(_run_minutes(run.get("history", [])) for run in earlier) + _run_minutes(history)
+
+
+def _training_lines(
+    config: dict[str, Any], history: list[dict[str, Any]], train_data: str | None
+) -> list[str]:
+    """Every run that made the checkpoint, numbered when there were several, and their total."""
+    train = config.get("extra", {}).get("train", {})
+    earlier = _origins(config)
+    if not earlier:
+        return _run_lines(train, history, train.get("data") or train_data)
+    lines = [
+        f"{len(earlier) + 1} runs, each starting from the weights the one before ended with "
+        "(a fresh optimiser and schedule each time).",
     ]
+    for number, run in enumerate(earlier, 1):
+        lines += ["", f"Run {number} (its weights were then in `{run['directory']}`):"]
+        run_train = run.get("train", {})
+        lines += _run_lines(run_train, run.get("history", []), run_train.get("data"))
+    lines += ["", f"Run {len(earlier) + 1}, this checkpoint:"]
+    lines += _run_lines(train, history, train.get("data") or train_data)
+    total = _training_minutes(config, history)
+    lines += ["", f"Training wall time over all {len(earlier) + 1} runs: {total:.1f} min.", ""]
+    return lines
 
 
 def model_card(
@@ -136,21 +175,12 @@ def model_card(
     directory = Path(directory)
     config = json.loads((directory / "config.json").read_text())
     metrics = json.loads((directory / "metrics.json").read_text())
-    train = config.get("extra", {}).get("train", {})
     history = metrics.get("history", [])
     size_mb = (directory / "weights.pt").stat().st_size / 1e6
     lines = [f"# `{config['variant']}` relational dynamics model", ""]
     lines.append("## Training")
-    origin = config.get("extra", {}).get("init")
-    if origin is not None:
-        lines += _origin_lines(origin)
-        lines.append("")
-        lines.append("Then fine-tuned from those weights with a fresh optimiser:")
-    lines += _run_lines(train, history, train.get("data") or train_data)
-    if history:
-        loss = history[-1]["train_loss"]
-        lines.append("- final train loss: " + ", ".join(f"{k} {v:.3f}" for k, v in loss.items()))
-    lines.append(f"- weights: {config['storage']} storage, {size_mb:.1f} MB")
+    lines += _training_lines(config, history, train_data)
+    lines.append(f"Weights: {config['storage']} storage, {size_mb:.1f} MB.")
     lines += ["", "## Evaluation", "", f"`{command}`", ""]
     singles = report.get("single_step", {})
     for data, single in singles.items():
@@ -234,4 +264,9 @@ def model_card(
                 continue
             verdict = "met" if compare(value, bound) else "**missed**"
             lines.append(f"- {text}: {verdict} ({value:.3f})")
+        minutes = _training_minutes(config, history)
+        verdict = "met" if minutes <= _TRAINING_MINUTES else "**missed**"
+        lines.append(
+            f"- trained in ≤ {_TRAINING_MINUTES} min wall time, all runs: {verdict} ({minutes:.1f})"
+        )
     return "\n".join(lines) + "\n"
