@@ -106,7 +106,9 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     out = p2p("eval-model", "--model", str(tuned), "--data", str(data), "--card", "--json")
     assert out.returncode == 0, out.stderr
     card = (tuned / "MODEL_CARD.md").read_text()
-    assert f"Run 1 (its weights were then in `{model}`):" in card and "Run 2, this checkpoint:" in card
+    assert (
+        f"Run 1 (its weights were then in `{model}`):" in card and "Run 2, this checkpoint:" in card
+    )
     assert card.count(f"`{data}`: 16 transitions") >= 2
     assert "- trained in ≤ 90 min wall time, all runs: met" in card
     # Stage two: all but the encoder, on its cached features, the moved relations weighted.

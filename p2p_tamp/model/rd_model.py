@@ -102,6 +102,11 @@ class RDModel(nn.Module):
 
     def encode(self, points: Tensor, mask: Tensor, slots: Tensor | None = None) -> Tensor:
         """z_t = E(o_t): (K, M, P, 3) -> (K, M, latent_dim). Only present clouds are encoded."""
+        return self.attach_slots(self.encode_features(points, mask), mask, slots)
+
+    def encode_features(self, points: Tensor, mask: Tensor) -> Tensor:
+        """PointConv features P^i of a scene's present clouds: (K, M, P, 3) -> (K, M,
+        feature_dim), zero for absent objects (which are not encoded)."""
         if points.dim() != 4 or tuple(points.shape[:2]) != tuple(mask.shape):
             raise ValueError(
                 f"points must be (K, M, P, 3) matching mask (K, M); got {tuple(points.shape)} "
@@ -113,7 +118,7 @@ class RDModel(nn.Module):
             features = self.encode_clouds(points.reshape(k * m, *points.shape[2:])).view(k, m, -1)
         else:
             features = features.index_put((mask,), self.encode_clouds(points[mask]))
-        return self.attach_slots(features, mask, slots)
+        return features
 
     def step(
         self,

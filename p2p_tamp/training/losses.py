@@ -131,7 +131,8 @@ def forward_pass(
     """Encode o_t and o_{t+1} (one encoder call), step the dynamics, decode all three latents.
 
     features: the encoder's output for o_t and o_{t+1}, (B, M, feature_dim) each, when it is
-    already known (a frozen encoder, see `encode_features`); the clouds are then not encoded.
+    already known (a frozen encoder, see `trainer.encode_dataset`); the clouds are then not
+    encoded.
     """
     b = batch.mask.shape[0]
     both_mask = torch.cat([batch.mask, batch.mask])

@@ -139,7 +139,7 @@ def shuffled_slots(
 FROZEN_MODULES = ("encoder",)
 
 
-def encode_features(
+def encode_dataset(
     model: RDModel,
     data: TransitionBatch,
     batch_size: int,
@@ -147,7 +147,7 @@ def encode_features(
     stream: TextIO | None = None,
 ) -> tuple[Tensor, Tensor]:
     """The encoder's features of every cloud in `data`, at t and at t+1: (N, M, feature_dim)
-    each, on `device`, zero for absent objects (as `RDModel.encode` gives them)."""
+    each, on `device`, zero for absent objects (`RDModel.encode_features` of every scene)."""
     n, m = data.mask.shape
     out_t = torch.zeros(n, m, model.config.feature_dim, device=device)
     out_t1 = torch.zeros_like(out_t)
@@ -158,7 +158,7 @@ def encode_features(
             rows = torch.arange(i * batch_size, min((i + 1) * batch_size, n))
             batch = data.index(rows).to(device)
             for points, out in ((batch.points_t, out_t), (batch.points_t1, out_t1)):
-                out[rows.to(device)] = model.encode(points, batch.mask)[..., : out.shape[-1]]
+                out[rows.to(device)] = model.encode_features(points, batch.mask)
             progress.update(i + 1)
     return out_t, out_t1
 
@@ -178,7 +178,7 @@ def evaluate(
 ) -> dict[str, Any]:
     """Mean losses, per-predicate F1 (current: D_r(E(o_t)); predicted: D_r(z'_{t+1})) and mean
     pose errors (cm) of the moved object and of all objects over `data`, with slot ids 0..M−1.
-    features: `encode_features` of `data`, to skip encoding (a frozen encoder)."""
+    features: `encode_dataset` of `data`, to skip encoding (a frozen encoder)."""
     was_training = model.training
     model.eval()
     sums: dict[str, float] = {}
@@ -309,10 +309,10 @@ def train(
     if config.freeze_encoder and start_epoch < config.epochs:
         encode_start = time.perf_counter()
         bar = stream if config.progress else None
-        features = encode_features(model, dataset, 256, device, bar)
+        features = encode_dataset(model, dataset, 256, device, bar)
         encode_seconds = time.perf_counter() - encode_start
         if validation is not None:
-            val_features = encode_features(model, validation, 256, device, bar)
+            val_features = encode_dataset(model, validation, 256, device, bar)
     for epoch in range(start_epoch, config.epochs):
         epoch_start = time.perf_counter()
         model.train()
@@ -421,7 +421,7 @@ __all__ = [
     "FROZEN_MODULES",
     "TrainConfig",
     "TrainResult",
-    "encode_features",
+    "encode_dataset",
     "evaluate",
     "resolve_device",
     "shuffled_slots",

@@ -115,11 +115,10 @@ def test_given_features_replace_the_encoder_exactly() -> None:
     torch.manual_seed(0)
     model = RDModel(ModelConfig.small(), "delta").eval()
     batch = _batch()
-    dim = model.config.feature_dim
     with torch.no_grad():
         features = (
-            model.encode(batch.points_t, batch.mask)[..., :dim],
-            model.encode(batch.points_t1, batch.mask)[..., :dim],
+            model.encode_features(batch.points_t, batch.mask),
+            model.encode_features(batch.points_t1, batch.mask),
         )
         slots = torch.arange(4).flip(0).expand(len(batch), 4)
         encoded, _ = compute_losses(model, batch, LossConfig(), slots)

@@ -22,7 +22,7 @@ from p2p_tamp.training.synthetic import synthetic_arrays
 from p2p_tamp.training.trainer import (
     FROZEN_MODULES,
     TrainConfig,
-    encode_features,
+    encode_dataset,
     resolve_device,
     shuffled_slots,
     train,
@@ -168,11 +168,11 @@ def test_frozen_encoder_run_trains_all_but_the_encoder(tmp_path: Path) -> None:
         assert torch.equal(value, resumed.model.state_dict()[name]), name
 
 
-def test_encode_features_match_the_models_encoding() -> None:
+def test_encode_dataset_matches_the_models_encoding() -> None:
     torch.manual_seed(0)
     model = RDModel(ModelConfig.small(), "delta").eval()
     data = _data(5, 0)
-    features_t, features_t1 = encode_features(model, data, 2, torch.device("cpu"))
+    features_t, features_t1 = encode_dataset(model, data, 2, torch.device("cpu"))
     dim = model.config.feature_dim
     with torch.no_grad():
         assert torch.allclose(features_t, model.encode(data.points_t, data.mask)[..., :dim])
