@@ -140,8 +140,8 @@ def _origins(config: dict[str, Any]) -> list[dict[str, Any]]:
 
 def _training_minutes(config: dict[str, Any], history: list[dict[str, Any]]) -> float:
     """Training wall time of the checkpoint's run and every run it started from."""
-    earlier = _origins(config)
-    return sum(_run_minutes(run.get("history", [])) for run in earlier) + _run_minutes(history)
+    runs = [run.get("history", []) for run in _origins(config)] + [history]
+    return sum(_run_minutes(run) for run in runs)
 
 
 def _training_lines(

@@ -135,10 +135,6 @@ def shuffled_slots(
     return keys.argsort(dim=1)[:, :num_objects]
 
 
-#: The parts a frozen-encoder run keeps fixed (their output is computed once and cached).
-FROZEN_MODULES = ("encoder",)
-
-
 def encode_dataset(
     model: RDModel,
     data: TransitionBatch,
@@ -157,8 +153,9 @@ def encode_dataset(
         for i in range(steps):
             rows = torch.arange(i * batch_size, min((i + 1) * batch_size, n))
             batch = data.index(rows).to(device)
+            rows = rows.to(device)
             for points, out in ((batch.points_t, out_t), (batch.points_t1, out_t1)):
-                out[rows.to(device)] = model.encode_features(points, batch.mask)
+                out[rows] = model.encode_features(points, batch.mask)
             progress.update(i + 1)
     return out_t, out_t1
 
@@ -279,8 +276,7 @@ def train(
     generator = torch.Generator().manual_seed(config.seed)
     model = RDModel(config.model, config.variant).to(device)
     if config.freeze_encoder:
-        for name in FROZEN_MODULES:
-            getattr(model, name).requires_grad_(False)
+        model.encoder.requires_grad_(False)
     trained = [p for p in model.parameters() if p.requires_grad]
     optimizer = torch.optim.Adam(trained, lr=config.learning_rate)
     history: list[dict[str, Any]] = []
@@ -418,7 +414,6 @@ def _check_resumable(out: Path, config: TrainConfig) -> None:
 
 
 __all__ = [
-    "FROZEN_MODULES",
     "TrainConfig",
     "TrainResult",
     "encode_dataset",

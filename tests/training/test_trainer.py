@@ -20,7 +20,6 @@ from p2p_tamp.training.checkpoint import (
 )
 from p2p_tamp.training.synthetic import synthetic_arrays
 from p2p_tamp.training.trainer import (
-    FROZEN_MODULES,
     TrainConfig,
     encode_dataset,
     resolve_device,
@@ -155,7 +154,7 @@ def test_frozen_encoder_run_trains_all_but_the_encoder(tmp_path: Path) -> None:
     tuned = train(frozen_config, data, tmp_path / "b", val)
     before, after = first.model.state_dict(), tuned.model.state_dict()
     moved = {name for name, value in after.items() if not torch.equal(value, before[name])}
-    assert not {name for name in moved if name.split(".")[0] in FROZEN_MODULES}
+    assert not {name for name in moved if name.split(".")[0] == "encoder"}
     # (a primitive the tiny set never uses keeps its action encoder: no gradient reaches it)
     trained = {"dynamics", "pose_decoder", "relation_decoder", "slot_embedding"}
     assert {name.split(".")[0] for name in moved} == trained
