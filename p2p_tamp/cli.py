@@ -13,6 +13,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from p2p_tamp.allocator import keep_freed_memory
+
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -471,6 +473,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)
+    # Tensors freed between encoder chunks are reused instead of page-faulted back in.
+    keep_freed_memory()
     try:
         code: int = args.func(args)
     except (ValueError, OSError) as error:

@@ -25,6 +25,14 @@ _SPLIT_PARTS = (
     ("_moved_object", "the moved object's relations"),
     ("_other_objects", "the other objects' relations"),
 )
+# Bounds on what improving the moved object's prediction alone can reach.
+_BOUND_TABLES = (
+    (
+        "predicted_moved_as_detected_t1",
+        "bound: predicted, the moved object's relations as detected on the t+1 clouds",
+    ),
+    ("predicted_moved_exact", "bound: predicted, the moved object's relations exact"),
+)
 
 # The issue's targets, checked against the report (delta model; reported for every variant):
 # (text, measured value from (single-step report, multi-step report), comparison, bound).
@@ -192,8 +200,9 @@ def model_card(
         for name, label in _SPLIT_TABLES:
             rows.append((name, label))
             rows += [(name + suffix, f"… of which {part}") for suffix, part in _SPLIT_PARTS]
+        rows += _BOUND_TABLES
         for which, label in rows:
-            if which not in single:  # reports written before the split
+            if which not in single:  # reports written before the split or the bounds
                 continue
             g = single[which]["per_group"]
             lines.append(

@@ -4,7 +4,9 @@ Single step, on held-out transitions: F1 per predicate and per group for the rel
 t (D_r(E(o_t))) and predicted for t+1 (D_r(z'_t+1)), the latter also split into the moved
 object's relations (its unary predicates and every pair it belongs to) and the other objects', and
 beside two references: the relations detected on the real t+1 clouds (D_r(E(o_t+1))) and
-persistence (the labels at t taken as those at t+1, no model); and the pose error |δp − Δp| in
+persistence (the labels at t taken as those at t+1, no model), and two bounds: the prediction with
+only the moved object's relations replaced, by those detected on the t+1 clouds or by the exact
+labels (what improving the moved object's prediction alone can reach); and the pose error |δp − Δp| in
 cm, for the moved object also per primitive and beside a model-free reference: for
 pick-and-place/-toss, the commanded displacement (target minus the moved cloud's centre) taken as
 the prediction.
@@ -64,7 +66,9 @@ def evaluate_single_step(
     thresholds: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
     """F1 tables ("current", "predicted", "detected_t1", "persistence", the last three also with
-    "_moved_object" and "_other_objects" parts) and pose-error statistics (cm)."""
+    "_moved_object" and "_other_objects" parts; "predicted_moved_as_detected_t1" and
+    "predicted_moved_exact", the other objects' part of "predicted" with the moved object's part
+    of "detected_t1" or exact) and pose-error statistics (cm)."""
     model.eval()
     current: dict[str, PredicateCounts] = {}
     # The t+1 prediction, the relations detected on the t+1 clouds, and the model-free reference
@@ -106,10 +110,22 @@ def evaluate_single_step(
             commanded_errors.append(torch.linalg.vector_norm(commanded[translation], dim=-1) * 100)
     every, moved = torch.cat(errors).numpy(), torch.cat(moved_errors).numpy()
     primitive = data.primitive.numpy()
+    # Bounds on what a better prediction of the moved object alone can reach: the other objects'
+    # relations as predicted, the moved object's as the decoder detects them on the real t+1
+    # clouds, or exact (every label at t+1 taken as predicted).
+    others = split["predicted_other_objects"]
+    exact = {
+        name: PredicateCounts(tp=c.tp + c.fn)
+        for name, c in split["persistence_moved_object"].items()
+    }
+    bounds = {
+        "predicted_moved_as_detected_t1": merge_counts(others, split["detected_t1_moved_object"]),
+        "predicted_moved_exact": merge_counts(others, exact),
+    }
     return {
         "transitions": len(data),
         "current": _f1_table(current),
-        **{name: _f1_table(counts) for name, counts in split.items()},
+        **{name: _f1_table(counts) for name, counts in {**split, **bounds}.items()},
         # The manipulated object is the honest figure: most other objects do not move at all.
         "pose_error_cm": {
             "moved_object": _stats(moved),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import resource
 import statistics
 import sys
 import time
@@ -10,6 +11,7 @@ from typing import Any
 
 import torch
 
+from p2p_tamp.allocator import keep_freed_memory
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.encoder import PointConvEncoder
 
@@ -27,7 +29,8 @@ def bench_encoder(
     """Time PointConvEncoder forward (inference mode) on `batch` random clouds of 128 points.
 
     Returns µs per cloud (median and min over `repeats` timed runs), the ratio of the median to the
-    0.3 ms/cloud arithmetic floor, and the thread count used.
+    0.3 ms/cloud arithmetic floor, the thread count used, and the minor page faults per timed run
+    (near 0 once the process keeps freed memory, see `p2p_tamp.allocator`).
     """
     generator = torch.Generator().manual_seed(seed)
     config = config or ModelConfig()
@@ -36,13 +39,15 @@ def bench_encoder(
     # Object-sized clouds (≈ 10 cm) at table positions, as the planner feeds them.
     centres = torch.rand(batch, 1, 3, generator=generator) * 0.6 + 0.3
     points = centres + torch.rand(batch, config.points_per_object, 3, generator=generator) * 0.1
-    times = []
+    times, faults = [], 0
     with torch.inference_mode():
         for i in range(warmup + repeats):
+            before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
             start = time.perf_counter()
             encoder(points)
             if i >= warmup:
                 times.append(time.perf_counter() - start)
+                faults += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
     per_cloud = [t / batch * 1e6 for t in times]
     median = statistics.median(per_cloud)
     return {
@@ -52,6 +57,7 @@ def bench_encoder(
         "us_per_cloud_median": median,
         "us_per_cloud_min": min(per_cloud),
         "ratio_to_floor": median / FLOOR_US_PER_CLOUD,
+        "minor_page_faults_per_run": faults / repeats,
     }
 
 
@@ -59,6 +65,7 @@ def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     batch = int(args[0]) if args else 512
     repeats = int(args[1]) if len(args) > 1 else 10
+    keep_freed_memory()  # as the p2p CLI does
     print(json.dumps(bench_encoder(batch, repeats), indent=2))
 
 

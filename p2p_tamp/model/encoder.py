@@ -280,12 +280,13 @@ class PointConvEncoder(nn.Module):
     used as coordinates and as the first layer's features (3 + 3 input channels).
     """
 
-    def __init__(self, config: ModelConfig, chunk_size: int = 32) -> None:
+    def __init__(self, config: ModelConfig, chunk_size: int = 48) -> None:
         super().__init__()
-        # Clouds go through in chunks so every intermediate stays cache-resident (≈ 2x faster
-        # than one 512-cloud pass on CPU). Exact: no statistics are shared across clouds. 32 is
-        # the fastest at 2 threads; 16 loses a third there to glibc returning and re-faulting
-        # the freed heap between chunks (measured with `p2p bench encoder`).
+        # Clouds go through in chunks so intermediates stay near the cache (one 512-cloud pass
+        # is ≈ 25 % slower on CPU). Exact: no statistics are shared across clouds. With freed
+        # memory kept (`p2p_tamp.allocator`, as the CLI runs), 48 was the fastest at 2 threads,
+        # 6 % ahead of 32 and 64; with glibc's defaults every chunk re-faults the heap the last
+        # one freed, which costs small chunks the most (measured with `p2p bench encoder`).
         self.chunk_size = chunk_size
         layers = []
         in_channels = 3

@@ -4,7 +4,8 @@ import torch
 
 from p2p_tamp.evaluation.model_eval import evaluate_single_step
 from p2p_tamp.model.config import ModelConfig
-from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.model.metrics import pair_mask
+from p2p_tamp.model.rd_model import RDModel, action_input
 from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.synthetic import synthetic_arrays
 from p2p_tamp.vocabulary import PRIMITIVES
@@ -67,3 +68,37 @@ def test_detection_on_the_t1_clouds_is_the_detection_at_t_when_nothing_moves() -
     report = evaluate_single_step(model, TransitionBatch.from_numpy(arrays))
     assert report["detected_t1"] == report["current"]
     assert report["persistence"]["per_group"] == {"unary": 1.0, "spatial": 1.0, "feasibility": 1.0}
+
+
+def test_bounds_replace_only_the_moved_objects_relations() -> None:
+    """The bound tables equal the prediction with the moved object's pairs swapped, pair by pair,
+    for the detection on the t+1 clouds or for the labels (computed here without the counts)."""
+    arrays = synthetic_arrays(20, 4, np.random.default_rng(3))
+    batch = TransitionBatch.from_numpy(arrays)
+    torch.manual_seed(0)
+    model = RDModel(ModelConfig.small(), "delta").eval()
+    report = evaluate_single_step(model, batch)
+    with torch.inference_mode():
+        z = model.encode(batch.points_t, batch.mask)
+        params = action_input(model, batch.points_t, batch.primitive, batch.moved, batch.params)
+        out = model.step(z, batch.mask, batch.primitive, batch.moved, batch.surface, params)
+        predicted = model.decode(out.z_next).spatial > 0.5
+        detected = model.decode(model.encode(batch.points_t1, batch.mask)).spatial > 0.5
+    labels = batch.spatial_t1 > 0.5
+    pairs = pair_mask(batch.mask)
+    moved = torch.nn.functional.one_hot(batch.moved, 4).bool()
+    involved = ((moved.unsqueeze(2) | moved.unsqueeze(1)) & pairs).unsqueeze(-1)
+    valid = pairs.unsqueeze(-1).expand_as(labels)
+
+    def f1(guess: torch.Tensor) -> float:
+        tp = int((guess & labels & valid).sum())
+        wrong = int((guess ^ labels)[valid].sum())
+        return 2 * tp / (2 * tp + wrong)
+
+    bounds = {
+        "predicted_moved_as_detected_t1": torch.where(involved, detected, predicted),
+        "predicted_moved_exact": torch.where(involved, labels, predicted),
+    }
+    for name, guess in bounds.items():
+        assert report[name]["per_group"]["spatial"] == pytest.approx(f1(guess), abs=1e-4)
+    assert report["predicted_moved_exact"]["per_group"]["spatial"] > f1(predicted)
