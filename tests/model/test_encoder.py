@@ -8,6 +8,7 @@ from p2p_tamp.model.encoder import (
     PointConvEncoder,
     PointConvSetAbstraction,
     farthest_point_indices,
+    nearest_indices,
     squared_distances,
 )
 
@@ -21,6 +22,20 @@ def test_group_norm_matches_torch_reference() -> None:
     x = torch.randn(3, 10, 7, 16) * 2 + 0.7
     reference = F.group_norm(x.permute(0, 3, 1, 2), 4, norm.weight, norm.bias, eps=norm.eps)
     assert torch.allclose(norm(x), reference.permute(0, 2, 3, 1), atol=1e-5)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_nearest_indices_match_float_topk_with_ties_and_zeros(dtype: torch.dtype) -> None:
+    torch.manual_seed(0)
+    # Duplicated points give exact ties and zero distances away from the diagonal.
+    xyz = torch.rand(6, 40, 3, dtype=dtype)
+    xyz[:, 20:30] = xyz[:, :10]
+    dist = squared_distances(xyz)
+    for k in (1, 8, 16):
+        expected = dist.topk(k, dim=-1, largest=False, sorted=True).indices
+        assert torch.equal(nearest_indices(dist, k, sorted=True), expected)
+        unsorted = nearest_indices(dist, k, sorted=False).sort(-1).values
+        assert torch.equal(unsorted, expected.sort(-1).values)
 
 
 def test_farthest_point_sampling_spreads_points() -> None:
