@@ -74,16 +74,19 @@ def squared_distances(xyz: Tensor) -> Tensor:
 _SAME_WIDTH_INT = {torch.float32: torch.int32, torch.float64: torch.int64}
 
 
-def nearest_indices(dist: Tensor, k: int, sorted: bool) -> Tensor:
-    """Indices of the k smallest entries of each row of squared distances: (..., N) -> (..., k).
+def _order_keys(values: Tensor) -> Tensor:
+    """Non-negative floats (and +inf) order exactly as their bit patterns read as integers: an
+    integer view of the same memory, for top-k and argmax without the float comparator's NaN
+    checks (same indices, ties included; 3–5 % of a forward pass for the top-k, about 1 % for
+    FPS's argmax, each measured in one process alternating with the float version)."""
+    dtype = _SAME_WIDTH_INT.get(values.dtype)
+    return values if dtype is None else values.view(dtype)
 
-    The distances are ≥ 0 (clamped), and non-negative IEEE floats order exactly as their bit
-    patterns read as integers, so topk runs on an integer view of the same memory: the same
-    indices in the same order, without the float comparator's NaN checks (topk is the
-    encoder's costliest op; 3-5 % of a forward pass, measured in one process alternating).
-    """
-    keys = dist.view(_SAME_WIDTH_INT[dist.dtype]) if dist.dtype in _SAME_WIDTH_INT else dist
-    return keys.topk(k, dim=-1, largest=False, sorted=sorted).indices
+
+def nearest_indices(dist: Tensor, k: int, sorted: bool) -> Tensor:
+    """Indices of the k smallest entries of each row of squared distances (≥ 0, clamped):
+    (..., N) -> (..., k). Top-k is the encoder's costliest op."""
+    return _order_keys(dist).topk(k, dim=-1, largest=False, sorted=sorted).indices
 
 
 def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:
@@ -106,7 +109,7 @@ def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:
         picked.append(current)
         point = flat.index_select(1, row_offset + current).unsqueeze(-1)  # (3, B, 1)
         torch.minimum(nearest, (planes - point).square_().sum(0), out=nearest)
-        current = nearest.argmax(-1)
+        current = _order_keys(nearest).argmax(-1)  # nearest ≥ 0
     return torch.stack(picked, 1)
 
 
