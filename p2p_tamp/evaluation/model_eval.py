@@ -6,8 +6,8 @@ object's relations (its unary predicates and every pair it belongs to) and the o
 beside two references: the relations detected on the real t+1 clouds (D_r(E(o_t+1))) and
 persistence (the labels at t taken as those at t+1, no model), and two bounds: the prediction with
 only the moved object's relations replaced, by those detected on the t+1 clouds or by the exact
-labels (what improving the moved object's prediction alone can reach); and the pose error |δp − Δp| in
-cm, for the moved object also per primitive and beside a model-free reference: for
+labels (what improving the moved object's prediction alone can reach); and the pose error
+|δp − Δp| in cm, for the moved object also per primitive and beside a model-free reference: for
 pick-and-place/-toss, the commanded displacement (target minus the moved cloud's centre) taken as
 the prediction.
 Multi step, on held-out trajectories: the hybrid and latent rollouts from o_1 along the recorded

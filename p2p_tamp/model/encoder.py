@@ -303,8 +303,9 @@ class PointConvEncoder(nn.Module):
         # Clouds go through in chunks so intermediates stay near the cache (one 512-cloud pass
         # is ≈ 25 % slower on CPU). Exact: no statistics are shared across clouds. With freed
         # memory kept (`p2p_tamp.allocator`, as the CLI runs), 48 was the fastest at 2 threads,
-        # 6 % ahead of 32 and 64; with glibc's defaults every chunk re-faults the heap the last
-        # one freed, which costs small chunks the most (measured with `p2p bench encoder`).
+        # 3–6 % ahead of 32 and 64; with glibc's defaults every chunk re-faults the heap the
+        # last one freed, which costs small chunks the most (measured on the clouds of
+        # `p2p bench encoder`, one process per chunk size, alternating).
         self.chunk_size = chunk_size
         layers = []
         in_channels = 3
