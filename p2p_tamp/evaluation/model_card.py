@@ -123,9 +123,10 @@ def _run_lines(
             f"- the moved object's relations weigh {weight:g}× the others' in L_fp "
             f"(`--moved-weight {weight:g}`)"
         )
-    encoding = sum(h.get("encode_seconds", 0.0) for h in history)
+    # Present whenever a run encoded its clouds up front, even when that took under 0.05 s.
+    encoding = [h["encode_seconds"] for h in history if "encode_seconds" in h]
     if any("train_seconds" in h for h in history):
-        note = f"; encoding the clouds took {encoding / 60:.1f} min of it" if encoding else ""
+        note = f"; encoding the clouds took {sum(encoding) / 60:.1f} min of it" if encoding else ""
         lines.append(
             f"- wall time: {_run_minutes(history):.1f} min of training (validation excluded{note})"
         )
