@@ -45,5 +45,7 @@ def test_kept_memory_is_reused_without_page_faults() -> None:
     assert kept < default / 20
 
 
-def test_keep_freed_memory_is_idempotent() -> None:
-    assert keep_freed_memory() == keep_freed_memory()
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc malloc only")
+def test_keep_freed_memory_applies_on_glibc_and_is_idempotent() -> None:
+    assert keep_freed_memory() is True
+    assert keep_freed_memory() is True

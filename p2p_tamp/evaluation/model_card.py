@@ -154,9 +154,10 @@ def _training_minutes(config: dict[str, Any], history: list[dict[str, Any]]) -> 
 
 
 def _training_lines(
-    config: dict[str, Any], history: list[dict[str, Any]], train_data: str | None
+    config: dict[str, Any], history: list[dict[str, Any]], train_data: str | None, total: float
 ) -> list[str]:
-    """Every run that made the checkpoint, numbered when there were several, and their total."""
+    """Every run that made the checkpoint, numbered when there were several, and their `total`
+    wall time (minutes)."""
     train = config.get("extra", {}).get("train", {})
     earlier = _origins(config)
     if not earlier:
@@ -171,7 +172,6 @@ def _training_lines(
         lines += _run_lines(run_train, run.get("history", []), run_train.get("data"))
     lines += ["", f"Run {len(earlier) + 1}, this checkpoint:"]
     lines += _run_lines(train, history, train.get("data") or train_data)
-    total = _training_minutes(config, history)
     lines += ["", f"Training wall time over all {len(earlier) + 1} runs: {total:.1f} min.", ""]
     return lines
 
@@ -188,7 +188,8 @@ def model_card(
     size_mb = (directory / "weights.pt").stat().st_size / 1e6
     lines = [f"# `{config['variant']}` relational dynamics model", ""]
     lines.append("## Training")
-    lines += _training_lines(config, history, train_data)
+    minutes = _training_minutes(config, history)
+    lines += _training_lines(config, history, train_data, minutes)
     lines.append(f"Weights: {config['storage']} storage, {size_mb:.1f} MB.")
     lines += ["", "## Evaluation", "", f"`{command}`", ""]
     singles = report.get("single_step", {})
@@ -274,7 +275,6 @@ def model_card(
                 continue
             verdict = "met" if compare(value, bound) else "**missed**"
             lines.append(f"- {text}: {verdict} ({value:.3f})")
-        minutes = _training_minutes(config, history)
         verdict = "met" if minutes <= _TRAINING_MINUTES else "**missed**"
         lines.append(
             f"- trained in ≤ {_TRAINING_MINUTES} min wall time, all runs: {verdict} ({minutes:.1f})"
