@@ -13,7 +13,7 @@ import torch
 
 from p2p_tamp.allocator import keep_freed_memory
 from p2p_tamp.model.config import ModelConfig
-from p2p_tamp.model.encoder import PointConvEncoder
+from p2p_tamp.model.encoder import PointConvEncoder, kernels_built
 
 #: ≈ 24 MFLOP per cloud at ≈ 88 GFLOP/s (fp32 matmul, 2 threads on the dev machine).
 FLOOR_US_PER_CLOUD = 300.0
@@ -29,8 +29,10 @@ def bench_encoder(
     """Time PointConvEncoder forward (inference mode) on `batch` random clouds of 128 points.
 
     Returns µs per cloud (median and min over `repeats` timed runs), the ratio of the median to the
-    0.3 ms/cloud arithmetic floor, the thread count used, and the minor page faults per timed run
-    (near 0 once the process keeps freed memory, see `p2p_tamp.allocator`).
+    0.3 ms/cloud arithmetic floor, the thread count used, the minor page faults per timed run
+    (near 0 once the process keeps freed memory, see `p2p_tamp.allocator`), and whether the
+    neighbour search ran the C selection kernel (a build without a C compiler falls back to
+    the same steps in torch, 10–20 % slower).
     """
     generator = torch.Generator().manual_seed(seed)
     config = config or ModelConfig()
@@ -58,6 +60,7 @@ def bench_encoder(
         "us_per_cloud_min": min(per_cloud),
         "ratio_to_floor": median / FLOOR_US_PER_CLOUD,
         "minor_page_faults_per_run": faults / repeats,
+        "c_kernels": kernels_built(),
     }
 
 

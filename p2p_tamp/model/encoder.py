@@ -10,10 +10,27 @@ permute/contiguous copies a Conv2d(kernel 1) formulation costs on CPU.
 
 from __future__ import annotations
 
+import warnings
+from types import ModuleType
+
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 from p2p_tamp.model.config import ModelConfig, SetAbstractionConfig
+
+try:  # inference kernels in C; setup.py builds them where a C compiler is
+    from p2p_tamp.model import _kernels as _built_kernels
+
+    _kernels: ModuleType | None = _built_kernels
+except ImportError as error:  # pragma: no cover - depends on the build
+    _kernels = None
+    warnings.warn(
+        f"p2p_tamp's C kernels are not built ({error}); the encoder runs the same steps in "
+        "torch, 10–20 % slower. Reinstall with a C compiler on PATH to build them.",
+        RuntimeWarning,
+        stacklevel=1,
+    )
 
 
 class ChannelsLastGroupNorm(nn.Module):
@@ -85,8 +102,83 @@ def _order_keys(values: Tensor) -> Tensor:
 
 def nearest_indices(dist: Tensor, k: int, sorted: bool) -> Tensor:
     """Indices of the k smallest entries of each row of squared distances (≥ 0, clamped):
-    (..., N) -> (..., k). Top-k is the encoder's costliest op."""
+    (..., N) -> (..., k), ascending by distance when sorted.
+
+    Sorted CPU float32 rows of up to 256 go through the C kernel when it was built. In the
+    encoder it takes half the time of torch.topk (≈ 38 against 77 µs/cloud), which was the
+    encoder's costliest op. It breaks ties by the lower index; torch.topk, used otherwise on
+    the integer view, may take another of the tied points.
+    """
+    if sorted and uses_select_kernel(dist, k):
+        keys = _order_keys(dist.detach()).contiguous()
+        out = torch.empty(*dist.shape[:-1], k, dtype=torch.long)
+        assert _kernels is not None
+        _kernels.smallest(keys.numpy(), dist.shape[-1], k, out.numpy())
+        return out
     return _order_keys(dist).topk(k, dim=-1, largest=False, sorted=sorted).indices
+
+
+def kernels_built() -> bool:
+    """Whether the C inference kernels were built (`p2p bench encoder` reports it)."""
+    return _kernels is not None
+
+
+def uses_select_kernel(dist: Tensor, k: int) -> bool:
+    """Whether `nearest_indices(dist, k, sorted=True)` runs the C kernel."""
+    return (
+        _kernels is not None
+        and dist.device.type == "cpu"
+        and dist.dtype == torch.float32
+        and 1 <= k <= dist.shape[-1] <= 256
+    )
+
+
+def grouped_conv(
+    point_part: Tensor, centre_part: Tensor, neighbours: Tensor, weights: Tensor
+) -> Tensor:
+    """PointConv's density-weighted convolution over each centre's gathered neighbours:
+    conv[b, s] = Σ_k weights[b, s, k] ⊗ relu(point_part[b, n_bsk] − centre_part[b, s]).
+
+    point_part (B, N, C'), centre_part (B, S, C'), neighbours (B, S, K) indices into N,
+    weights (B, S, K, W) -> (B, S, W, C').
+
+    Without autograd, on CPU float32 with C' a multiple of 16 and W = 16, the C kernel does it
+    without storing the (B, S, K, C') gathered rows (about a quarter less time in the encoder);
+    otherwise gather, subtract, relu and one batched matmul in torch.
+    """
+    if uses_conv_kernel(point_part, weights):
+        assert _kernels is not None
+        batch, n, channels = point_part.shape
+        s, k = neighbours.shape[1:]
+        out = point_part.new_empty(batch, s, weights.shape[-1], channels)
+        _kernels.grouped_conv(
+            point_part.contiguous().numpy(),
+            centre_part.contiguous().numpy(),
+            neighbours.contiguous().numpy(),
+            weights.contiguous().numpy(),
+            out.numpy(),
+            batch,
+            n,
+            s,
+            k,
+            channels,
+        )
+        return out
+    hidden = _gather_rows(point_part, neighbours).sub_(centre_part.unsqueeze(2)).relu_()
+    # One batched matmul: (W, K) x (K, C') per centre.
+    return torch.matmul(weights.transpose(-1, -2), hidden)
+
+
+def uses_conv_kernel(point_part: Tensor, weights: Tensor) -> bool:
+    """Whether `grouped_conv` runs the C kernel for these inputs."""
+    return (
+        _kernels is not None
+        and not torch.is_grad_enabled()
+        and point_part.device.type == "cpu"
+        and point_part.dtype == weights.dtype == torch.float32
+        and point_part.shape[-1] % 16 == 0
+        and weights.shape[-1] == 16
+    )
 
 
 def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:
@@ -126,7 +218,8 @@ class PointConvSetAbstraction(nn.Module):
 
     forward(xyz (B, N, 3), features (B, N, C), dist (B, N, N) squared distances of xyz,
     centre_idx (B, S) farthest-point samples of xyz when the layer samples S < N centres,
-    neighbours (B, S, K) indices of each centre's K nearest points, if already known)
+    neighbours (B, S, K) indices of each centre's K nearest points, if already known,
+    linear_weight: `conv_linear_weight()`, if already made)
     -> (centres (B, S, 3), features (B, S, C'), squared distances of the centres (B, S, S), or None
     after group-all).
 
@@ -157,6 +250,7 @@ class PointConvSetAbstraction(nn.Module):
         dist: Tensor,
         centre_idx: Tensor | None = None,
         neighbours: Tensor | None = None,
+        linear_weight: Tensor | None = None,
     ) -> tuple[Tensor, Tensor, Tensor | None]:
         batch, n, _ = xyz.shape
         # Kernel density estimate per input point; its inverse up-weights sparse regions.
@@ -177,7 +271,7 @@ class PointConvSetAbstraction(nn.Module):
         centre_dist: Tensor | None = None
         if self.npoint is None:
             # Group-all: one centre at the origin, so offsets are world coordinates.
-            hidden = self.mlp_norm(projected.unsqueeze(1), inplace=inplace)  # (B, 1, N, C')
+            hidden = self.mlp_norm(projected.unsqueeze(1), inplace=inplace).relu_()  # (B,1,N,C')
             centres = xyz.new_zeros(batch, 1, 3)
             offsets = xyz.unsqueeze(1)
             inv_grouped = inverse_density.unsqueeze(1)
@@ -205,19 +299,30 @@ class PointConvSetAbstraction(nn.Module):
             scale, shift = self._grouped_norm(projected, centre_part, neighbours)
             # normalised (p_j − q_s) = (a·p_j + b) − a·q_s
             point_part = torch.addcmul(shift, projected, scale)
-            hidden = _gather_rows(point_part, neighbours).sub_((centre_part * scale).unsqueeze(2))
             offsets = _gather_rows(xyz, neighbours) - centres.unsqueeze(2)
             inv_grouped = _gather_rows(inverse_density, neighbours)
 
-        hidden = hidden.relu_()  # (B, S, K, C')
         weights = self._kernel_weights(
             offsets, inv_grouped / inv_grouped.amax(dim=2, keepdim=True), inplace
-        )
-        s = hidden.shape[1]
-        # PointConv's density-weighted conv as one batched matmul: (C', K) x (K, W) per centre.
-        conv = torch.matmul(hidden.transpose(-1, -2), weights)  # (B, S, C', W)
-        out = self.linear(conv.reshape(batch, s, -1))
+        )  # (B, S, K, W)
+        # PointConv's density-weighted conv, (W, K) x (K, C') per centre -> (B, S, W, C').
+        if self.npoint is None:
+            conv = torch.matmul(weights.transpose(-1, -2), hidden)
+        else:
+            assert neighbours is not None
+            conv = grouped_conv(point_part, centre_part * scale, neighbours, weights)
+        if linear_weight is None:
+            linear_weight = self.conv_linear_weight()
+        out = F.linear(conv.reshape(batch, conv.shape[1], -1), linear_weight, self.linear.bias)
         return centres, self.linear_norm(out, inplace=inplace).relu_(), centre_dist
+
+    def conv_linear_weight(self) -> Tensor:
+        """self.linear's weight for the conv's (W, C') layout, (C'_out, W·C'). It is stored for
+        PointConv's (C', W) flattening; the (W, C') one lets the conv kernel's multiply-adds
+        broadcast the kernel weights straight from memory."""
+        channels, width = self.mlp.out_features, self.linear.in_features // self.mlp.out_features
+        weight = self.linear.weight.view(-1, channels, width).transpose(1, 2)
+        return weight.reshape(-1, width * channels)
 
     def _kernel_weights(self, offsets: Tensor, density: Tensor, inplace: bool) -> Tensor:
         """weightnet(offsets) · densitynet(density): (B, S, K, 3), (B, S, K, 1) -> (B, S, K, W).
@@ -247,8 +352,8 @@ class PointConvSetAbstraction(nn.Module):
                 x = x.relu_()
         width = weight_layers[-1].out_features
         kernel, scale = x[:, :width], x[:, width:]
-        if inplace:
-            weights = kernel.relu_().mul_(scale.sigmoid_())
+        if inplace:  # the product out of place: contiguous rows for the conv kernel, no copy
+            weights = torch.mul(kernel.relu_(), scale.sigmoid_())
         else:
             weights = kernel.relu() * scale.sigmoid()
         return weights.view(*offsets.shape[:-1], width)
@@ -323,15 +428,22 @@ class PointConvEncoder(nn.Module):
         if points.shape[0] == 0:
             return points.new_zeros(0, self.feature_dim)
         centres = self.centre_indices(points)
+        # Reordered once per call rather than once per chunk.
+        linear_weights = [layer.conv_linear_weight() for layer in self._set_abstractions()]
         if points.shape[0] <= self.chunk_size:
-            return self._encode(points, centres)
+            return self._encode(points, centres, linear_weights)
         chunks = []
         for start in range(0, points.shape[0], self.chunk_size):
             rows = slice(start, start + self.chunk_size)
             chunks.append(
-                self._encode(points[rows], [None if c is None else c[rows] for c in centres])
+                self._encode(
+                    points[rows], [None if c is None else c[rows] for c in centres], linear_weights
+                )
             )
         return torch.cat(chunks)
+
+    def _set_abstractions(self) -> list[PointConvSetAbstraction]:
+        return [layer for layer in self.layers if isinstance(layer, PointConvSetAbstraction)]
 
     def centre_indices(self, points: Tensor) -> list[Tensor | None]:
         """Per layer, the farthest-point-sampled centres as (N, S) indices into that layer's input
@@ -347,15 +459,17 @@ class PointConvEncoder(nn.Module):
             xyz = _gather_rows(xyz, index.unsqueeze(-1)).squeeze(2)
         return centres
 
-    def _encode(self, points: Tensor, centres: list[Tensor | None]) -> Tensor:
+    def _encode(
+        self, points: Tensor, centres: list[Tensor | None], linear_weights: list[Tensor]
+    ) -> Tensor:
         xyz, features = points, points
         # Squared distances once per chunk; each layer passes on those of its centres.
         dist: Tensor | None = squared_distances(points)
         # When a layer keeps every point, the next one groups over the same points: one sorted
         # top-k search, as deep as the deeper of the two, serves both (topk is the costliest op).
         shared: Tensor | None = None
-        for i, (layer, spec, centre_idx) in enumerate(
-            zip(self.layers, self.specs, centres, strict=True)
+        for i, (layer, spec, centre_idx, linear_weight) in enumerate(
+            zip(self.layers, self.specs, centres, linear_weights, strict=True)
         ):
             assert dist is not None  # ModelConfig: only the last layer groups all points
             n, neighbours = xyz.shape[1], None
@@ -374,5 +488,5 @@ class PointConvEncoder(nn.Module):
                 depth = min(max(spec.nsample, following.nsample), n)
                 shared = nearest_indices(dist, depth, sorted=True)
                 neighbours = shared[..., : min(spec.nsample, n)]
-            xyz, features, dist = layer(xyz, features, dist, centre_idx, neighbours)
+            xyz, features, dist = layer(xyz, features, dist, centre_idx, neighbours, linear_weight)
         return features.squeeze(1)

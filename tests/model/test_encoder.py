@@ -1,15 +1,24 @@
+import shutil
+
 import pytest
 import torch
 import torch.nn.functional as F
 
+import p2p_tamp.model.encoder as encoder_module
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.encoder import (
     ChannelsLastGroupNorm,
     PointConvEncoder,
     PointConvSetAbstraction,
+    _kernels,
+    _order_keys,
     farthest_point_indices,
+    grouped_conv,
+    kernels_built,
     nearest_indices,
     squared_distances,
+    uses_conv_kernel,
+    uses_select_kernel,
 )
 
 
@@ -24,18 +33,130 @@ def test_group_norm_matches_torch_reference() -> None:
     assert torch.allclose(norm(x), reference.permute(0, 2, 3, 1), atol=1e-5)
 
 
-@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
-def test_nearest_indices_match_float_topk_with_ties_and_zeros(dtype: torch.dtype) -> None:
+def _stable_smallest(dist: torch.Tensor, k: int) -> torch.Tensor:
+    """Reference: the k smallest by (distance, index)."""
+    return dist.sort(dim=-1, stable=True).indices[..., :k]
+
+
+def _tied_distances(dtype: torch.dtype, batch: int = 6, n: int = 40) -> torch.Tensor:
     torch.manual_seed(0)
     # Duplicated points give exact ties and zero distances away from the diagonal.
-    xyz = torch.rand(6, 40, 3, dtype=dtype)
-    xyz[:, 20:30] = xyz[:, :10]
-    dist = squared_distances(xyz)
+    xyz = torch.rand(batch, n, 3, dtype=dtype)
+    xyz[:, n // 2 : n // 2 + n // 4] = xyz[:, : n // 4]
+    return squared_distances(xyz)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_nearest_indices_are_the_k_smallest_with_ties_and_zeros(dtype: torch.dtype) -> None:
+    dist = _tied_distances(dtype)
+    for k in (1, 8, 16):
+        expected = _stable_smallest(dist, k)
+        got = nearest_indices(dist, k, sorted=True)
+        if uses_select_kernel(dist, k):  # ties go to the lower index
+            assert torch.equal(got, expected)
+        # Whichever tied point the search takes, the distances are the k smallest, in order.
+        assert torch.equal(dist.gather(-1, got), dist.gather(-1, expected))
+        unsorted = nearest_indices(dist, k, sorted=False)
+        assert torch.equal(dist.gather(-1, unsorted).sort(-1).values, dist.gather(-1, expected))
+
+
+def test_integer_view_top_k_matches_float_top_k() -> None:
+    dist = _tied_distances(torch.float32)
     for k in (1, 8, 16):
         expected = dist.topk(k, dim=-1, largest=False, sorted=True).indices
-        assert torch.equal(nearest_indices(dist, k, sorted=True), expected)
-        unsorted = nearest_indices(dist, k, sorted=False).sort(-1).values
-        assert torch.equal(unsorted, expected.sort(-1).values)
+        assert torch.equal(_order_keys(dist).topk(k, -1, largest=False).indices, expected)
+
+
+@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
+def test_select_kernel_matches_a_stable_sort_on_any_shape() -> None:
+    generator = torch.Generator().manual_seed(1)
+    cases = [(1, 1, 1), (3, 7, 7), (17, 128, 16), (33, 128, 8), (5, 200, 64), (2, 256, 256)]
+    for rows, n, k in cases:
+        # Values spread over many binades, with ties, zeros and infinities.
+        dist = torch.rand(rows, n, generator=generator) ** 8 * 10.0
+        dist[:, n // 2 :: 3] = dist[:, 0:1].clone()
+        dist[:, ::5] = 0.0
+        dist[:, 1::7] = float("inf")
+        assert torch.equal(nearest_indices(dist, k, sorted=True), _stable_smallest(dist, k))
+    # Keys one pattern apart, inside one search bucket: the per-row step must order them.
+    close = torch.full((16, 64), 1.0).view(torch.int32)
+    close += torch.randperm(64, generator=generator).to(torch.int32)
+    dist = close.view(torch.float32)
+    assert torch.equal(nearest_indices(dist, 20, sorted=True), _stable_smallest(dist, 20))
+
+
+@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
+def test_select_kernel_refuses_bad_sizes() -> None:
+    keys = torch.zeros(4, 10, dtype=torch.int32).numpy()
+    out = torch.zeros(4, 3, dtype=torch.long).numpy()
+    with pytest.raises(ValueError, match="k <= n"):
+        _kernels.smallest(keys, 10, 11, out)
+    with pytest.raises(ValueError, match="whole rows"):
+        _kernels.smallest(keys, 7, 3, out)
+    with pytest.raises(ValueError, match="rows x k"):
+        _kernels.smallest(keys, 10, 2, out)
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler to build the kernel with")
+def test_kernels_are_built_where_a_c_compiler_is() -> None:
+    # setup.py builds them as optional, so a failed build would only show as a slower encoder.
+    assert _kernels is not None and kernels_built()
+    assert uses_select_kernel(torch.zeros(2, 128, 128), 16)
+    with torch.inference_mode():
+        assert uses_conv_kernel(torch.zeros(2, 128, 32), torch.zeros(2, 128, 8, 16))
+    assert not uses_conv_kernel(torch.zeros(2, 128, 32), torch.zeros(2, 128, 8, 16))  # autograd
+
+
+def _conv_inputs(batch: int, n: int, s: int, k: int, channels: int) -> list[torch.Tensor]:
+    generator = torch.Generator().manual_seed(batch * 1000 + n + s + k + channels)
+    point_part = torch.randn(batch, n, channels, generator=generator)
+    centre_part = torch.randn(batch, s, channels, generator=generator) * 0.5
+    neighbours = torch.randint(0, n, (batch, s, k), generator=generator)
+    weights = torch.rand(batch, s, k, 16, generator=generator)
+    return [point_part, centre_part, neighbours, weights]
+
+
+@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
+def test_grouped_conv_kernel_matches_the_torch_steps() -> None:
+    for shape in [(1, 1, 1, 1, 16), (3, 128, 128, 8, 32), (2, 128, 64, 16, 64), (2, 50, 7, 5, 48)]:
+        inputs = _conv_inputs(*shape)
+        reference = grouped_conv(*inputs)  # autograd on: the torch steps
+        with torch.inference_mode():
+            fused = grouped_conv(*inputs)
+        assert fused.shape == reference.shape == (shape[0], shape[2], 16, shape[4])
+        assert torch.allclose(fused, reference, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
+def test_grouped_conv_kernel_refuses_bad_sizes_and_indices() -> None:
+    point_part, centre_part, neighbours, weights = (
+        t.numpy() for t in _conv_inputs(2, 10, 4, 3, 16)
+    )
+    out = torch.empty(2, 4, 16, 16).numpy()
+    args = (point_part, centre_part, neighbours, weights, out)
+    _kernels.grouped_conv(*args, 2, 10, 4, 3, 16)
+    with pytest.raises(ValueError, match="multiple of 16"):
+        _kernels.grouped_conv(*args, 2, 10, 4, 3, 8)
+    with pytest.raises(ValueError, match="sizes must be"):
+        _kernels.grouped_conv(*args, 2, 10, 4, 2, 16)
+    neighbours[1, 2, 0] = 10
+    with pytest.raises(IndexError, match="out of range"):
+        _kernels.grouped_conv(*args, 2, 10, 4, 3, 16)
+
+
+def test_encoder_gives_the_same_features_with_and_without_the_kernels(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    torch.manual_seed(0)
+    encoder = PointConvEncoder(ModelConfig()).eval()
+    points = torch.rand(20, 1, 3) * 0.6 + torch.rand(20, 128, 3) * 0.1
+    with torch.inference_mode():
+        features = encoder(points)
+        monkeypatch.setattr(encoder_module, "_kernels", None)
+        fallback = encoder(points)
+    # Near-ties in float32 distances may pick another, as near, neighbour: a small difference.
+    assert torch.allclose(features, fallback, atol=2e-3)
+    assert (features - fallback).abs().mean() < 1e-4
 
 
 def test_farthest_point_sampling_spreads_points() -> None:
