@@ -23,11 +23,12 @@ try:  # inference kernels in C; setup.py builds them where a C compiler is
     from p2p_tamp.model import _kernels as _built_kernels
 
     _kernels: ModuleType | None = _built_kernels
-except ImportError as error:  # pragma: no cover - depends on the build
+except ImportError:  # pragma: no cover - depends on the build
     _kernels = None
     warnings.warn(
-        f"p2p_tamp's C kernels are not built ({error}); the encoder runs the same steps in "
-        "torch, 10–20 % slower. Reinstall with a C compiler on PATH to build them.",
+        "p2p_tamp's C kernels (p2p_tamp/model/_kernels.c) were not built at install, so the "
+        "encoder runs the same steps in torch, 10–20 % slower. Reinstall with a C compiler on "
+        "PATH to build them.",
         RuntimeWarning,
         stacklevel=1,
     )
@@ -104,12 +105,12 @@ def nearest_indices(dist: Tensor, k: int, sorted: bool) -> Tensor:
     """Indices of the k smallest entries of each row of squared distances (≥ 0, clamped):
     (..., N) -> (..., k), ascending by distance when sorted.
 
-    Sorted CPU float32 rows of up to 256 go through the C kernel when it was built. In the
-    encoder it takes half the time of torch.topk (≈ 38 against 77 µs/cloud), which was the
-    encoder's costliest op. It breaks ties by the lower index; torch.topk, used otherwise on
-    the integer view, may take another of the tied points.
+    CPU float32 rows of up to 256 go through the C kernel when it was built, which always
+    sorts. In the encoder it takes half the time of torch.topk (≈ 38 against 77 µs/cloud), which
+    was the encoder's costliest op. It breaks ties by the lower index; torch.topk, used otherwise
+    on the integer view, may take another of the tied points.
     """
-    if sorted and uses_select_kernel(dist, k):
+    if uses_select_kernel(dist, k):
         keys = _order_keys(dist.detach()).contiguous()
         out = torch.empty(*dist.shape[:-1], k, dtype=torch.long)
         assert _kernels is not None
@@ -124,7 +125,7 @@ def kernels_built() -> bool:
 
 
 def uses_select_kernel(dist: Tensor, k: int) -> bool:
-    """Whether `nearest_indices(dist, k, sorted=True)` runs the C kernel."""
+    """Whether `nearest_indices(dist, k, ...)` runs the C kernel."""
     return (
         _kernels is not None
         and dist.device.type == "cpu"
@@ -466,7 +467,7 @@ class PointConvEncoder(nn.Module):
         # Squared distances once per chunk; each layer passes on those of its centres.
         dist: Tensor | None = squared_distances(points)
         # When a layer keeps every point, the next one groups over the same points: one sorted
-        # top-k search, as deep as the deeper of the two, serves both (topk is the costliest op).
+        # nearest-neighbour search, as deep as the deeper of the two, serves both.
         shared: Tensor | None = None
         for i, (layer, spec, centre_idx, linear_weight) in enumerate(
             zip(self.layers, self.specs, centres, linear_weights, strict=True)

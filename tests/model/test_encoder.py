@@ -1,4 +1,6 @@
 import shutil
+import subprocess
+import sys
 
 import pytest
 import torch
@@ -353,3 +355,24 @@ def test_set_abstraction_layers_match_a_direct_pointconv(grad: bool) -> None:
 def test_weightnet_and_densitynet_need_the_same_depth() -> None:
     with pytest.raises(ValueError, match="weightnet_hidden and densitynet_hidden"):
         ModelConfig(weightnet_hidden=(8,), densitynet_hidden=(16, 8))
+
+
+def test_a_build_without_the_kernels_warns_and_still_encodes() -> None:
+    # A None entry in sys.modules makes the import fail, as a build without a compiler does.
+    script = """
+import sys, warnings
+sys.modules["p2p_tamp.model._kernels"] = None
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    import p2p_tamp.model.encoder as encoder
+import torch
+from p2p_tamp.model.config import ModelConfig
+with torch.inference_mode():
+    features = encoder.PointConvEncoder(ModelConfig()).eval()(torch.rand(3, 128, 3))
+print(encoder.kernels_built(), tuple(features.shape), [str(w.message) for w in caught])
+"""
+    result = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.startswith("False (3, 128) [")
+    assert "C kernels (p2p_tamp/model/_kernels.c) were not built" in result.stdout
