@@ -137,6 +137,17 @@ static void select_block(const int32_t *keys, int64_t *out, Py_ssize_t first, Py
     }
 }
 
+/* a * b * c * d bytes, or -1 where the product overflows (no buffer has that length, so a size
+   check against it fails cleanly instead of wrapping to a small, matching number). */
+static Py_ssize_t product(Py_ssize_t a, Py_ssize_t b, Py_ssize_t c, Py_ssize_t d) {
+    Py_ssize_t ab, abc, abcd;
+    if (__builtin_mul_overflow(a, b, &ab) || __builtin_mul_overflow(ab, c, &abc) ||
+        __builtin_mul_overflow(abc, d, &abcd)) {
+        return -1;
+    }
+    return abcd;
+}
+
 static PyObject *smallest(PyObject *self, PyObject *args) {
     (void)self;
     Py_buffer keys, out;
@@ -155,7 +166,7 @@ static PyObject *smallest(PyObject *self, PyObject *args) {
         goto done;
     }
     const Py_ssize_t rows = keys.len / row_bytes;
-    if (out.len != rows * k * (Py_ssize_t)sizeof(int64_t)) {
+    if (out.len != product(rows, k, (Py_ssize_t)sizeof(int64_t), 1)) {
         PyErr_SetString(PyExc_ValueError, "out must hold rows x k int64 values");
         goto done;
     }
@@ -218,9 +229,10 @@ static PyObject *grouped_conv(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "need B >= 0, n, s, K >= 1 and C a multiple of 16");
         goto done;
     }
-    if (points.len != batch * n * channels * f || centres.len != batch * s * channels * f ||
-        neighbours.len != batch * s * k * (Py_ssize_t)sizeof(int64_t) ||
-        weights.len != batch * s * k * 16 * f || out.len != batch * s * channels * 16 * f) {
+    const Py_ssize_t centre_bytes = product(batch, s, channels, f);
+    if (points.len != product(batch, n, channels, f) || centres.len != centre_bytes ||
+        neighbours.len != product(batch, s, k, (Py_ssize_t)sizeof(int64_t)) ||
+        weights.len != product(batch, s, k, 16 * f) || out.len != product(centre_bytes, 16, 1, 1)) {
         PyErr_SetString(PyExc_ValueError,
                         "sizes must be points (B, n, C), centres (B, s, C), neighbours (B, s, K), "
                         "weights (B, s, K, 16), out (B, s, 16, C)");

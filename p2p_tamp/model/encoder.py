@@ -16,6 +16,7 @@ from types import ModuleType
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
+from torch.autograd import forward_ad
 
 from p2p_tamp.model.config import ModelConfig, SetAbstractionConfig
 
@@ -147,7 +148,7 @@ def grouped_conv(
     without storing the (B, S, K, C') gathered rows (about a quarter less time in the encoder);
     otherwise gather, subtract, relu and one batched matmul in torch.
     """
-    if uses_conv_kernel(point_part, weights):
+    if uses_conv_kernel(point_part, centre_part, neighbours, weights):
         assert _kernels is not None
         batch, n, channels = point_part.shape
         s, k = neighbours.shape[1:]
@@ -170,16 +171,29 @@ def grouped_conv(
     return torch.matmul(weights.transpose(-1, -2), hidden)
 
 
-def uses_conv_kernel(point_part: Tensor, weights: Tensor) -> bool:
-    """Whether `grouped_conv` runs the C kernel for these inputs."""
+def uses_conv_kernel(
+    point_part: Tensor, centre_part: Tensor, neighbours: Tensor, weights: Tensor
+) -> bool:
+    """Whether `grouped_conv` runs the C kernel for these inputs: no autograd of either mode
+    (the kernel has no derivative, and `.numpy()` would drop a forward-mode tangent), CPU, the
+    dtypes and sizes it takes."""
+    tensors = (point_part, centre_part, neighbours, weights)
     return (
         _kernels is not None
         and not torch.is_grad_enabled()
-        and point_part.device.type == "cpu"
-        and point_part.dtype == weights.dtype == torch.float32
+        and not _forward_ad_active()
+        and all(t.device.type == "cpu" for t in tensors)
+        and point_part.dtype == centre_part.dtype == weights.dtype == torch.float32
+        and neighbours.dtype == torch.long
         and point_part.shape[-1] % 16 == 0
         and weights.shape[-1] == 16
+        and min(point_part.shape[1], *neighbours.shape[1:]) >= 1
     )
+
+
+def _forward_ad_active() -> bool:
+    """Whether a `torch.autograd.forward_ad.dual_level()` is open."""
+    return bool(forward_ad._current_level >= 0)
 
 
 def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:

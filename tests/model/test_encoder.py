@@ -5,6 +5,7 @@ import sys
 import pytest
 import torch
 import torch.nn.functional as F
+from torch.autograd import forward_ad
 
 import p2p_tamp.model.encoder as encoder_module
 from p2p_tamp.model.config import ModelConfig
@@ -104,9 +105,10 @@ def test_kernels_are_built_where_a_c_compiler_is() -> None:
     # setup.py builds them as optional, so a failed build would only show as a slower encoder.
     assert _kernels is not None and kernels_built()
     assert uses_select_kernel(torch.zeros(2, 128, 128), 16)
+    inputs = _conv_inputs(2, 128, 64, 8, 32)
     with torch.inference_mode():
-        assert uses_conv_kernel(torch.zeros(2, 128, 32), torch.zeros(2, 128, 8, 16))
-    assert not uses_conv_kernel(torch.zeros(2, 128, 32), torch.zeros(2, 128, 8, 16))  # autograd
+        assert uses_conv_kernel(*inputs)
+    assert not uses_conv_kernel(*inputs)  # autograd
 
 
 def _conv_inputs(batch: int, n: int, s: int, k: int, channels: int) -> list[torch.Tensor]:
@@ -144,6 +146,29 @@ def test_grouped_conv_kernel_refuses_bad_sizes_and_indices() -> None:
     neighbours[1, 2, 0] = 10
     with pytest.raises(IndexError, match="out of range"):
         _kernels.grouped_conv(*args, 2, 10, 4, 3, 16)
+    # Sizes whose byte counts overflow to the buffers' real lengths must not pass the check.
+    huge_n = 2**58 + 10
+    with pytest.raises(ValueError, match="sizes must be"):
+        _kernels.grouped_conv(*args, 2, huge_n, 4, 3, 16)
+    with pytest.raises(ValueError, match="sizes must be"):
+        _kernels.grouped_conv(*args, 2, 10, 4, 3, 2**60 + 16)
+
+
+# Forward-mode AD warns of its own use of the deprecated torch.jit.script.
+@pytest.mark.filterwarnings("ignore:`torch.jit.script` is deprecated:DeprecationWarning")
+def test_grouped_conv_takes_the_torch_steps_for_other_dtypes_and_forward_mode_ad() -> None:
+    point_part, centre_part, neighbours, weights = _conv_inputs(2, 30, 10, 4, 16)
+    reference = grouped_conv(point_part, centre_part, neighbours, weights)
+    with torch.inference_mode():
+        assert not uses_conv_kernel(point_part, centre_part, neighbours.int(), weights)
+        int32 = grouped_conv(point_part, centre_part, neighbours.int(), weights)
+    assert torch.allclose(int32, reference, atol=1e-5)
+    tangent = torch.randn_like(point_part)
+    with torch.no_grad(), forward_ad.dual_level():
+        dual = forward_ad.make_dual(point_part, tangent)
+        assert not uses_conv_kernel(dual, centre_part, neighbours, weights)
+        derivative = forward_ad.unpack_dual(grouped_conv(dual, centre_part, neighbours, weights))
+    assert derivative.tangent is not None and derivative.tangent.abs().sum() > 0
 
 
 def test_encoder_gives_the_same_features_with_and_without_the_kernels(
