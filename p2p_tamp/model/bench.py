@@ -30,9 +30,9 @@ def bench_encoder(
 
     Returns µs per cloud (median and min over `repeats` timed runs), the ratio of the median to the
     0.3 ms/cloud arithmetic floor, the thread count used, the minor page faults per timed run
-    (near 0 once the process keeps freed memory, see `p2p_tamp.allocator`), and whether the
-    neighbour search ran the C selection kernel (a build without a C compiler falls back to
-    the same steps in torch, 10–20 % slower).
+    (near 0 once the process keeps freed memory, see `p2p_tamp.allocator`), and whether the C
+    kernels were built (a build without a C compiler runs the same steps in torch, 10–20 %
+    slower).
     """
     generator = torch.Generator().manual_seed(seed)
     config = config or ModelConfig()
