@@ -31,10 +31,15 @@
                  ; once picked, ?a no longer blocks what it blocked
                  (forall (?c - movable) (when (not (= ?a ?c)) (not (blocking ?a ?c))))))
 
-  ; Can only Place what is held.
+  ; Can only Place what is held, and only onto a surface: a shelf, the table, a drawer or a
+  ; container object (bowl); into the bin only by Toss. Nothing is stacked on another movable
+  ; object: such plans are symbolically valid but no shelf scene holds them, and they waste the
+  ; optimiser's time.
   (:action place
     :parameters (?a - movable ?b - object)
-    :precondition (and (holding ?a) (not (= ?a ?b)) (not (closed ?b)))
+    :precondition (and (holding ?a) (not (= ?a ?b)) (not (closed ?b))
+                       (or (container ?b) (forall (?m - movable) (not (= ?m ?b))))
+                       (forall (?x - bin) (not (= ?x ?b))))
     :effect (and (hand-empty) (not (holding ?a))
                  (when (container ?b) (inside ?a ?b))
                  (when (not (container ?b)) (on ?a ?b))))

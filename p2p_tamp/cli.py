@@ -140,8 +140,8 @@ def _commanded_note(stats: dict[str, Any]) -> str:
 def _cmd_train(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from p2p_tamp.model.checkpoint import TRAINING_STATE_FILE, read_config
     from p2p_tamp.model.config import ModelConfig
-    from p2p_tamp.training.checkpoint import TRAINING_STATE_FILE, read_config
     from p2p_tamp.training.dataset import load_transitions
     from p2p_tamp.training.losses import LossConfig
     from p2p_tamp.training.trainer import TrainConfig, train
@@ -202,7 +202,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _cmd_eval_model(args: argparse.Namespace) -> int:
     from p2p_tamp.data.shards import read_dataset, read_manifest
     from p2p_tamp.evaluation.model_eval import evaluate_horizons, evaluate_single_step
-    from p2p_tamp.training.checkpoint import load_checkpoint
+    from p2p_tamp.model.checkpoint import load_checkpoint
     from p2p_tamp.training.dataset import load_transitions
 
     if args.threads:

@@ -12,9 +12,9 @@ import torch
 
 from p2p_tamp.data.generate import GenerateConfig, generate_shard
 from p2p_tamp.evaluation.model_eval import evaluate_single_step
+from p2p_tamp.model.checkpoint import load_checkpoint
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
-from p2p_tamp.training.checkpoint import load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1] / "learned_models"
 SHIPPED = sorted(p.parent for p in ROOT.glob("*/weights.pt"))

@@ -21,6 +21,7 @@ from typing import Final, TextIO
 
 import numpy as np
 
+from p2p_tamp.data.policy import random_action
 from p2p_tamp.data.shards import (
     SCHEMA_VERSION,
     Manifest,
@@ -35,7 +36,8 @@ from p2p_tamp.data.shards import (
 from p2p_tamp.progress import ProgressBar
 from p2p_tamp.sim.generate import TASKS, random_scene
 from p2p_tamp.sim.world import Action, World
-from p2p_tamp.vocabulary import MAX_OBJECTS, MAX_PARAMETERS, primitive_index
+from p2p_tamp.translate import encode_action, pad_slots
+from p2p_tamp.vocabulary import MAX_OBJECTS
 
 #: Drop a step when the moved object's xy ends farther than this from the command (m).
 MAX_SLIP: Final = 0.03
@@ -111,13 +113,6 @@ class _State:
     feasibility: np.ndarray  # (M, M, 2) float32
 
 
-def _pad(array: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
-    pad = [(0, 0)] * array.ndim
-    for axis in axes:
-        pad[axis] = (0, MAX_OBJECTS - array.shape[axis])
-    return np.pad(array, pad)
-
-
 def _observe(world: World, rng: np.random.Generator, config: GenerateConfig) -> _State | None:
     """The current state, or None when some segment has no visible points."""
     clouds = world.observe(
@@ -128,32 +123,28 @@ def _observe(world: World, rng: np.random.Generator, config: GenerateConfig) -> 
     rel = world.ground_truth()
     f32 = np.float32
     return _State(
-        _pad(clouds.points.astype(f32), (0,)),
-        _pad(world.poses()[:, :3].astype(f32), (0,)),
-        _pad(rel.unary.astype(f32), (0,)),
-        _pad(rel.spatial.astype(f32), (0, 1)),
-        _pad(rel.feasibility.astype(f32), (0, 1)),
+        pad_slots(clouds.points.astype(f32), (0,)),
+        pad_slots(world.poses()[:, :3].astype(f32), (0,)),
+        pad_slots(rel.unary.astype(f32), (0,)),
+        pad_slots(rel.spatial.astype(f32), (0, 1)),
+        pad_slots(rel.feasibility.astype(f32), (0, 1)),
     )
 
 
 @dataclass(frozen=True)
-class _EncodedAction:
+class _Step:
+    """One executed action as stored: the translator's slot rows and whether it settled stably."""
+
     primitive: int
     moved: int
-    surface: int  # -1 when the target is not a segment (bin, hidden table) or for open/close
+    surface: int
     params: np.ndarray  # (MAX_PARAMETERS,) float32
     stable: bool
 
 
-def _encode(names: tuple[str, ...], action: Action, stable: bool) -> _EncodedAction:
-    surface = (
-        names.index(action.target) if action.target in names and action.target != action.obj else -1
-    )
-    params = np.zeros(MAX_PARAMETERS, np.float32)
-    params[: len(action.params)] = action.params
-    return _EncodedAction(
-        primitive_index(action.primitive), names.index(action.obj), surface, params, stable
-    )
+def _encode(names: tuple[str, ...], action: Action, stable: bool) -> _Step:
+    row = encode_action(names, action.primitive, action.obj, action.target, action.params)
+    return _Step(row.primitive, row.moved, row.surface, row.params, stable)
 
 
 @dataclass(frozen=True)
@@ -162,7 +153,7 @@ class _Chain:
 
     names: tuple[str, ...]
     states: tuple[_State, ...]
-    actions: tuple[_EncodedAction, ...]
+    actions: tuple[_Step, ...]
 
 
 def _chains(
@@ -183,13 +174,13 @@ def _chains(
                 world.reset(scene, validate=False)
             names = world.object_names
             states: list[_State] = []
-            actions: list[_EncodedAction] = []
+            actions: list[_Step] = []
             state = _observe(world, rng, config)
             for _ in range(max(STEPS_PER_SCENE, length)):
                 if state is None:
                     stats["hidden"] += 1
                     break
-                action = world.random_action(rng)
+                action = random_action(world, rng)
                 result = world.apply_action(action)
                 stats["attempted"] += 1
                 slip = float(np.hypot(*np.subtract(result.achieved[:2], result.commanded[:2])))

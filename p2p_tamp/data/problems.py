@@ -121,7 +121,7 @@ def pddl_objects(scene: Scene) -> dict[str, str]:
 
 def init_facts(world: World) -> list[Fact]:
     """The initial state of ``world``: its true PDDL facts, ``hand-empty`` and ``container``s."""
-    facts = [Fact(pred, args) for pred, args in world.pddl_facts()]
+    facts = list(world.pddl_facts())
     facts.append(Fact("hand-empty"))
     scene = world.scene
     containers = [o.name for o in scene.objects if o.cls in CONTAINER_CLASSES]

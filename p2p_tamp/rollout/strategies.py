@@ -20,27 +20,13 @@ from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
 from p2p_tamp.model.rd_model import RDModel, action_input, default_slots
+from p2p_tamp.translate import ActionSequence
 from p2p_tamp.vocabulary import PRIMITIVES
 
 #: An object's points are moved only when its predicted displacement exceeds this (m), as in the
 #: authors' planner: tiny predicted motions of untouched objects are noise, not motion.
 MOVE_THRESHOLD: Final = 0.002
 _PLACE = PRIMITIVES.index("pick_and_place")
-
-
-@dataclass(frozen=True)
-class ActionSequence:
-    """H actions for each of K candidates: primitive, moved, surface (K, H) long (surface −1 =
-    none); params (K, H, MAX_PARAMETERS) float32, world frame, metres."""
-
-    primitive: Tensor
-    moved: Tensor
-    surface: Tensor
-    params: Tensor
-
-    @property
-    def horizon(self) -> int:
-        return int(self.primitive.shape[1])
 
 
 @dataclass(frozen=True)
@@ -54,12 +40,14 @@ class RolloutResult:
     points_final: Tensor | None  # hybrid only: the moved clouds o_H+1
 
 
-RolloutFn = Callable[[RDModel, Tensor, Tensor, ActionSequence, Tensor | None], RolloutResult]
+RolloutFn = Callable[[RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor], RolloutResult]
 _STRATEGIES: dict[str, RolloutFn] = {}
 
 
 def register(name: str) -> Callable[[RolloutFn], RolloutFn]:
     def wrap(fn: RolloutFn) -> RolloutFn:
+        if name in _STRATEGIES:
+            raise ValueError(f"rollout strategy {name!r} is already registered")
         _STRATEGIES[name] = fn
         return fn
 
@@ -77,12 +65,24 @@ def rollout(
     mask: Tensor,
     actions: ActionSequence,
     slots: Tensor | None = None,
+    features: Tensor | None = None,
 ) -> RolloutResult:
-    """Roll `model` over `actions` from clouds points (K, M, 128, 3) with mask (K, M)."""
+    """Roll `model` over `actions` from clouds points (K, M, 128, 3) with mask (K, M).
+
+    features: PointConv features of the first observation, (1, M, F) or (K, M, F); pass them when
+    the K candidates share one observation, so it is encoded once and broadcast (an expanded
+    `points` costs no memory either). Runs without autograd.
+    """
     fn = _STRATEGIES.get(strategy)
     if fn is None:
         raise ValueError(f"unknown rollout strategy {strategy!r}; known: {', '.join(_STRATEGIES)}")
-    return fn(model, points, mask, actions, slots)
+    k, m = mask.shape
+    slots = default_slots(mask) if slots is None else slots
+    with torch.no_grad():
+        if features is None:
+            features = model.encode_features(points, mask)
+        features = features.expand(k, m, features.shape[-1])
+        return fn(model, points, mask, actions, slots, features)
 
 
 def _centres(points: Tensor) -> Tensor:
@@ -96,13 +96,15 @@ def _step_inputs(actions: ActionSequence, t: int) -> tuple[Tensor, Tensor, Tenso
 
 @register("hybrid")
 def hybrid_rollout(
-    model: RDModel, points: Tensor, mask: Tensor, actions: ActionSequence, slots: Tensor | None
+    model: RDModel,
+    points: Tensor,
+    mask: Tensor,
+    actions: ActionSequence,
+    slots: Tensor,
+    features: Tensor,
 ) -> RolloutResult:
-    slots = default_slots(mask) if slots is None else slots
-    k, m = mask.shape
+    k = mask.shape[0]
     rows = torch.arange(k, device=mask.device)
-    features = points.new_zeros(k, m, model.config.feature_dim)
-    features[mask] = model.encode_clouds(points[mask])
     z = model.attach_slots(features, mask, slots)
     relations = [model.decode(z)]
     start = _centres(points)
@@ -124,7 +126,7 @@ def hybrid_rollout(
             moving[r, obj] = True
         points = points + shift.unsqueeze(-2)
         if bool(moving.any()):
-            features = features.clone()
+            features = features.clone()  # the first step turns the broadcast view into K rows
             features[moving] = model.encode_clouds(points[moving])
         z = model.attach_slots(features, mask, slots)
         relations.append(model.decode(z))
@@ -134,10 +136,14 @@ def hybrid_rollout(
 
 @register("latent")
 def latent_rollout(
-    model: RDModel, points: Tensor, mask: Tensor, actions: ActionSequence, slots: Tensor | None
+    model: RDModel,
+    points: Tensor,
+    mask: Tensor,
+    actions: ActionSequence,
+    slots: Tensor,
+    features: Tensor,
 ) -> RolloutResult:
-    slots = default_slots(mask) if slots is None else slots
-    z = model.encode(points, mask, slots)
+    z = model.attach_slots(features, mask, slots)
     relations = [model.decode(z)]
     displacement = points.new_zeros(*mask.shape, 3)
     displacements = [displacement]
@@ -155,3 +161,35 @@ def latent_rollout(
         relations.append(model.decode(z))
         displacements.append(displacement)
     return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, None)
+
+
+@register("commanded")
+def commanded_rollout(
+    model: RDModel,
+    points: Tensor,
+    mask: Tensor,
+    actions: ActionSequence,
+    slots: Tensor,
+    features: Tensor,
+) -> RolloutResult:
+    """No dynamics: the manipulated object goes where it is commanded (its cloud centre to the
+    place/toss xy) and nothing else moves; relations stay those of the first observation. What a
+    myopic planner without a dynamics model assumes (the greedy baseline)."""
+    relations = model.decode(model.attach_slots(features, mask, slots))
+    start = _centres(points)
+    rows = torch.arange(mask.shape[0], device=mask.device)
+    displacement = torch.zeros_like(start)
+    displacements = [displacement]
+    for t in range(actions.horizon):
+        primitive, moved, _, params = _step_inputs(actions, t)
+        translate = (primitive == _PLACE) | (primitive == PRIMITIVES.index("pick_and_toss"))
+        displacement = displacement.clone()
+        target = params[:, :2] - start[rows, moved, :2]
+        displacement[rows, moved, :2] = torch.where(
+            translate.unsqueeze(-1), target, displacement[rows, moved, :2]
+        )
+        displacements.append(displacement)
+    z = model.attach_slots(features, mask, slots)
+    return RolloutResult(
+        (relations,) * (actions.horizon + 1), torch.stack(displacements, 1), z, None
+    )

@@ -35,6 +35,8 @@ from typing import Final
 
 import numpy as np
 
+from p2p_tamp.symbolic.facts import FactThresholds, RelationArrays, facts_from_relations
+from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import FEASIBILITY_PREDICATES, SPATIAL_PREDICATES, UNARY_PREDICATES
 
 #: Half-angle of the direction cone of left/right/front/behind/above/below (release: ≈ 80°).
@@ -53,15 +55,16 @@ INSIDE_TOP_ABOVE_TOP: Final = 0.14
 DRAWER_OPEN_THRESHOLD: Final = 0.03
 
 _IDX = {name: i for i, name in enumerate(SPATIAL_PREDICATES)}
+_FEASIBILITY_IDX = {name: i for i, name in enumerate(FEASIBILITY_PREDICATES)}
 
 
 @dataclass(frozen=True, eq=False)
-class Relations:
+class TrueRelations:
     """Ground truth for the M named segments, in ``names`` order (objects first, then shelves…).
 
     unary: (M, 3) bool in UNARY_PREDICATES order; spatial: (M, M, 9) bool in SPATIAL_PREDICATES
     order, ``spatial[a, b, k]`` = pred_k(a, b); feasibility: (M, M, 2) bool in
-    FEASIBILITY_PREDICATES order.
+    FEASIBILITY_PREDICATES order. Read a predicate by name with :meth:`relation`.
     """
 
     names: tuple[str, ...]
@@ -83,10 +86,19 @@ class Relations:
         """Value of unary ``predicate``(a)."""
         return bool(self.unary[self.names.index(a), UNARY_PREDICATES.index(predicate)])
 
-    def subset(self, names: tuple[str, ...]) -> Relations:
+    def relation(self, predicate: str) -> np.ndarray:
+        """(M,) bool for a unary ``predicate``, (M, M) bool for a binary one ([a, b] = pred(a, b))."""
+        return self.arrays().relation(predicate)
+
+    def arrays(self) -> RelationArrays:
+        """The same relations as the record :func:`~p2p_tamp.symbolic.facts.facts_from_relations`
+        reads (the model's decoded relations take the same form)."""
+        return RelationArrays(self.names, self.unary, self.spatial, self.feasibility)
+
+    def subset(self, names: tuple[str, ...]) -> TrueRelations:
         """The relations restricted to ``names`` (in that order)."""
         idx = np.array([self.names.index(n) for n in names], dtype=np.int64)
-        return Relations(
+        return TrueRelations(
             names,
             self.unary[idx],
             self.spatial[np.ix_(idx, idx)],
@@ -157,7 +169,7 @@ def compute_relations(
     drawer_opening: np.ndarray,
     shelf_low: int | None,
     shelf_high: int | None,
-) -> Relations:
+) -> TrueRelations:
     """All predicates for N parts.
 
     lower, upper: (N, 3) world AABB corners; contact: (N, N) bool symmetric; movable, is_drawer:
@@ -175,9 +187,12 @@ def compute_relations(
     spatial[..., _IDX["boundary"]] = boundary(lower, upper, spatial[..., _IDX["above"]])
     spatial[..., _IDX["inside"]] = inside(lower, upper)
 
-    unary = np.stack(
-        [movable, is_drawer, is_drawer & (drawer_opening > DRAWER_OPEN_THRESHOLD)], axis=-1
-    )
+    by_name = {
+        "movable": movable,
+        "is_drawer": is_drawer,
+        "drawer_open": is_drawer & (drawer_opening > DRAWER_OPEN_THRESHOLD),
+    }
+    unary = np.stack([by_name[name] for name in UNARY_PREDICATES], axis=-1)
     feasibility = np.zeros((n, n, len(FEASIBILITY_PREDICATES)), dtype=bool)
     if shelf_low is not None and shelf_high is not None:
         constrained = (
@@ -185,32 +200,26 @@ def compute_relations(
         )
         both = constrained[:, None] & constrained[None, :]
         np.fill_diagonal(both, False)
-        # blocking_behind(a, b) needs behind(b, a): transpose so rows index a.
-        feasibility[..., 0] = spatial[..., _IDX["behind"]].T & both
-        feasibility[..., 1] = spatial[..., _IDX["inside"]].T & both
-    return Relations(names, unary.astype(bool), spatial, feasibility)
+        # blocking_behind(a, b) needs behind(b, a), blocking_inside(a, b) needs inside(b, a):
+        # transpose so rows index a.
+        behind, within = spatial[..., _IDX["behind"]], spatial[..., _IDX["inside"]]
+        feasibility[..., _FEASIBILITY_IDX["blocking_behind"]] = behind.T & both
+        feasibility[..., _FEASIBILITY_IDX["blocking_inside"]] = within.T & both
+    return TrueRelations(names, unary.astype(bool), spatial, feasibility)
 
 
-def pddl_facts(relations: Relations) -> list[tuple[str, tuple[str, ...]]]:
-    """PDDL facts implied by ``relations``, sorted.
+def pddl_facts(relations: TrueRelations) -> tuple[Fact, ...]:
+    """PDDL facts implied by ``relations``, sorted, as
+    :func:`~p2p_tamp.symbolic.facts.facts_from_relations` defines them for the model too.
 
     ``(on a b)``: a movable, above(a, b) and contact(a, b). ``(inside a b)``: a movable and
     inside(a, b). ``(blocking a b)``: a blocks b — b cannot be picked until a moves — i.e.
     blocking_behind(a, b) or blocking_inside(a, b). ``(opened d)`` / ``(closed d)`` for drawers.
     """
-    names = relations.names
-    movable = relations.unary[:, 0]
-    above = relations.spatial[..., _IDX["above"]]
-    contact = relations.spatial[..., _IDX["contact"]]
-    within = relations.spatial[..., _IDX["inside"]]
-    blocking = relations.feasibility.any(axis=-1)
-    facts: list[tuple[str, tuple[str, ...]]] = []
-    for a, b in zip(*np.nonzero(above & contact & movable[:, None]), strict=True):
-        facts.append(("on", (names[a], names[b])))
-    for a, b in zip(*np.nonzero(within & movable[:, None]), strict=True):
-        facts.append(("inside", (names[a], names[b])))
-    for a, b in zip(*np.nonzero(blocking), strict=True):
-        facts.append(("blocking", (names[a], names[b])))
-    for i in np.flatnonzero(relations.unary[:, 1]):
-        facts.append(("opened" if relations.unary[i, 2] else "closed", (names[i],)))
-    return sorted(facts)
+    scored = facts_from_relations(
+        relations.arrays(),
+        FactThresholds.exact(),
+        relations.relation("movable"),
+        relations.relation("is_drawer"),
+    )
+    return tuple(s.fact for s in scored)

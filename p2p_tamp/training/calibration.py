@@ -12,10 +12,10 @@ from pathlib import Path
 
 import torch
 
+from p2p_tamp.model.checkpoint import CONFIG_FILE, read_config, write_json
 from p2p_tamp.model.metrics import PredicateCounts, merge_counts, predicate_counts
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
-from p2p_tamp.training.checkpoint import CONFIG_FILE, read_config, write_json
 from p2p_tamp.vocabulary import PREDICATES
 
 GRID = tuple(round(0.05 * i, 2) for i in range(1, 20))  # 0.05 … 0.95

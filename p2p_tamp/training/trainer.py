@@ -23,12 +23,7 @@ import torch
 from torch import Tensor
 
 from p2p_tamp.files import atomic_write
-from p2p_tamp.model.config import ModelConfig
-from p2p_tamp.model.metrics import PredicateCounts, f1_scores, merge_counts, predicate_counts
-from p2p_tamp.model.rd_model import RDModel
-from p2p_tamp.progress import ProgressBar
-from p2p_tamp.training.batch import TransitionBatch
-from p2p_tamp.training.checkpoint import (
+from p2p_tamp.model.checkpoint import (
     CONFIG_FILE,
     METRICS_FILE,
     TRAINING_STATE_FILE,
@@ -37,6 +32,11 @@ from p2p_tamp.training.checkpoint import (
     read_config,
     save_checkpoint,
 )
+from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.metrics import PredicateCounts, f1_scores, merge_counts, predicate_counts
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.progress import ProgressBar
+from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.losses import LossConfig, compute_losses
 
 

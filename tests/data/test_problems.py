@@ -78,7 +78,7 @@ def test_init_is_the_worlds_true_facts(task: str) -> None:
     scene = random_scene(task, 3, np.random.default_rng(11))
     with World(scene) as world:
         facts = set(init_facts(world))
-        true = {Fact(pred, args) for pred, args in world.pddl_facts()}
+        true = set(world.pddl_facts())
     assert true <= facts
     containers = {f.args[0] for f in facts if f.predicate == "container"}
     extra = facts - true

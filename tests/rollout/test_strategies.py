@@ -43,8 +43,8 @@ def actions(primitive: str, surface: int) -> ActionSequence:
 
 
 def test_registry() -> None:
-    assert set(rollout_strategies()) == {"hybrid", "latent"}
-    with pytest.raises(ValueError, match="known: hybrid, latent"):
+    assert set(rollout_strategies()) == {"hybrid", "latent", "commanded"}
+    with pytest.raises(ValueError, match="known: hybrid, latent, commanded"):
         rollout("teleport", RDModel(ModelConfig.small()), *scene(), actions("pick_and_place", 2))
 
 
@@ -86,3 +86,40 @@ def test_latent_accumulates_displacements_without_reencoding(model: RDModel) -> 
             result.displacements[:, t, :, :2], t * expected.expand(K, M, 2), atol=1e-6
         )
     assert len(result.relations) == H + 1
+
+
+@pytest.mark.parametrize("strategy", ["hybrid", "latent"])
+def test_broadcast_features_equal_encoding_every_candidate(model: RDModel, strategy: str) -> None:
+    """K = 64 candidates share one observation with an absent object: features encoded once
+    and broadcast give the same rollout as encoding all K copies, and no autograd graph."""
+    k = 64
+    points, _ = scene()
+    one = points[:1]
+    mask = torch.tensor([[True, False, True]])
+    features = model.encode_features(one, mask)
+    g = torch.Generator().manual_seed(3)
+    acts = ActionSequence(
+        torch.full((k, H), PRIMITIVES.index("pick_and_place")),
+        torch.zeros(k, H, dtype=torch.long),
+        torch.full((k, H), 2),
+        torch.rand(k, H, 2, generator=g),
+    )
+    wide_points, wide_mask = one.expand(k, M, 128, 3), mask.expand(k, M)
+    shared = rollout(strategy, model, wide_points, wide_mask, acts, features=features)
+    copies = rollout(strategy, model, wide_points.clone(), wide_mask.clone(), acts)
+    assert not shared.z_final.requires_grad
+    assert torch.allclose(shared.z_final, copies.z_final, atol=1e-5)
+    assert torch.allclose(shared.displacements, copies.displacements, atol=1e-6)
+    assert torch.all(shared.displacements[:, :, 1] == 0), "the absent object never moves"
+    assert torch.all(shared.z_final[:, 1] == 0)
+
+
+def test_commanded_moves_only_the_manipulated_object_to_its_command(model: RDModel) -> None:
+    points, mask = scene()
+    acts = actions("pick_and_place", 2)
+    result = rollout("commanded", model, points, mask, acts)
+    centre = (points[:, 0].amax(-2) + points[:, 0].amin(-2)) / 2
+    assert torch.allclose(
+        result.displacements[:, -1, 0, :2], acts.params[:, -1] - centre[:, :2], atol=1e-6
+    )
+    assert torch.all(result.displacements[:, :, 1:] == 0)

@@ -12,6 +12,7 @@ from p2p_tamp.sim.geometry import quat_about_z
 from p2p_tamp.sim.packing import pack_on_shelf
 from p2p_tamp.sim.scene import Scene, validate_scene
 from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import MAX_OBJECTS
 
 
@@ -40,7 +41,7 @@ def test_packing_is_tight_and_the_oracle_certifies_it(n: int) -> None:
     assert cup is not None
     with World(scene) as world:
         assert len(world.object_names) <= MAX_OBJECTS
-        assert all(f[1][1] == "table" for f in world.pddl_facts() if f[0] == "on")
+        assert all(f.args[1] == "table" for f in world.pddl_facts() if f.predicate == "on")
     packing = pack_on_shelf(scene)
     assert packing is not None and len(packing) == n
     footprint = sum(o.size[0] * o.size[1] for o in scene.objects)
@@ -56,7 +57,7 @@ def test_packing_is_tight_and_the_oracle_certifies_it(n: int) -> None:
     packed = replace(scene, objects=placed)
     validate_scene(packed)
     with World(packed) as world:
-        on = {f[1] for f in world.pddl_facts() if f[0] == "on"}
+        on = {f.args for f in world.pddl_facts() if f.predicate == "on"}
     assert on == {(o.name, "shelf_low") for o in scene.objects}
     # A board too small for the footprints' total area has no packing.
     small = replace(cup, width=0.95 * footprint / cup.depth)
@@ -71,7 +72,7 @@ def test_retrieval_target_is_blocked_by_every_blocker() -> None:
         target = scene.objects[0].name
         with World(scene) as world:
             facts = world.pddl_facts()
-        blockers = {f[1][0] for f in facts if f[0] == "blocking" and f[1][1] == target}
+        blockers = {f.args[0] for f in facts if f.predicate == "blocking" and f.args[1] == target}
         assert blockers == {o.name for o in scene.objects[1:]}
 
 
@@ -81,9 +82,9 @@ def test_multi_retrieval_has_an_object_inside_a_bowl_in_the_cupboard() -> None:
     with World(scene) as world:
         facts = world.pddl_facts()
     bowl, item = scene.objects[0].name, scene.objects[1].name
-    assert ("inside", (item, bowl)) in facts
-    assert ("blocking", (bowl, item)) in facts
-    assert ("on", (bowl, "shelf_low")) in facts
+    assert Fact("inside", (item, bowl)) in facts
+    assert Fact("blocking", (bowl, item)) in facts
+    assert Fact("on", (bowl, "shelf_low")) in facts
 
 
 @pytest.mark.sim
@@ -91,5 +92,5 @@ def test_drawer_scenes_hold_objects_in_the_drawer() -> None:
     scene = random_scene("drawer", 3, np.random.default_rng(1))
     with World(scene) as world:
         facts = world.pddl_facts()
-    assert any(f[0] == "inside" and f[1][1] == "drawer_1" for f in facts)
-    assert any(f[0] in ("opened", "closed") for f in facts)
+    assert any(f.predicate == "inside" and f.args[1] == "drawer_1" for f in facts)
+    assert any(f.predicate in ("opened", "closed") for f in facts)

@@ -11,6 +11,7 @@ import pytest
 from p2p_tamp.sim.catalogue import bowl_scene, drawer_scene, shelf_scene
 from p2p_tamp.sim.predicates import compute_relations, directional
 from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.records import Fact
 
 pytestmark = pytest.mark.sim
 
@@ -64,17 +65,19 @@ def test_unary_and_blocking_behind_on_the_shelf_scene(shelf: World) -> None:
     assert not rel.feasibility_of("blocking_behind", "box_1", "cup_1")
     # cylinder_1 is on the table, outside the constrained space: it blocks nothing.
     assert not rel.feasibility[rel.names.index("cylinder_1")].any()
-    assert not rel.feasibility[..., 1].any()
+    assert not rel.relation("blocking_inside").any()
 
 
 def test_pddl_facts_on_the_shelf_scene(shelf: World) -> None:
     facts = shelf.pddl_facts()
-    assert ("on", ("box_1", "shelf_low")) in facts
-    assert ("on", ("cylinder_1", "table")) in facts
-    assert ("on", ("box_1", "table")) not in facts  # above but no contact
-    assert ("blocking", ("cup_1", "box_1")) in facts  # cup_1 blocks box_1
-    assert ("blocking", ("box_1", "cup_1")) not in facts
-    assert not any(name in ("opened", "closed") for name, _ in facts)
+    assert isinstance(facts, tuple) and all(isinstance(f, Fact) for f in facts)
+    assert list(facts) == sorted(set(facts))
+    assert Fact("on", ("box_1", "shelf_low")) in facts
+    assert Fact("on", ("cylinder_1", "table")) in facts
+    assert Fact("on", ("box_1", "table")) not in facts  # above but no contact
+    assert Fact("blocking", ("cup_1", "box_1")) in facts  # cup_1 blocks box_1
+    assert Fact("blocking", ("box_1", "cup_1")) not in facts
+    assert not any(f.predicate in ("opened", "closed") for f in facts)
 
 
 def test_inside_and_blocking_inside_with_a_bowl() -> None:
@@ -84,8 +87,8 @@ def test_inside_and_blocking_inside_with_a_bowl() -> None:
         assert not rel.spatial_of("inside", "bowl_1", "cup_1")
         assert rel.feasibility_of("blocking_inside", "bowl_1", "cup_1")
         assert not rel.feasibility_of("blocking_inside", "cup_1", "bowl_1")
-        assert ("blocking", ("bowl_1", "cup_1")) in world.pddl_facts()
-        assert ("inside", ("cup_1", "bowl_1")) in world.pddl_facts()
+        assert Fact("blocking", ("bowl_1", "cup_1")) in world.pddl_facts()
+        assert Fact("inside", ("cup_1", "bowl_1")) in world.pddl_facts()
     with World(bowl_scene(on_shelf=False)) as world:
         rel = world.ground_truth()
         assert rel.spatial_of("inside", "cup_1", "bowl_1")
@@ -101,8 +104,8 @@ def test_drawer_unary_predicates_and_facts(opening: float) -> None:
         assert rel.unary_of("drawer_open", "drawer_1") is (opening > 0)
         assert rel.spatial_of("inside", "box_1", "drawer_1")
         facts = world.pddl_facts()
-        assert (("opened" if opening else "closed"), ("drawer_1",)) in facts
-        assert ("inside", ("box_1", "drawer_1")) in facts
+        assert Fact("opened" if opening else "closed", ("drawer_1",)) in facts
+        assert Fact("inside", ("box_1", "drawer_1")) in facts
         assert not rel.feasibility.any()  # no cupboard, nothing is constrained
 
 

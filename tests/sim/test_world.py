@@ -8,7 +8,7 @@ import pytest
 
 from p2p_tamp.sim.catalogue import bowl_scene, drawer_scene, shelf_scene
 from p2p_tamp.sim.world import World
-from p2p_tamp.vocabulary import PRIMITIVE_PARAMETERS
+from p2p_tamp.symbolic.records import Fact
 
 pytestmark = pytest.mark.sim
 
@@ -27,15 +27,17 @@ def test_pick_and_place_moves_only_the_object_to_the_surface_height() -> None:
         np.testing.assert_allclose(after["cylinder_1"], (0.1, 0.0, 0.60), atol=0.004)
         for name in ("box_1", "box_2", "cup_1"):
             np.testing.assert_allclose(after[name], before[name], atol=1e-3)
-        assert ("on", ("cylinder_1", "shelf_high")) in world.pddl_facts()
-        assert ("on", ("cylinder_1", "table")) not in world.pddl_facts()
+        assert Fact("on", ("cylinder_1", "shelf_high")) in world.pddl_facts()
+        assert Fact("on", ("cylinder_1", "table")) not in world.pddl_facts()
 
 
 def test_moving_the_blocker_unblocks_the_target() -> None:
     with World(shelf_scene()) as world:
-        assert ("blocking", ("cup_1", "box_1")) in world.pddl_facts()
+        assert Fact("blocking", ("cup_1", "box_1")) in world.pddl_facts()
         world.apply("pick_and_place", "cup_1", "table", (0.2, -0.4))
-        assert not any(f[0] == "blocking" and f[1][1] == "box_1" for f in world.pddl_facts())
+        assert not any(
+            f.predicate == "blocking" and f.args[1] == "box_1" for f in world.pddl_facts()
+        )
 
 
 def test_placing_into_an_occupied_spot_is_reported_unstable() -> None:
@@ -63,7 +65,10 @@ def test_a_bowl_carries_its_contents() -> None:
         np.testing.assert_allclose(after["cup_1"] - before["cup_1"], shift, atol=0.01)
         np.testing.assert_allclose(after["box_1"], before["box_1"], atol=1e-3)
         facts = world.pddl_facts()
-        assert ("inside", ("cup_1", "bowl_1")) in facts and ("on", ("bowl_1", "table")) in facts
+        assert (
+            Fact("inside", ("cup_1", "bowl_1")) in facts
+            and Fact("on", ("bowl_1", "table")) in facts
+        )
 
 
 def test_open_and_close_move_the_drawer_and_its_contents() -> None:
@@ -76,11 +81,11 @@ def test_open_and_close_move_the_drawer_and_its_contents() -> None:
         np.testing.assert_allclose(after["drawer_1"] - before["drawer_1"], (0, -0.12, 0), atol=1e-6)
         np.testing.assert_allclose(after["box_1"] - before["box_1"], (0, -0.12, 0), atol=0.005)
         np.testing.assert_allclose(after["cup_1"], before["cup_1"], atol=1e-3)
-        assert ("opened", ("drawer_1",)) in world.pddl_facts()
+        assert Fact("opened", ("drawer_1",)) in world.pddl_facts()
         world.apply("close", "drawer_1", "drawer_1", (0.5,))  # clipped at the closed limit
         assert world.drawer_opening == 0.0
-        assert ("closed", ("drawer_1",)) in world.pddl_facts()
-        assert ("inside", ("box_1", "drawer_1")) in world.pddl_facts()
+        assert Fact("closed", ("drawer_1",)) in world.pddl_facts()
+        assert Fact("inside", ("box_1", "drawer_1")) in world.pddl_facts()
 
 
 def test_toss_lands_in_the_bin() -> None:
@@ -88,7 +93,7 @@ def test_toss_lands_in_the_bin() -> None:
         bin_x, bin_y = world.scene.environment.bin.centre  # type: ignore[union-attr]
         result = world.apply("pick_and_toss", "cylinder_1", "bin_1", (bin_x, bin_y))
         assert result.stable
-        assert ("inside", ("cylinder_1", "bin_1")) in world.pddl_facts()
+        assert Fact("inside", ("cylinder_1", "bin_1")) in world.pddl_facts()
 
 
 def test_bad_arguments_are_refused() -> None:
@@ -118,18 +123,6 @@ def test_reset_reuses_bodies_and_restores_the_state() -> None:
         assert world.object_names[:3] == ("bowl_1", "cup_1", "box_1")
 
 
-def test_random_actions_are_valid_and_mostly_pick_and_place() -> None:
-    rng = np.random.default_rng(0)
-    with World(drawer_scene(0.1)) as world:
-        actions = [world.random_action(rng) for _ in range(60)]
-        for action in actions[:20]:
-            assert len(action.params) == len(PRIMITIVE_PARAMETERS[action.primitive])
-            world.apply_action(action)
-    kinds = [a.primitive for a in actions]
-    assert kinds.count("pick_and_place") > len(kinds) / 2
-    assert {"open", "close"} & set(kinds)
-
-
 def test_rendered_clouds_lie_on_the_true_objects() -> None:
     with World(shelf_scene()) as world:
         obs = world.render()
@@ -143,3 +136,10 @@ def test_rendered_clouds_lie_on_the_true_objects() -> None:
             # Every point is on (within 1 cm of) the object's true box.
             outside = np.maximum(np.maximum(lower[i] - pts, pts - upper[i]), 0.0)
             assert np.linalg.norm(outside, axis=1).max() < 0.01, name
+
+
+def test_has_part_covers_segments_and_the_parts_that_are_not() -> None:
+    with World(shelf_scene()) as world:
+        assert world.has_part("cup_1") and world.has_part("shelf_low")
+        assert world.has_part("bin_1") and "bin_1" not in world.object_names
+        assert not world.has_part("drawer_1") and not world.has_part("mug_7")

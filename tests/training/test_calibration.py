@@ -4,11 +4,11 @@ import numpy as np
 import torch
 
 from p2p_tamp.evaluation.model_eval import evaluate_single_step
+from p2p_tamp.model.checkpoint import load_checkpoint, save_checkpoint
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.calibration import GRID, calibrate_thresholds, store_thresholds
-from p2p_tamp.training.checkpoint import load_checkpoint, save_checkpoint
 from p2p_tamp.training.synthetic import synthetic_arrays
 
 

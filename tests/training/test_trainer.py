@@ -7,10 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from p2p_tamp.model.config import ModelConfig
-from p2p_tamp.model.rd_model import RDModel
-from p2p_tamp.training.batch import TransitionBatch
-from p2p_tamp.training.checkpoint import (
+from p2p_tamp.model.checkpoint import (
     CONFIG_FILE,
     METRICS_FILE,
     TRAINING_STATE_FILE,
@@ -18,6 +15,9 @@ from p2p_tamp.training.checkpoint import (
     CheckpointError,
     load_checkpoint,
 )
+from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.training.batch import TransitionBatch
 from p2p_tamp.training.synthetic import synthetic_arrays
 from p2p_tamp.training.trainer import (
     TrainConfig,

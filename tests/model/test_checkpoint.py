@@ -5,9 +5,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from p2p_tamp.model.config import ModelConfig
-from p2p_tamp.model.rd_model import RDModel
-from p2p_tamp.training.checkpoint import (
+from p2p_tamp.model.checkpoint import (
     CONFIG_FILE,
     WEIGHTS_FILE,
     CheckpointError,
@@ -16,6 +14,8 @@ from p2p_tamp.training.checkpoint import (
     roundtrip,
     save_checkpoint,
 )
+from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.rd_model import RDModel
 
 
 def _outputs(model: RDModel) -> torch.Tensor:

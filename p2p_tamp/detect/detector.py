@@ -1,0 +1,105 @@
+"""Detected facts: the scene's clouds are encoded once, the relation decoder's probabilities are
+turned into the domain's facts with the checkpoint's calibrated thresholds (`symbolic.facts`).
+
+The encoded features are kept, so the optimiser broadcasts them to its whole population instead
+of encoding the same first observation again.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.symbolic.facts import (
+    FACT_DEFINITIONS,
+    FactThresholds,
+    RelationArrays,
+    ScoredFact,
+    facts_from_relations,
+)
+from p2p_tamp.symbolic.records import Fact, SymbolicState
+from p2p_tamp.translate import SceneTensors
+
+
+@dataclass(frozen=True, eq=False)
+class Detection:
+    """What the model reads from one observation.
+
+    scene: the clouds as the model takes them (K = 1); features (1, M, F) PointConv features of
+    the present clouds (zero where absent); relations: decoded probabilities (M, ...); facts: those
+    above threshold, with probabilities, over present objects only.
+    """
+
+    scene: SceneTensors
+    features: Tensor
+    relations: RelationArrays
+    facts: tuple[ScoredFact, ...]
+    seconds: float
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return self.scene.names
+
+    def state(self, static: Iterable[Fact] = ()) -> SymbolicState:
+        """The detected facts plus `static` ones the clouds cannot show (hand-empty, container)."""
+        return SymbolicState(frozenset({f.fact for f in self.facts} | set(static)))
+
+
+def detect(
+    model: RDModel,
+    thresholds: FactThresholds,
+    scene: SceneTensors,
+    movable: np.ndarray,
+    drawers: np.ndarray,
+) -> Detection:
+    """Encode `scene` once and decode its facts.
+
+    movable, drawers: (M,) bool, from the problem's object types (names, not geometry).
+    """
+    start = time.perf_counter()
+    with torch.no_grad():
+        features = model.encode_features(scene.points, scene.mask)
+        relations = model.decode(model.attach_slots(features, scene.mask, scene.slots))
+    arrays = RelationArrays(
+        scene.names,
+        relations.unary[0].numpy(),
+        relations.spatial[0].numpy(),
+        relations.feasibility[0].numpy(),
+    )
+    present = scene.mask[0].numpy()
+    facts = facts_from_relations(arrays, thresholds, movable & present, drawers & present)
+    return Detection(scene, features, arrays, facts, time.perf_counter() - start)
+
+
+@dataclass(frozen=True)
+class FactDiff:
+    """Detected against true facts, over the predicates relations define (on, inside, …)."""
+
+    matched: tuple[Fact, ...]
+    missing: tuple[Fact, ...]  # true, not detected
+    spurious: tuple[Fact, ...]  # detected, not true
+
+    @property
+    def precision(self) -> float:
+        found = len(self.matched) + len(self.spurious)
+        return len(self.matched) / found if found else 1.0
+
+    @property
+    def recall(self) -> float:
+        true = len(self.matched) + len(self.missing)
+        return len(self.matched) / true if true else 1.0
+
+
+def compare_facts(detected: Iterable[Fact], truth: Iterable[Fact]) -> FactDiff:
+    """Missing and spurious facts; facts of other predicates (hand-empty, container) are ignored."""
+    ours = {f for f in detected if f.predicate in FACT_DEFINITIONS}
+    true = {f for f in truth if f.predicate in FACT_DEFINITIONS}
+    return FactDiff(
+        tuple(sorted(ours & true)), tuple(sorted(true - ours)), tuple(sorted(ours - true))
+    )

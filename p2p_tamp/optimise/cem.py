@@ -1,0 +1,191 @@
+"""The cross-entropy method over a skeleton's continuous parameters (paper Eq. 2–3, Alg. 1).
+
+Each iteration samples K parameter sequences from a Gaussian clipped to the bounds, rolls them
+all out in one batch (`evaluate`), keeps the E best (feasible ones first, then by goal score) and
+refits the Gaussian to them; the elites are carried into the next iteration's population, as in
+STAP's CEM. Defaults, measured with `p2p bench plan`, see the README: K = 256, I = 4, E = 16.
+The first observation is encoded once (by detection) and broadcast to all K candidates.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.optimise.evaluate import CONSTRAINTS, Evaluation, evaluate, scored_goal
+from p2p_tamp.optimise.problem import OptimisationProblem
+from p2p_tamp.symbolic.facts import (
+    FACT_DEFINITIONS,
+    RelationArrays,
+    ScoredFact,
+    fact_probability,
+    facts_from_relations,
+)
+from p2p_tamp.symbolic.records import Fact
+from p2p_tamp.vocabulary import MAX_PARAMETERS
+
+
+@dataclass(frozen=True)
+class CemConfig:
+    """samples K, iterations I, elites E; success: ε_s on the goal score; min_std (m) keeps the
+    search from collapsing onto one point."""
+
+    samples: int = 256
+    iterations: int = 4
+    elites: int = 16
+    success: float = 0.9
+    min_std: float = 0.005
+    stop_early: bool = True
+
+    def __post_init__(self) -> None:
+        if self.samples < 1:
+            raise ValueError(f"samples: must be at least 1, got {self.samples}")
+        if self.iterations < 1:
+            raise ValueError(f"iterations: must be at least 1, got {self.iterations}")
+        if not 1 <= self.elites <= self.samples:
+            raise ValueError(f"elites: must be in 1..samples ({self.samples}), got {self.elites}")
+        if not 0.0 < self.success <= 1.0:
+            raise ValueError(f"success: must be in (0, 1], got {self.success}")
+
+
+class OptimiseStatus(enum.Enum):
+    SOLVED = "solved"  # a feasible candidate scored at least ε_s
+    BELOW_THRESHOLD = "below-threshold"  # feasible candidates, none scored ε_s
+    INFEASIBLE = "infeasible"  # every candidate violated a constraint
+
+
+@dataclass(frozen=True)
+class PredictedStep:
+    """The best candidate's prediction after one step: displacement (m, world frame, since the
+    observation) of every cloud that moved, the facts decoded there, and the goal score."""
+
+    step: str
+    displacements: dict[str, tuple[float, float, float]]
+    facts: tuple[ScoredFact, ...]
+    score: float
+
+
+@dataclass(frozen=True)
+class OptimiseResult:
+    """params (H, MAX_PARAMETERS) world frame of the best candidate; rejections: constraint →
+    candidates that violated it at each step, summed over iterations; history: best score per
+    iteration (feasible candidates only, 0 when none)."""
+
+    status: OptimiseStatus
+    params: np.ndarray
+    score: float
+    feasible: bool
+    history: tuple[float, ...]
+    rejections: dict[str, tuple[int, ...]]
+    candidates: int
+    trajectory: tuple[PredictedStep, ...]
+    unscored: tuple[Fact, ...]
+    seconds: float
+
+
+def optimise(
+    model: RDModel,
+    strategy: str,
+    problem: OptimisationProblem,
+    config: CemConfig,
+    generator: torch.Generator,
+) -> OptimiseResult:
+    """CEM for `problem`; randomness only from `generator`."""
+    start = time.perf_counter()
+    h, k, e = problem.horizon, config.samples, config.elites
+    low = torch.as_tensor(np.stack([s.low for s in problem.steps]))  # (H, P)
+    high = torch.as_tensor(np.stack([s.high for s in problem.steps]))
+    used = torch.zeros(h, MAX_PARAMETERS, dtype=torch.bool)
+    for t, s in enumerate(problem.steps):
+        used[t, : s.dims] = True
+    mean, std = (low + high) / 2, (high - low) / 2
+    rejections = torch.zeros(len(CONSTRAINTS), h, dtype=torch.long)
+    elites: torch.Tensor | None = None
+    best: tuple[float, torch.Tensor, Evaluation, int] | None = None
+    history = []
+    for _ in range(config.iterations):
+        noise = torch.randn(k, h, MAX_PARAMETERS, generator=generator)
+        params = torch.clamp(mean + std * noise, low, high) * used
+        if elites is not None:
+            params[: len(elites)] = elites
+        result = evaluate(model, strategy, problem, params)
+        for c, name in enumerate(CONSTRAINTS):
+            rejections[c] += result.violations[name].sum(0)
+        n_violated = torch.stack([v.sum(-1) for v in result.violations.values()]).sum(0)
+        # Feasible candidates rank above infeasible ones, which rank by fewer violations.
+        key = torch.where(result.feasible, result.score, -1.0 - n_violated.float() + result.score)
+        order = torch.argsort(key, descending=True)
+        elites = params[order[:e]]
+        top = int(order[0])
+        feasible_score = float(result.score[top]) if bool(result.feasible[top]) else 0.0
+        history.append(feasible_score)
+        if best is None or float(key[top]) > best[0]:
+            best = (float(key[top]), params[top].clone(), result, top)
+        mean = elites.mean(0)
+        std = torch.clamp(elites.std(0, unbiased=False), min=config.min_std) * used
+        if config.stop_early and bool(result.feasible[top]) and feasible_score >= config.success:
+            break
+    assert best is not None
+    _, best_params, evaluation, row = best
+    feasible = bool(evaluation.feasible[row])
+    score = float(evaluation.score[row])
+    if not feasible:
+        status = OptimiseStatus.INFEASIBLE
+    elif score >= config.success:
+        status = OptimiseStatus.SOLVED
+    else:
+        status = OptimiseStatus.BELOW_THRESHOLD
+    _, unscored = scored_goal(problem)
+    return OptimiseResult(
+        status,
+        best_params.numpy(),
+        score,
+        feasible,
+        tuple(history),
+        {name: tuple(int(v) for v in rejections[c]) for c, name in enumerate(CONSTRAINTS)},
+        k * len(history),
+        _trajectory(problem, evaluation, row),
+        tuple(unscored),
+        time.perf_counter() - start,
+    )
+
+
+def _trajectory(
+    problem: OptimisationProblem, evaluation: Evaluation, row: int
+) -> tuple[PredictedStep, ...]:
+    """The predicted states of candidate `row`, step by step."""
+    names = problem.detection.names
+    present = problem.detection.scene.mask[0].numpy()
+    drawers = problem.detection.relations.relation("is_drawer") > 0.5
+    scored, _ = scored_goal(problem)
+    out = []
+    for t, step in enumerate(problem.steps):
+        rel = evaluation.rollout.relations[t + 1]
+        arrays = RelationArrays(
+            names, rel.unary[row].numpy(), rel.spatial[row].numpy(), rel.feasibility[row].numpy()
+        )
+        facts = facts_from_relations(
+            arrays, problem.thresholds, problem.movable & present, drawers & present
+        )
+        disp = evaluation.rollout.displacements[row, t + 1].numpy()
+        moved = {
+            names[i]: (float(d[0]), float(d[1]), float(d[2]))
+            for i, d in enumerate(disp)
+            if present[i] and float(np.linalg.norm(d)) > 0.002
+        }
+        score = 1.0
+        for fact, idx in scored:
+            score *= _fact_probability(arrays, fact, idx)
+        out.append(PredictedStep(str(step), moved, facts, score))
+    return tuple(out)
+
+
+def _fact_probability(arrays: RelationArrays, fact: Fact, indices: tuple[int, ...]) -> float:
+    definition = FACT_DEFINITIONS[fact.predicate]
+    parts = [arrays.relation(r)[indices] for r in definition.relations]
+    return float(fact_probability(definition, parts))

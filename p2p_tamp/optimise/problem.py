@@ -1,0 +1,137 @@
+"""What the optimiser optimises: a skeleton's primitive steps with world-frame parameter bounds,
+over one detected scene, towards a goal.
+
+Bounds come from the bindings: a `target`-frame offset is relative to the centre of the target's
+*free region*, the part of its observed footprint that no other observed surface covers (the
+table in front of the cupboard, not under it), clipped to that region shrunk by the moved object's
+half-footprint. Targets that are not observed segments (the bin) take their centre from the
+scene's static environment, which the robot knows as a map.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from p2p_tamp.detect.detector import Detection
+from p2p_tamp.symbolic.bindings import PrimitiveStep
+from p2p_tamp.symbolic.facts import FactThresholds
+from p2p_tamp.symbolic.records import Fact
+from p2p_tamp.translate import world_bounds
+from p2p_tamp.vocabulary import MAX_PARAMETERS
+
+#: Kept between a placed object's footprint and its region's edge (m).
+EDGE_MARGIN = 0.005
+
+
+@dataclass(frozen=True)
+class Region:
+    """An axis-aligned placement region: xy corners (world, m) and the surface's top z."""
+
+    low: np.ndarray  # (2,)
+    high: np.ndarray  # (2,)
+    top: float
+
+
+@dataclass(frozen=True)
+class StepSpec:
+    """One primitive step to parameterise: names, world-frame bounds (MAX_PARAMETERS,) of which
+    the first `dims` are used, and the target's free region (None for open/close, the bin)."""
+
+    primitive: str
+    obj: str
+    target: str | None
+    low: np.ndarray
+    high: np.ndarray
+    dims: int
+    region: Region | None
+
+    def __str__(self) -> str:
+        return f"{self.primitive}({', '.join(a for a in (self.obj, self.target) if a)})"
+
+
+@dataclass(frozen=True, eq=False)
+class OptimisationProblem:
+    """A skeleton's steps over a detection, the goal facts to score and the thresholds."""
+
+    detection: Detection
+    steps: tuple[StepSpec, ...]
+    goal: tuple[Fact, ...]
+    thresholds: FactThresholds
+    movable: np.ndarray  # (M,) bool
+
+    @property
+    def horizon(self) -> int:
+        return len(self.steps)
+
+
+def cloud_boxes(points: np.ndarray, present: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(M, 3) lower and upper corners of each present cloud (absent: +inf / −inf)."""
+    low = np.where(present[:, None], points.min(1), np.inf)
+    high = np.where(present[:, None], points.max(1), -np.inf)
+    return low, high
+
+
+def free_region(
+    names: Sequence[str], low: np.ndarray, high: np.ndarray, target: str, surfaces: np.ndarray
+) -> Region:
+    """`target`'s observed footprint, cut to the camera (−y) side of every smaller surface above
+    it that covers part of it: the table in front of the cupboard, not under it. A surface above
+    with the same footprint (the high shelf over the low one) leaves the region whole.
+    surfaces: (M,) bool."""
+    t = list(names).index(target)
+    lo, hi = low[t, :2].copy(), high[t, :2].copy()
+    for s in np.flatnonzero(surfaces):
+        if s == t or low[s, 2] <= high[t, 2]:
+            continue
+        overlaps = np.all(low[s, :2] < hi) and np.all(high[s, :2] > lo)
+        covered = np.all(low[s, :2] <= lo + 0.05) and np.all(high[s, :2] >= hi - 0.05)
+        if overlaps and not covered:
+            hi[1] = min(hi[1], low[s, 1])
+    return Region(lo, hi, float(high[t, 2]))
+
+
+def build_problem(
+    detection: Detection,
+    steps: Sequence[PrimitiveStep],
+    goal: Sequence[Fact],
+    thresholds: FactThresholds,
+    movable: np.ndarray,
+    fixed_centres: Mapping[str, Sequence[float]],
+) -> OptimisationProblem:
+    """StepSpecs for `steps`. fixed_centres: xy(z) of unobserved targets (the bin)."""
+    names = detection.names
+    points = detection.scene.points[0].numpy()
+    present = detection.scene.mask[0].numpy()
+    low, high = cloud_boxes(points, present)
+    surfaces = present & ~movable
+    specs = []
+    for step in steps:
+        frames = [p.frame for p in step.parameters]
+        region = None
+        centre = None
+        if step.target is not None and step.target in names and present[names.index(step.target)]:
+            region = free_region(names, low, high, step.target, surfaces)
+            centre = (region.low + region.high) / 2
+        elif step.target is not None and step.target in fixed_centres:
+            centre = np.asarray(fixed_centres[step.target], np.float64)[:2]
+        elif "target" in frames:
+            raise ValueError(f"{step}: target {step.target!r} is neither observed nor known")
+        lo, hi = world_bounds(
+            frames, [p.low for p in step.parameters], [p.high for p in step.parameters], centre
+        )
+        if region is not None and step.object in names:
+            o = names.index(step.object)
+            half = (high[o, :2] - low[o, :2]) / 2 + EDGE_MARGIN
+            inner_lo, inner_hi = region.low + half, region.high - half
+            # A region narrower than the object keeps its centre: the constraint will say why.
+            inner_hi = np.maximum(inner_hi, inner_lo)
+            lo[:2] = np.clip(lo[:2], inner_lo, inner_hi)
+            hi[:2] = np.clip(hi[:2], inner_lo, inner_hi)
+        specs.append(
+            StepSpec(step.primitive, step.object, step.target, lo, hi, len(step.parameters), region)
+        )
+    assert all(s.low.shape == (MAX_PARAMETERS,) for s in specs)
+    return OptimisationProblem(detection, tuple(specs), tuple(goal), thresholds, movable)

@@ -1,0 +1,219 @@
+"""The planner (paper Alg. 1): proposers → optimiser → the first skeleton whose score passes ε_s,
+else the best feasible one once the proposer's budget is spent, else the next proposer.
+
+    planner = Planner(PlannerConfig(method="points2plans"))
+    with World(problem.scene) as world:
+        result = planner.plan(problem, world)
+        outcome = execute(world, problem, result)
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from p2p_tamp.detect.detector import Detection, detect
+from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
+from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus, optimise
+from p2p_tamp.optimise.greedy import greedy
+from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
+from p2p_tamp.planner.methods import Method, get_method
+from p2p_tamp.planner.oracle import oracle
+from p2p_tamp.planner.problem import PlanningProblem, with_initial_state
+from p2p_tamp.planner.records import Attempt, PlanResult, PlanStatus, PlanStep, StageSeconds
+from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
+from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
+from p2p_tamp.symbolic.records import Skeleton, SymbolicState
+from p2p_tamp.symbolic.successors import TransitionModel
+from p2p_tamp.translate import SceneTensors
+
+DEFAULT_MODEL_DIR = Path("learned_models")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """method: a registered method; proposers: tried in this order; skeletons: how many each
+    proposer may offer the optimiser; timeout: seconds for the whole call."""
+
+    method: str = "points2plans"
+    proposers: tuple[str, ...] = ("pddl", "enumerate")
+    proposer: ProposerConfig = field(default_factory=ProposerConfig)
+    cem: CemConfig = field(default_factory=CemConfig)
+    skeletons: int = 4
+    timeout: float = 120.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        get_method(self.method)
+        for name in self.proposers:
+            if name not in proposer_names():
+                raise ValueError(f"unknown proposer {name!r}; known: {', '.join(proposer_names())}")
+        if self.skeletons < 1:
+            raise ValueError(f"skeletons: must be at least 1, got {self.skeletons}")
+        if self.timeout <= 0:
+            raise ValueError(f"timeout: must be positive, got {self.timeout}")
+
+
+class Planner:
+    """Holds the method's checkpoint; `plan` may be called for many problems."""
+
+    def __init__(self, config: PlannerConfig, model_dir: Path | str = DEFAULT_MODEL_DIR) -> None:
+        self.config = config
+        self.method: Method = get_method(config.method)
+        directory = Path(model_dir) / self.method.checkpoint
+        self.checkpoint: LoadedCheckpoint = load_checkpoint(directory)
+        self.thresholds = FactThresholds.from_mapping(
+            self.checkpoint.config.thresholds, f"{directory}/config.json thresholds"
+        )
+
+    def observe(self, problem: PlanningProblem, world: World, seed: int) -> Detection:
+        """Render the scene's camera, segment, encode once and detect facts."""
+        clouds = world.observe(np.random.default_rng(seed), on_empty="flag")
+        scene = SceneTensors.from_clouds(clouds.names, clouds.points, clouds.valid)
+        movable, drawers = problem.types_of(clouds.names)
+        return detect(self.checkpoint.model, self.thresholds, scene, movable, drawers)
+
+    def plan(self, problem: PlanningProblem, world: World) -> PlanResult:
+        """Observe `world`, propose, optimise; `world` is not changed."""
+        config, method = self.config, self.method
+        start = time.perf_counter()
+        torch.manual_seed(config.seed)  # nothing should draw from it; pinned for safety
+        detection = self.observe(problem, world, config.seed)
+        facts = {f.fact for f in detection.facts}
+        if method.optimiser == "oracle":
+            facts = set(world.pddl_facts())
+        state = SymbolicState(frozenset(facts) | problem.static_facts())
+        task = with_initial_state(problem.task, state)
+        perception = time.perf_counter() - start
+        movable, _ = problem.types_of(detection.names)
+        generator = torch.Generator().manual_seed(config.seed)
+        rng = np.random.default_rng(config.seed)
+        attempts: list[Attempt] = []
+        best: tuple[OptimiseResult, Skeleton, str] | None = None
+        proposing = optimising = 0.0
+        status = PlanStatus.NO_SKELETON
+        message = ""
+        with TransitionModel(task) as transitions:
+            for name in config.proposers:
+                proposer = build_proposer(name, config.proposer)
+                tick = time.perf_counter()
+                proposals = proposer.propose(task, problem.bindings, transitions)
+                for _ in range(config.skeletons):
+                    if time.perf_counter() - start > config.timeout:
+                        status, message = PlanStatus.TIMEOUT, f"timed out after {config.timeout} s"
+                        break
+                    proposal = next(proposals, None)
+                    proposing += time.perf_counter() - tick
+                    if proposal is None:
+                        break
+                    tick = time.perf_counter()
+                    steps = problem.bindings.to_primitives(proposal.skeleton)
+                    opt_problem = build_problem(
+                        detection,
+                        steps,
+                        sorted(task.goal().facts),
+                        self.thresholds,
+                        movable,
+                        problem.fixed_centres(),
+                    )
+                    result = self._choose(opt_problem, world, generator, rng)
+                    optimising += time.perf_counter() - tick
+                    attempts.append(
+                        Attempt(
+                            str(proposal.skeleton),
+                            proposal.proposer,
+                            proposal.note,
+                            result.status,
+                            result.score,
+                            result.rejections,
+                            result.candidates,
+                            result.seconds,
+                        )
+                    )
+                    if result.feasible and (best is None or result.score > best[0].score):
+                        best = (result, proposal.skeleton, proposal.proposer)
+                    if result.status is OptimiseStatus.SOLVED:
+                        break
+                    tick = time.perf_counter()
+                if best is not None or status is PlanStatus.TIMEOUT:
+                    break  # the best feasible skeleton of this proposer, before the next
+        seconds = StageSeconds(perception, proposing, optimising, time.perf_counter() - start)
+        if best is None:
+            if attempts and status is not PlanStatus.TIMEOUT:
+                status, message = PlanStatus.INFEASIBLE, "no skeleton had a feasible candidate"
+            elif status is PlanStatus.NO_SKELETON:
+                message = f"no proposer found a skeleton within depth {config.proposer.depth}"
+            return self._result(
+                problem, status, (), None, "", attempts, detection, seconds, message
+            )
+        result, skeleton, proposer_name = best
+        if result.status is not OptimiseStatus.SOLVED:
+            message = f"best score {result.score:.3f} is below ε_s = {config.cem.success}"
+        steps = problem.bindings.to_primitives(skeleton)
+        plan = tuple(
+            PlanStep(
+                s.primitive,
+                s.object,
+                s.target,
+                tuple(float(v) for v in result.params[t, : len(s.parameters)]),
+            )
+            for t, s in enumerate(steps)
+        )
+        return self._result(
+            problem,
+            PlanStatus.SOLVED,
+            plan,
+            result,
+            proposer_name,
+            attempts,
+            detection,
+            seconds,
+            message,
+        )
+
+    def _choose(
+        self,
+        problem: OptimisationProblem,
+        world: World,
+        generator: torch.Generator,
+        rng: np.random.Generator,
+    ) -> OptimiseResult:
+        model, method, cem = self.checkpoint.model, self.method, self.config.cem
+        if method.optimiser == "greedy":
+            return greedy(model, problem, cem.samples, generator)
+        if method.optimiser == "oracle":
+            return oracle(world, problem, cem.samples, rng)
+        return optimise(model, method.rollout, problem, cem, generator)
+
+    def _result(
+        self,
+        problem: PlanningProblem,
+        status: PlanStatus,
+        plan: tuple[PlanStep, ...],
+        result: OptimiseResult | None,
+        proposer: str,
+        attempts: list[Attempt],
+        detection: Detection,
+        seconds: StageSeconds,
+        message: str,
+    ) -> PlanResult:
+        detected: tuple[ScoredFact, ...] = detection.facts
+        return PlanResult(
+            status,
+            problem.name,
+            self.method.name,
+            plan,
+            result.trajectory if result is not None else (),
+            result.score if result is not None else 0.0,
+            proposer,
+            tuple(attempts),
+            detected,
+            result.unscored if result is not None else (),
+            seconds,
+            message,
+        )

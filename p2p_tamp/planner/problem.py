@@ -1,0 +1,106 @@
+"""A benchmark problem as the planner takes it: the PDDL task (goal, objects, static facts),
+its bindings and its simulator scene. The planner never reads the problem's geometric `:init`
+facts (on, inside, blocking, opened, closed): it detects them from the clouds."""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from p2p_tamp.data.problems import load_problem_scene
+from p2p_tamp.sim.environment import environment_parts
+from p2p_tamp.sim.scene import Scene
+from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
+from p2p_tamp.symbolic.facts import FACT_DEFINITIONS
+from p2p_tamp.symbolic.pddl import PddlError, PddlTask, load_task
+from p2p_tamp.symbolic.records import Fact, SymbolicState
+from p2p_tamp.symbolic.writer import problem_pddl
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningProblem:
+    task: PddlTask
+    bindings: Bindings
+    scene: Scene
+
+    @property
+    def name(self) -> str:
+        return self.task.name
+
+    def static_facts(self) -> frozenset[Fact]:
+        """The :init facts that are not geometry (hand-empty, container): clouds cannot show
+        them, the robot knows them."""
+        return frozenset(
+            f for f in self.task.initial_state().facts if f.predicate not in FACT_DEFINITIONS
+        )
+
+    def true_geometric_facts(self) -> frozenset[Fact]:
+        """The :init facts that are geometry (for comparing detection, never for planning)."""
+        return frozenset(
+            f for f in self.task.initial_state().facts if f.predicate in FACT_DEFINITIONS
+        )
+
+    def types_of(self, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """(M,) bool movable and drawer masks for segment `names`, from the object types."""
+        types = self.task.objects()
+        movable = np.array([types.get(n) == "movable" for n in names])
+        drawers = np.array([types.get(n) == "drawer" for n in names])
+        return movable, drawers
+
+    def fixed_centres(self) -> dict[str, tuple[float, float, float]]:
+        """Centres of the scene's static environment parts (the map: the bin is not observed)."""
+        return {p.name: p.origin for p in environment_parts(self.scene.environment)}
+
+
+def find_domain(problem_path: Path, domain_name: str) -> Path:
+    """`domains/<name>.pddl` in the problem's folder or the nearest parent that has one."""
+    for folder in (problem_path.resolve().parent, *problem_path.resolve().parents):
+        candidate = folder / "domains" / f"{domain_name}.pddl"
+        if candidate.exists():
+            return candidate
+    raise PddlError(
+        problem_path, f"no domains/{domain_name}.pddl beside it or above; pass --domain"
+    )
+
+
+def _domain_name(problem_path: Path) -> str:
+    try:
+        text = problem_path.read_text()
+    except FileNotFoundError:
+        raise PddlError(problem_path, "file not found") from None
+    match = re.search(r"\(:domain\s+([^\s)]+)\s*\)", text, re.IGNORECASE)
+    if match is None:
+        raise PddlError(problem_path, "no (:domain NAME) in the problem")
+    return match.group(1).lower()
+
+
+def load_planning_problem(
+    problem_path: Path | str, domain_path: Path | str | None = None
+) -> PlanningProblem:
+    """The task, bindings and scene of a benchmark problem (`x.pddl` with `x.scene.json`)."""
+    problem_path = Path(problem_path)
+    domain = (
+        Path(domain_path)
+        if domain_path is not None
+        else find_domain(problem_path, _domain_name(problem_path))
+    )
+    task = load_task(domain, problem_path)
+    bindings = load_bindings(bindings_path_for(domain), task.problem)
+    return PlanningProblem(task, bindings, load_problem_scene(problem_path))
+
+
+def with_initial_state(
+    task: PddlTask, state: SymbolicState, folder: Path | None = None
+) -> PddlTask:
+    """The task with `state` as its :init (written as PDDL, so file-based tools see it too)."""
+    objects = task.objects()
+    domain = _domain_name(task.problem_path)
+    text = problem_pddl(task.name, domain, objects, state.facts, task.goal(), "init: detected")
+    directory = Path(tempfile.mkdtemp(prefix="p2p_detected_")) if folder is None else folder
+    path = directory / f"{task.name}.detected.pddl"
+    path.write_text(text)
+    return load_task(task.domain_path, path)

@@ -1,0 +1,132 @@
+"""Frozen records of the planner: the plan, why skeletons were rejected, execution outcomes."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from p2p_tamp.optimise.cem import OptimiseStatus, PredictedStep
+from p2p_tamp.symbolic.facts import ScoredFact
+from p2p_tamp.symbolic.records import Fact
+
+
+class PlanStatus(enum.Enum):
+    """Outcome of `plan()`."""
+
+    SOLVED = "solved"  # a skeleton's best candidate passed ε_s
+    INFEASIBLE = "infeasible"  # skeletons were tried, none passed (no feasible one at all)
+    TIMEOUT = "timeout"
+    NO_SKELETON = "no-skeleton"  # no proposer found a skeleton within the depth
+    ERROR = "error"
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """One primitive of the plan, ready to execute: params world frame, metres."""
+
+    primitive: str
+    object: str
+    target: str | None
+    params: tuple[float, ...]
+
+    def __str__(self) -> str:
+        values = ", ".join(f"{v:+.3f}" for v in self.params)
+        args = ", ".join(a for a in (self.object, self.target) if a)
+        return f"{self.primitive}({args}; {values})"
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One skeleton the optimiser tried: its best score, and which constraint rejected how many
+    candidates at which step (summed over CEM iterations)."""
+
+    skeleton: str
+    proposer: str
+    note: str
+    status: OptimiseStatus
+    score: float
+    rejections: dict[str, tuple[int, ...]]
+    candidates: int
+    seconds: float
+
+    def why(self) -> str:
+        """One line: the best score and, per constraint, the candidates it rejected per step."""
+        text = f"{self.status.value}, best score {self.score:.3f} over {self.candidates} candidates"
+        for name, counts in self.rejections.items():
+            steps = ", ".join(f"step {t + 1}: {n}" for t, n in enumerate(counts) if n)
+            if steps:
+                text += f"; {name} rejected {steps}"
+        return text
+
+
+@dataclass(frozen=True)
+class StageSeconds:
+    perception: float = 0.0
+    proposing: float = 0.0
+    optimising: float = 0.0
+    total: float = 0.0
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What planning produced. `plan` and `predicted` are those of the accepted skeleton (or of
+    the best feasible one when `status` is not SOLVED but `fallback_plan` was allowed)."""
+
+    status: PlanStatus
+    problem: str
+    method: str
+    plan: tuple[PlanStep, ...]
+    predicted: tuple[PredictedStep, ...]
+    score: float
+    proposer: str
+    attempts: tuple[Attempt, ...]
+    detected: tuple[ScoredFact, ...]
+    unscored: tuple[Fact, ...]
+    seconds: StageSeconds
+    message: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return _jsonable(asdict(self))
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """One executed primitive: where the object was predicted to go and where it went."""
+
+    step: str
+    predicted: tuple[float, float, float] | None  # displacement of the object (m)
+    actual: tuple[float, float, float]
+    error: float | None  # |predicted − actual| (m)
+    penetration: float
+    fell: tuple[str, ...]
+    stable: bool
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """Execution in simulation. success: every goal fact holds in the true final state, no
+    interpenetration beyond the tolerance, nothing fell off its support."""
+
+    success: bool
+    reason: str
+    steps: tuple[StepOutcome, ...]
+    goal_missing: tuple[Fact, ...]
+    final_facts: tuple[Fact, ...]
+    replans: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return _jsonable(asdict(self))
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, float):
+        return round(value, 6)
+    return value
