@@ -10,6 +10,7 @@ else the best feasible one once the proposer's budget is spent, else the next pr
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -71,19 +72,36 @@ class Planner:
             self.checkpoint.config.thresholds, f"{directory}/config.json thresholds"
         )
 
-    def observe(self, problem: PlanningProblem, world: World, seed: int) -> Detection:
-        """Render the scene's camera, segment, encode once and detect facts."""
+    def observe(
+        self,
+        problem: PlanningProblem,
+        world: World,
+        seed: int,
+        memory: Mapping[str, np.ndarray] | None = None,
+    ) -> Detection:
+        """Render the scene's camera, segment, encode once and detect facts. memory: clouds
+        (P, 3) of objects seen earlier, used where the observation cannot see them now."""
         clouds = world.observe(np.random.default_rng(seed), on_empty="flag")
-        scene = SceneTensors.from_clouds(clouds.names, clouds.points, clouds.valid)
+        points, present = clouds.points.copy(), clouds.valid.copy()
+        for i, name in enumerate(clouds.names):
+            if not present[i] and memory is not None and name in memory:
+                points[i], present[i] = memory[name], True
+        scene = SceneTensors.from_clouds(clouds.names, points, present)
         movable, drawers = problem.types_of(clouds.names)
         return detect(self.checkpoint.model, self.thresholds, scene, movable, drawers)
 
-    def plan(self, problem: PlanningProblem, world: World) -> PlanResult:
-        """Observe `world`, propose, optimise; `world` is not changed."""
+    def plan(
+        self,
+        problem: PlanningProblem,
+        world: World,
+        memory: Mapping[str, np.ndarray] | None = None,
+    ) -> PlanResult:
+        """Observe `world` (with `memory` for hidden objects), propose, optimise; `world` is not
+        changed."""
         config, method = self.config, self.method
         start = time.perf_counter()
         torch.manual_seed(config.seed)  # nothing should draw from it; pinned for safety
-        detection = self.observe(problem, world, config.seed)
+        detection = self.observe(problem, world, config.seed, memory)
         facts = {f.fact for f in detection.facts}
         if method.optimiser == "oracle":
             facts = set(world.pddl_facts())
@@ -216,4 +234,6 @@ class Planner:
             result.unscored if result is not None else (),
             seconds,
             message,
+            detection.names,
+            detection.scene.points[0].numpy(),
         )

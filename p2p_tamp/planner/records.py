@@ -6,6 +6,8 @@ import enum
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
+
 from p2p_tamp.optimise.cem import OptimiseStatus, PredictedStep
 from p2p_tamp.symbolic.facts import ScoredFact
 from p2p_tamp.symbolic.records import Fact
@@ -68,7 +70,7 @@ class StageSeconds:
     total: float = 0.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlanResult:
     """What planning produced. `plan` and `predicted` are those of the accepted skeleton (or of
     the best feasible one when `status` is not SOLVED but `fallback_plan` was allowed)."""
@@ -85,9 +87,15 @@ class PlanResult:
     unscored: tuple[Fact, ...]
     seconds: StageSeconds
     message: str = ""
+    #: the observation the plan was made from (not in `to_dict`): segment names and their
+    #: (M, P, 3) clouds, world frame; predicted clouds are these moved by `predicted`.
+    names: tuple[str, ...] = ()
+    initial_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3), np.float32))
 
     def to_dict(self) -> dict[str, Any]:
-        return _jsonable(asdict(self))
+        data = asdict(self)
+        del data["initial_points"]
+        return _jsonable(data)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,71 @@
+"""`p2p generate`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from p2p_tamp.cli.common import EXIT_OK, emit
+
+
+def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    gen = sub.add_parser(
+        "generate", help="generate a single-step transition (or trajectory) dataset"
+    )
+    gen.add_argument(
+        "--task",
+        default="mixed",
+        choices=("packing", "retrieval", "multi-retrieval", "drawer", "mixed"),
+    )
+    gen.add_argument("--transitions", type=int, required=True, help="records to generate")
+    gen.add_argument("--workers", type=int, default=2)
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--out", required=True, help="dataset directory (manifest + shards)")
+    gen.add_argument("--resume", action="store_true", help="continue a killed run in --out")
+    gen.add_argument("--shard-size", type=int, default=200)
+    gen.add_argument(
+        "--horizon", type=int, default=0, help="0: single steps; H: H-step trajectories"
+    )
+    gen.add_argument(
+        "--mask-kernel", type=int, default=0, choices=(0, 5, 10), help="segmentation noise (px)"
+    )
+    gen.add_argument("--depth-noise", type=float, default=0.0, help="depth noise std (m)")
+    gen.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    gen.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from p2p_tamp.data.generate import GenerateConfig, generate
+
+    config = GenerateConfig(
+        task=args.task,
+        transitions=args.transitions,
+        workers=args.workers,
+        seed=args.seed,
+        shard_size=args.shard_size,
+        horizon=args.horizon,
+        mask_kernel=args.mask_kernel,
+        depth_noise_std=args.depth_noise,
+    )
+    manifest = generate(
+        config, args.out, resume=args.resume, stream=None if args.json else sys.stderr
+    )
+    dropped = {
+        k: sum(s.stats.get(k, 0) for s in manifest.shards)
+        for k in ("attempted", "slipped", "hidden", "unstable")
+    }
+    payload = {
+        "status": "ok" if manifest.complete else "incomplete",
+        "out": str(args.out),
+        "kind": manifest.kind,
+        "written": manifest.written,
+        "shards": len(manifest.shards),
+        **dropped,
+    }
+    human = (
+        f"{args.out}: {manifest.written} {manifest.kind} in {len(manifest.shards)} shards "
+        f"({dropped['attempted']} primitives executed; dropped {dropped['slipped']} that slipped, "
+        f"{dropped['hidden']} with a hidden segment; {dropped['unstable']} kept were unstable)"
+    )
+    emit(args, payload, human)
+    return EXIT_OK

@@ -1,0 +1,147 @@
+"""`p2p plan`: plan from a benchmark problem's point clouds; with --execute, run it in simulation."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from p2p_tamp.cli.common import EXIT_NO_PLAN, EXIT_OK, emit, positive, positive_int
+from p2p_tamp.planner.methods import method_names
+from p2p_tamp.proposers import proposer_names
+from p2p_tamp.symbolic.planning import PLANNERS
+
+
+def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    pl = sub.add_parser("plan", help="plan from the scene's point clouds (and execute it)")
+    pl.add_argument("problem", help="a problem .pddl with its .scene.json beside it")
+    pl.add_argument("--domain", help="domain .pddl (default: domains/<name>.pddl found upwards)")
+    pl.add_argument("--model-dir", default="learned_models", help="where the checkpoints are")
+    pl.add_argument(
+        "--proposer",
+        choices=proposer_names(),
+        default="pddl",
+        help="first proposer; the ones after it in the fallback chain follow (default pddl)",
+    )
+    pl.add_argument("--planner", choices=PLANNERS, default="fast-downward", help="for pddl")
+    pl.add_argument("--method", choices=method_names(), default="points2plans")
+    pl.add_argument("--samples", type=positive_int, default=256, help="CEM samples K")
+    pl.add_argument("--iterations", type=positive_int, default=4, help="CEM iterations I")
+    pl.add_argument("--elites", type=positive_int, default=16, help="CEM elites E")
+    pl.add_argument("--success", type=float, default=0.9, help="ε_s on the goal score")
+    pl.add_argument("--depth", type=positive_int, default=12, help="most PDDL actions per plan")
+    pl.add_argument("--skeletons", type=positive_int, default=4, help="per proposer, at most")
+    pl.add_argument("--seed", type=int, default=0)
+    pl.add_argument("--timeout", type=positive, default=120.0, help="seconds for planning")
+    pl.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
+    pl.add_argument("--execute", action="store_true", help="run the plan in simulation")
+    pl.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="with --execute: re-observe after each primitive, replan when it diverges",
+    )
+    pl.add_argument("--out", help="folder for plan.json, plan.png and the detected problem")
+    pl.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    pl.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from p2p_tamp.optimise.cem import CemConfig
+    from p2p_tamp.planner.episode import run_episode
+    from p2p_tamp.planner.plan import Planner, PlannerConfig
+    from p2p_tamp.planner.problem import load_planning_problem
+    from p2p_tamp.planner.records import PlanStatus
+    from p2p_tamp.proposers import ProposerConfig
+    from p2p_tamp.sim.world import World
+
+    if args.closed_loop and not args.execute:
+        raise ValueError("--closed-loop needs --execute")
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    chain = ("pddl", "enumerate")
+    first = chain.index(args.proposer) if args.proposer in chain else len(chain)
+    proposers = (args.proposer, *chain[first + 1 :])
+    config = PlannerConfig(
+        method=args.method,
+        proposers=proposers,
+        proposer=ProposerConfig(depth=args.depth, timeout=args.timeout, planner=args.planner),
+        cem=CemConfig(
+            samples=args.samples,
+            iterations=args.iterations,
+            elites=min(args.elites, args.samples),
+            success=args.success,
+        ),
+        skeletons=args.skeletons,
+        timeout=args.timeout,
+        seed=args.seed,
+    )
+    problem = load_planning_problem(args.problem, args.domain)
+    planner = Planner(config, args.model_dir)
+    with World(problem.scene) as world:
+        initial = world.render() if args.out else None
+        episode = run_episode(
+            planner, problem, world, execute_plan=args.execute, closed_loop=args.closed_loop
+        )
+        final = world.render() if args.out and args.execute else None
+    result, execution = episode.plan, episode.execution
+    payload = {
+        "status": result.status.value,
+        "plan": result.to_dict(),
+        "execution": execution.to_dict() if execution is not None else None,
+        "replans": [r.to_dict() for r in episode.replans],
+    }
+    if args.out:
+        from p2p_tamp.evaluation.plan_picture import plan_picture
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "plan.json").write_text(json.dumps(payload, indent=1, sort_keys=True))
+        assert initial is not None
+        plan_picture(result, initial.rgb, None if final is None else final.rgb, out / "plan.png")
+        payload["out"] = str(out)
+    emit(args, payload, _describe(result, execution, args.out))
+    if result.status is not PlanStatus.SOLVED:
+        if not args.json:
+            print(f"p2p plan: {result.status.value}: {result.message}", file=sys.stderr)
+        return EXIT_NO_PLAN
+    if execution is not None and not execution.success:
+        return EXIT_NO_PLAN
+    return EXIT_OK
+
+
+def _describe(result, execution, out) -> str:  # type: ignore[no-untyped-def]
+    s = result.seconds
+    lines = [
+        f"{result.problem}: {result.status.value} with {result.method} "
+        f"(proposer {result.proposer or '-'}) in {s.total:.1f} s "
+        f"(perception {s.perception:.1f}, proposing {s.proposing:.1f}, "
+        f"optimising {s.optimising:.1f})",
+        "detected: " + ", ".join(str(f.fact) for f in result.detected),
+    ]
+    if result.plan:
+        lines.append(f"plan (predicted goal score {result.score:.3f}):")
+        lines += [f"  {i + 1}. {step}" for i, step in enumerate(result.plan)]
+    if result.message:
+        lines.append(result.message)
+    if result.unscored:
+        lines.append("not scored by the model: " + ", ".join(map(str, result.unscored)))
+    if result.status.value != "solved" or not result.plan:
+        lines.append("skeletons tried:")
+        lines += [f"  {a.skeleton}\n    {a.why()}" for a in result.attempts] or ["  none"]
+    if execution is not None:
+        lines.append(
+            f"execution: {'success' if execution.success else 'FAILED'}: {execution.reason}"
+        )
+        for step in execution.steps:
+            error = "" if step.error is None else f", {100 * step.error:.1f} cm from predicted"
+            lines.append(
+                f"  {step.step}: moved ({step.actual[0]:+.3f}, {step.actual[1]:+.3f}) m{error}"
+            )
+        if execution.replans:
+            lines.append(f"replanned {execution.replans} times")
+    if out:
+        lines.append(f"wrote {out}/plan.json and {out}/plan.png")
+    return "\n".join(lines)

@@ -1,0 +1,111 @@
+"""One planning episode: plan from the scene's point clouds, optionally execute in simulation,
+open loop (the paper) or closed loop (re-observe after each primitive, replan on divergence).
+
+Memory (the paper's occluded retrieval): an object that was seen and is hidden after an action
+(shut in a drawer) keeps the cloud the rollout predicted for it, the initial cloud moved by the
+predicted displacements through the executed actions, so a replan reasons about it instead of
+forgetting it because the new observation cannot see it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+
+from p2p_tamp.planner.execute import check, execute, positions, run_step
+from p2p_tamp.planner.plan import Planner
+from p2p_tamp.planner.problem import PlanningProblem
+from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, StepOutcome
+from p2p_tamp.sim.world import World
+
+#: Closed loop replans when an object's observed cloud ends farther than this from the
+#: predicted one (m, xy).
+REPLAN_DISTANCE: Final = 0.03
+#: At most this many replans per episode.
+MAX_REPLANS: Final = 4
+
+
+@dataclass(frozen=True)
+class Episode:
+    """The first plan, every replan after it, and the execution (None without execution)."""
+
+    plan: PlanResult
+    replans: tuple[PlanResult, ...]
+    execution: ExecutionResult | None
+
+    @property
+    def success(self) -> bool:
+        return self.plan.status is PlanStatus.SOLVED and (
+            self.execution is None or self.execution.success
+        )
+
+
+def run_episode(
+    planner: Planner,
+    problem: PlanningProblem,
+    world: World,
+    *,
+    execute_plan: bool = False,
+    closed_loop: bool = False,
+) -> Episode:
+    """Plan in `world` (and execute there, changing it)."""
+    result = planner.plan(problem, world)
+    if not execute_plan or result.status is not PlanStatus.SOLVED:
+        return Episode(result, (), None)
+    if not closed_loop:
+        return Episode(result, (), execute(world, problem, result))
+    return _closed_loop(planner, problem, world, result)
+
+
+def predicted_clouds(result: PlanResult, steps_done: int) -> dict[str, np.ndarray]:
+    """Each observed object's cloud (P, 3) as `result` predicts it after `steps_done` steps."""
+    shift = result.predicted[steps_done - 1].displacements if steps_done else {}
+    return {
+        name: result.initial_points[i] + np.asarray(shift.get(name, (0.0, 0.0, 0.0)), np.float32)
+        for i, name in enumerate(result.names)
+    }
+
+
+def _closed_loop(
+    planner: Planner, problem: PlanningProblem, world: World, first: PlanResult
+) -> Episode:
+    replans: list[PlanResult] = []
+    current, index = first, 0
+    origin = positions(world)
+    outcomes: list[StepOutcome] = []
+    memory: dict[str, np.ndarray] = {}
+    while index < len(current.plan):
+        predicted = current.predicted[index] if index < len(current.predicted) else None
+        outcomes.append(run_step(world, current.plan[index], predicted, origin))
+        index += 1
+        expected = predicted_clouds(current, index)
+        observed = planner.observe(problem, world, planner.config.seed + len(outcomes))
+        hidden = [n for n, ok in zip(observed.names, observed.scene.mask[0], strict=True) if not ok]
+        memory.update({n: expected[n] for n in hidden if n in expected})
+        drift = _divergence(observed.names, observed.scene.points[0].numpy(), hidden, expected)
+        if index == len(current.plan) or drift <= REPLAN_DISTANCE:
+            continue
+        if len(replans) >= MAX_REPLANS:
+            break
+        replanned = planner.plan(problem, world, memory=memory)
+        replans.append(replanned)
+        if replanned.status is not PlanStatus.SOLVED:
+            break
+        current, index, origin = replanned, 0, positions(world)
+    return Episode(first, tuple(replans), check(world, problem, tuple(outcomes), len(replans)))
+
+
+def _divergence(
+    names: tuple[str, ...], points: np.ndarray, hidden: list[str], expected: dict[str, np.ndarray]
+) -> float:
+    """Largest xy distance between an observed cloud's centre and its predicted one (m)."""
+    worst = 0.0
+    for i, name in enumerate(names):
+        if name in hidden or name not in expected:
+            continue
+        seen = (points[i].max(0) + points[i].min(0)) / 2
+        want = (expected[name].max(0) + expected[name].min(0)) / 2
+        worst = max(worst, float(np.linalg.norm(seen[:2] - want[:2])))
+    return worst
