@@ -31,9 +31,17 @@ class BenchFigure:
         return f"{self.name}: {self.value:.1f} {self.unit} (target {self.target}; {extra})"
 
 
+def _check_count(value: int, flag: str) -> None:
+    """ValueError naming the command-line flag unless ``value`` is a whole number ≥ 1."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{flag}: must be a whole number of at least 1, got {value!r}")
+
+
 def bench_datagen(workers: int = 2, transitions: int = 400) -> BenchFigure:
     """Transitions per second of `p2p generate` (mixed tasks, 256×256 renders), wall clock
     including worker start-up, scene creation and shard writing."""
+    _check_count(workers, "--workers")
+    _check_count(transitions, "--transitions")
     from p2p_tamp.data.generate import GenerateConfig, generate
     from p2p_tamp.sim.scene import CameraSpec
 
@@ -66,6 +74,8 @@ def bench_datagen(workers: int = 2, transitions: int = 400) -> BenchFigure:
 
 def bench_encoder(batch: int = 512, repeats: int = 10) -> BenchFigure:
     """PointConv encoder forward, µs per object cloud (median over `repeats`)."""
+    _check_count(batch, "--batch")
+    _check_count(repeats, "--repeats")
     from p2p_tamp.model.bench import bench_encoder as run
 
     result = run(batch=batch, repeats=repeats)

@@ -86,7 +86,7 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert [h["h"] for h in horizons["hybrid"]] == [1, 2]
     assert [h["h"] for h in horizons["latent"]] == [1, 2]
     card = (model / "MODEL_CARD.md").read_text()
-    assert f"`{data}`: 16 transitions" in card and "--shard-size 8" in card
+    assert f"`{data.name}`: 16 transitions" in card and "--shard-size 8" in card
     assert "| 2 |" in card and "## Targets" in card
     # Targets are judged on the one-step prediction D_r(z'_{t+1}), and show the measured value.
     predicted_spatial = single["predicted"]["per_group"]["spatial"]
@@ -107,9 +107,9 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     card = (tuned / "MODEL_CARD.md").read_text()
     assert (
-        f"Run 1 (its weights were then in `{model}`):" in card and "Run 2, this checkpoint:" in card
+        f"Run 1 (its weights were then in `{model.name}`):" in card and "Run 2, this checkpoint:" in card
     )
-    assert card.count(f"`{data}`: 16 transitions") >= 2
+    assert card.count(f"`{data.name}`: 16 transitions") >= 2
     assert "- trained in ≤ 90 min wall time, all runs: met" in card
     # Stage two: all but the encoder, on its cached features, the moved relations weighted.
     frozen = tmp_path / "frozen"

@@ -21,8 +21,10 @@ from p2p_tamp.cli import (
     make_problems,
     plan,
     plot_horizons,
+    propose,
     render_scene,
     solve_symbolic,
+    sweep,
     train,
 )
 from p2p_tamp.cli.common import EXIT_BAD_INPUT, Parser
@@ -37,7 +39,9 @@ COMMANDS = (
     eval_model,
     plot_horizons,
     detect,
+    propose,
     plan,
+    sweep,
     bench,
 )
 

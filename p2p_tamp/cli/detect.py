@@ -3,14 +3,21 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from p2p_tamp.cli.common import EXIT_OK, emit
 from p2p_tamp.planner.methods import method_names
 
+if TYPE_CHECKING:
+    from p2p_tamp.planner.plan import Planner
+
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     de = sub.add_parser("detect", help="detected facts with probabilities, against the :init")
-    de.add_argument("problem", help="a problem .pddl with its .scene.json beside it")
+    de.add_argument(
+        "problem", nargs="+", help="problem .pddl files (scene beside each), or catalogue folders"
+    )
     de.add_argument("--domain", help="domain .pddl (default: domains/<name>.pddl found upwards)")
     de.add_argument("--model-dir", default="learned_models", help="where the checkpoints are")
     de.add_argument("--method", choices=method_names(), default="points2plans")
@@ -20,13 +27,50 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from p2p_tamp.detect import compare_facts
     from p2p_tamp.planner.plan import Planner, PlannerConfig
+
+    planner = Planner(PlannerConfig(method=args.method), args.model_dir)
+    paths = [Path(p) for p in args.problem]
+    if len(paths) == 1 and paths[0].suffix == ".pddl":
+        return _one(args, planner, paths[0])
+    return _many(args, planner, paths)
+
+
+def _many(args: argparse.Namespace, planner: Planner, paths: list[Path]) -> int:
+    """Precision and recall of detection per family over many problems (folders searched)."""
+    import sys
+
+    from p2p_tamp.evaluation.detection import detection_report
+
+    problems = sorted(
+        q
+        for p in paths
+        for q in (p.rglob("*.pddl") if p.is_dir() else [p])
+        if not q.name.endswith(".detected.pddl")
+    )
+    if not problems:
+        raise ValueError(f"no .pddl problems in {', '.join(map(str, paths))}")
+    report = detection_report(planner, problems, None if args.json else sys.stderr)
+    lines = [f"{'family':16} {'problems':>8} {'facts':>6} {'precision':>9} {'recall':>7}"]
+    for family, row in sorted(report.items(), key=lambda kv: (kv[0] == "all", kv[0])):
+        lines.append(
+            f"{family:16} {row['problems']:8d} {row['true_facts']:6d} "
+            f"{row['precision']:9.3f} {row['recall']:7.3f}"
+        )
+    emit(
+        args,
+        {"status": "ok", "model": planner.method.checkpoint, "families": report},
+        "\n".join(lines),
+    )
+    return EXIT_OK
+
+
+def _one(args: argparse.Namespace, planner: Planner, path: Path) -> int:
+    from p2p_tamp.detect import compare_facts
     from p2p_tamp.planner.problem import load_planning_problem
     from p2p_tamp.sim.world import World
 
-    problem = load_planning_problem(args.problem, args.domain)
-    planner = Planner(PlannerConfig(method=args.method), args.model_dir)
+    problem = load_planning_problem(path, args.domain)
     with World(problem.scene) as world:
         detection = planner.observe(problem, world, args.seed)
     diff = compare_facts((f.fact for f in detection.facts), problem.true_geometric_facts())

@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from p2p_tamp.cli.common import EXIT_OK, emit
+from p2p_tamp.rollout.strategies import rollout_strategies
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -19,7 +20,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="transitions or trajectories dataset (repeatable)",
     )
     ev.add_argument(
-        "--rollout", nargs="+", default=["hybrid", "latent"], choices=("hybrid", "latent")
+        "--rollout", nargs="+", default=["hybrid", "latent"], choices=rollout_strategies()
     )
     ev.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
     ev.add_argument(

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from p2p_tamp.cli.common import EXIT_OK, emit
+from p2p_tamp.data.generate import TASK_CHOICES
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -15,7 +16,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     gen.add_argument(
         "--task",
         default="mixed",
-        choices=("packing", "retrieval", "multi-retrieval", "drawer", "mixed"),
+        choices=TASK_CHOICES,
     )
     gen.add_argument("--transitions", type=int, required=True, help="records to generate")
     gen.add_argument("--workers", type=int, default=2)

@@ -5,13 +5,14 @@ from __future__ import annotations
 import argparse
 
 from p2p_tamp.cli.common import EXIT_BAD_INPUT, EXIT_NO_PLAN, EXIT_OK, emit, positive
+from p2p_tamp.symbolic.planning import PLANNERS
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     solve = sub.add_parser("solve-symbolic", help="plan with a symbolic planner and validate")
     solve.add_argument("domain")
     solve.add_argument("problem")
-    solve.add_argument("--planner", choices=("fast-downward", "pyperplan"), default="fast-downward")
+    solve.add_argument("--planner", choices=PLANNERS, default="fast-downward")
     solve.add_argument("--timeout", type=positive, default=60.0, help="seconds (default 60)")
     solve.add_argument("--json", action="store_true", help="one JSON object on stdout")
     solve.set_defaults(func=run)

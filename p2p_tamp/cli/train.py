@@ -6,13 +6,14 @@ import argparse
 import dataclasses
 
 from p2p_tamp.cli.common import EXIT_OK, emit
+from p2p_tamp.model.dynamics import dynamics_variants
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     tr = sub.add_parser("train", help="train a relational dynamics model on generated transitions")
     tr.add_argument("--data", required=True, help="dataset directory from p2p generate")
     tr.add_argument("--val", help="held-out dataset directory, evaluated every epoch")
-    tr.add_argument("--variant", default="delta", choices=("delta", "absolute", "erd", "pairwise"))
+    tr.add_argument("--variant", default="delta", choices=dynamics_variants())
     tr.add_argument("--out", required=True, help="checkpoint directory, e.g. learned_models/delta")
     tr.add_argument("--epochs", type=int, default=10)
     tr.add_argument("--batch-size", type=int, default=32)

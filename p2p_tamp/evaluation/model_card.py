@@ -82,14 +82,40 @@ def _schedule(train: dict[str, Any]) -> str:
     return f" (cosine-annealed to 0 over the last {decay} epochs)" if decay else " (constant)"
 
 
+def shown_path(path: str | Path) -> str:
+    """``path`` as a card prints it, never absolute (a card must not name the machine it was made
+    on): relative to the working directory when inside it (commands run from the repository),
+    else only its last part. Relative paths are shown as given."""
+    given = Path(path)
+    if not given.is_absolute():
+        return str(path)
+    try:
+        return str(given.relative_to(Path.cwd())) or "."
+    except ValueError:
+        return given.name or str(path)
+
+
+def _shown_command(command: str) -> str:
+    """``command`` with each absolute path argument (``/x`` or ``--flag=/x``) as :func:`shown_path`."""
+    words = []
+    for word in command.split(" "):
+        flag, equals, value = word.rpartition("=")
+        if equals and value.startswith("/"):
+            words.append(f"{flag}={shown_path(value)}")
+        else:
+            words.append(shown_path(word) if word.startswith("/") else word)
+    return " ".join(words)
+
+
 def _data_line(directory: str) -> str:
     m = read_manifest(directory)
     settings = m.settings
     horizon = f" --horizon {settings['horizon']}" if settings.get("horizon") else ""
+    shown = shown_path(directory)
     return (
-        f"`{directory}`: {m.written} {m.kind} (task {m.task}, seed {m.seed}), made by "
+        f"`{shown}`: {m.written} {m.kind} (task {m.task}, seed {m.seed}), made by "
         f"`p2p generate --task {m.task} --transitions {m.transitions} --seed {m.seed} "
-        f"--shard-size {m.shard_size}{horizon} --out {directory}`"
+        f"--shard-size {m.shard_size}{horizon} --out {shown}`"
     )
 
 
@@ -105,7 +131,7 @@ def _run_lines(
     lines = []
     if data_dir:
         # A run's data may be gone (an earlier run's): name it without its manifest then.
-        described = _data_line(data_dir) if Path(data_dir).is_dir() else f"`{data_dir}`"
+        described = _data_line(data_dir) if Path(data_dir).is_dir() else f"`{shown_path(data_dir)}`"
         lines.append(f"- data: {described}")
     lines.append(
         f"- {len(history)} epoch(s), {history[-1]['step'] if history else 0} steps of batch "
@@ -167,7 +193,7 @@ def _training_lines(
         "(a fresh optimiser and schedule each time).",
     ]
     for number, run in enumerate(earlier, 1):
-        lines += ["", f"Run {number} (its weights were then in `{run['directory']}`):"]
+        lines += ["", f"Run {number} (its weights were then in `{shown_path(run['directory'])}`):"]
         run_train = run.get("train", {})
         lines += _run_lines(run_train, run.get("history", []), run_train.get("data"))
     lines += ["", f"Run {len(earlier) + 1}, this checkpoint:"]
@@ -180,7 +206,8 @@ def model_card(
     directory: Path | str, report: dict[str, Any], command: str, train_data: str | None = None
 ) -> str:
     """Markdown model card for the checkpoint in `directory` given its eval-model `report`;
-    `train_data` names the training set when the checkpoint's config does not record it."""
+    `train_data` names the training set when the checkpoint's config does not record it. Paths
+    are printed as :func:`shown_path` gives them, in the `command` too."""
     directory = Path(directory)
     config = json.loads((directory / "config.json").read_text())
     metrics = json.loads((directory / "metrics.json").read_text())
@@ -191,7 +218,7 @@ def model_card(
     minutes = _training_minutes(config, history)
     lines += _training_lines(config, history, train_data, minutes)
     lines.append(f"Weights: {config['storage']} storage, {size_mb:.1f} MB.")
-    lines += ["", "## Evaluation", "", f"`{command}`", ""]
+    lines += ["", "## Evaluation", "", f"`{_shown_command(command)}`", ""]
     singles = report.get("single_step", {})
     for data, single in singles.items():
         lines.append(f"Single step on {_data_line(data)}:")

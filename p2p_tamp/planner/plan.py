@@ -146,6 +146,7 @@ class Planner:
                             str(proposal.skeleton),
                             proposal.proposer,
                             proposal.note,
+                            proposal.reaches_goal,
                             result.status,
                             result.score,
                             result.rejections,
@@ -153,7 +154,12 @@ class Planner:
                             result.seconds,
                         )
                     )
-                    if result.feasible and (best is None or result.score > best[0].score):
+                    # Below ε_s, only a skeleton whose symbolic effects reach the goal is kept
+                    # as the fallback: the model's word alone must pass ε_s.
+                    acceptable = result.feasible and (
+                        proposal.reaches_goal or result.status is OptimiseStatus.SOLVED
+                    )
+                    if acceptable and (best is None or result.score > best[0].score):
                         best = (result, proposal.skeleton, proposal.proposer)
                     if result.status is OptimiseStatus.SOLVED:
                         break

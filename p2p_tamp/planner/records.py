@@ -46,6 +46,7 @@ class Attempt:
     skeleton: str
     proposer: str
     note: str
+    reaches_goal: bool  # symbolically, from the detected state
     status: OptimiseStatus
     score: float
     rejections: dict[str, tuple[int, ...]]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from p2p_tamp.symbolic.bindings import Bindings
@@ -38,11 +38,14 @@ class ProposerConfig:
 
 @dataclass(frozen=True)
 class Proposal:
-    """One skeleton and where it came from (`note`: e.g. "planner", "reordered", "depth 4")."""
+    """One skeleton and where it came from (`note`: e.g. "planner", "reordered", "depth 4");
+    `reaches_goal`: its symbolic effects reach the goal from the detected state (set by
+    `Proposer.propose`)."""
 
     skeleton: Skeleton
     proposer: str
     note: str = ""
+    reaches_goal: bool = False
 
 
 class Proposer(abc.ABC):
@@ -70,7 +73,7 @@ class Proposer(abc.ABC):
                     state = transitions.successor(state, action)
             except ValueError:
                 continue  # an invalid candidate is never optimised
-            yield proposal
+            yield replace(proposal, reaches_goal=task.goal().satisfied_by(state))
 
     @abc.abstractmethod
     def _propose(

@@ -8,7 +8,8 @@ PyBullet bodies, the cabinet URDF and the fcl objects, so simulation and geometr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
 from typing import Any, Final
 
 from p2p_tamp.sim.geometry import Piece
@@ -32,6 +33,10 @@ DRAWER_WALL: Final = 0.06
 #: Half size of the table slab in x and y, and its thickness (m).
 TABLE_HALF: Final = 1.5
 TABLE_THICKNESS: Final = 0.05
+#: Sanity bounds on part dimensions (m), so nothing degenerate or huge reaches fcl or PyBullet:
+#: a part stands on the table, so none is wider than it.
+MIN_SIZE: Final = 0.001
+MAX_PART_SIZE: Final = 2 * TABLE_HALF
 
 
 @dataclass(frozen=True)
@@ -123,32 +128,133 @@ class EnvironmentSpec:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> EnvironmentSpec:
-        """Inverse of :meth:`to_dict`; raises KeyError/TypeError/ValueError on malformed input."""
-        unknown = set(data) - {"cupboard", "cabinet", "bin", "table_segment"}
-        if unknown:
-            raise ValueError(f"unknown environment keys {sorted(unknown)}")
+    def from_dict(cls, data: Any) -> EnvironmentSpec:
+        """Inverse of :meth:`to_dict`; ValueError naming the entry on malformed input.
+
+        Missing part fields take their defaults; every number must be finite and every part
+        buildable (:func:`check_environment`).
+        """
+        if not isinstance(data, dict):
+            raise ValueError(f"must be an object, got {show(data)}")
         kinds: dict[str, type] = {"cupboard": CupboardSpec, "cabinet": CabinetSpec, "bin": BinSpec}
+        unknown = sorted(set(data) - {*kinds, "table_segment"})
+        if unknown:
+            raise ValueError(f"unknown environment keys {unknown}")
         parts: dict[str, Any] = {}
         for key, kind in kinds.items():
             value = data.get(key)
-            parts[key] = (
-                None if value is None else kind(**{k: _untuple(v) for k, v in value.items()})
-            )
-        return cls(
+            parts[key] = None if value is None else _part_from_dict(kind, key, value)
+        table_segment = data.get("table_segment", True)
+        if not isinstance(table_segment, bool):
+            raise ValueError(f"table_segment: must be true or false, got {show(table_segment)}")
+        env = cls(
             cupboard=parts["cupboard"],
             cabinet=parts["cabinet"],
             bin=parts["bin"],
-            table_segment=bool(data.get("table_segment", True)),
+            table_segment=table_segment,
         )
+        check_environment(env)
+        return env
+
+
+def _part_from_dict(kind: type, key: str, value: Any) -> Any:
+    """A part spec from its JSON object; each field's default says its shape (number or list)."""
+    if not isinstance(value, dict):
+        raise ValueError(f"{key}: must be an object or null, got {show(value)}")
+    defaults = {f.name: f.default for f in fields(kind)}
+    unknown = sorted(set(value) - set(defaults))
+    if unknown:
+        raise ValueError(f"{key}: unknown keys {unknown}; known: {', '.join(defaults)}")
+    kwargs: dict[str, Any] = {}
+    for name, item in value.items():
+        default, what = defaults[name], f"{key}.{name}"
+        if isinstance(default, tuple):
+            kwargs[name] = number_list(item, len(default), what)
+        else:
+            kwargs[name] = finite_number(item, what)
+    return kind(**kwargs)
+
+
+def show(value: Any, limit: int = 40) -> str:
+    """A short one-line repr of ``value`` for error messages (a file may hold anything)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def finite_number(value: Any, what: str) -> float:
+    """``value`` as a float if it is a finite JSON number; ValueError naming ``what`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{what}: must be a number, got {show(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # an integer literal beyond float range
+        number = math.inf
+    if not math.isfinite(number):
+        raise ValueError(f"{what}: must be finite, got {show(value)}")
+    return number
+
+
+def number_list(value: Any, n: int, what: str) -> tuple[float, ...]:
+    """``value`` as ``n`` finite floats if it is a list of ``n`` numbers; ValueError otherwise."""
+    if not isinstance(value, list | tuple) or len(value) != n:
+        raise ValueError(f"{what}: expected a list of {n} numbers, got {show(value)}")
+    return tuple(finite_number(v, f"{what}[{i}]") for i, v in enumerate(value))
+
+
+def in_range(value: float, what: str, low: float, high: float) -> None:
+    """ValueError naming ``what`` unless ``low <= value <= high`` (NaN is never in range)."""
+    if not low <= value <= high:
+        raise ValueError(f"{what}: must be in [{low:g}, {high:g}], got {show(value)}")
+
+
+def _on_table(centre: tuple[float, ...], what: str) -> None:
+    if len(centre) != 2:
+        raise ValueError(f"{what}: expected 2 numbers, got {show(centre)}")
+    for i, v in enumerate(centre):
+        in_range(v, f"{what}[{i}]", -TABLE_HALF, TABLE_HALF)
+
+
+def check_environment(env: EnvironmentSpec) -> None:
+    """Raise ValueError naming the entry (e.g. ``cabinet.width``) unless every part is buildable.
+
+    Parts stand on the table; sizes leave room for the panels and boards built from them (a
+    negative or NaN box must never reach fcl, which can crash on one); heights are in order.
+    """
+    cup = env.cupboard
+    if cup is not None:
+        _on_table(cup.centre, "cupboard.centre")
+        in_range(cup.width, "cupboard.width", MIN_SIZE, MAX_PART_SIZE)
+        in_range(cup.depth, "cupboard.depth", MIN_SIZE, MAX_PART_SIZE)
+        in_range(cup.thickness, "cupboard.thickness", MIN_SIZE, MAX_PART_SIZE)
+        # A plinth fills the space under the low board, and the boards must not touch.
+        in_range(cup.low_height, "cupboard.low_height", cup.thickness + MIN_SIZE, MAX_PART_SIZE)
+        low = cup.low_height + cup.thickness + MIN_SIZE
+        in_range(cup.high_height, "cupboard.high_height", low, MAX_PART_SIZE)
+    cab = env.cabinet
+    if cab is not None:
+        _on_table(cab.centre, "cabinet.centre")
+        # Two side panels, two drawer walls and the clearances across; front and back panels deep;
+        # floor, top, clearances and the drawer's walls high.
+        wide = 4 * PANEL + 2 * DRAWER_CLEARANCE + MIN_SIZE
+        in_range(cab.width, "cabinet.width", wide, MAX_PART_SIZE)
+        in_range(cab.depth, "cabinet.depth", 2 * PANEL + MIN_SIZE, MAX_PART_SIZE)
+        high = 2 * PANEL + 2 * DRAWER_CLEARANCE + DRAWER_WALL
+        in_range(cab.height, "cabinet.height", high, MAX_PART_SIZE)
+        in_range(cab.max_opening, "cabinet.max_opening", 0.0, cab.depth)
+        in_range(cab.opening, "cabinet.opening", 0.0, cab.max_opening)
+    box = env.bin
+    if box is not None:
+        _on_table(box.centre, "bin.centre")
+        if len(box.size) != 3:
+            raise ValueError(f"bin.size: expected 3 numbers, got {show(box.size)}")
+        for i, v in enumerate(box.size):
+            in_range(v, f"bin.size[{i}]", 2 * PANEL + MIN_SIZE, MAX_PART_SIZE)
+    if not isinstance(env.table_segment, bool):
+        raise ValueError(f"table_segment: must be true or false, got {show(env.table_segment)}")
 
 
 def _jsonable(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
-
-
-def _untuple(value: Any) -> Any:
-    return tuple(float(v) for v in value) if isinstance(value, list) else value
 
 
 @dataclass(frozen=True)

@@ -3,13 +3,23 @@
 unified-planning reports syntax errors through pyparsing (with a line) and semantic errors (unknown
 predicate, wrong arity, undefined object, unknown type) as SyntaxError / KeyError text. We parse the
 domain on its own first so an error is attributed to the right file, and extract the line number.
+
+PDDL keeps predicates, actions, types and objects in separate namespaces (pddlgym's blocks and hanoi
+have a predicate per action, listing the actions allowed; blocks has an object ``robot`` of type
+``robot``), and Fast Downward accepts such files. unified-planning refuses a name shared across kinds
+unless its environment flag ``error_used_name`` is off; we turn it off. Two elements of one kind
+(two actions, two objects) with one name are still refused, and its PDDL writer renames clashing
+elements for the planners and maps plans back, so plans use the files' action names.
 """
 
 from __future__ import annotations
 
+import functools
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Final
 
 import pyparsing
 import unified_planning.model as up_model
@@ -21,8 +31,12 @@ from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, SymbolicState
 
 # unified-planning prints a credits banner on first use of an engine; that is not our output.
 get_environment().credits_stream = None
+# Names may be shared across kinds (a predicate and an action), as in PDDL; see the docstring.
+get_environment().error_used_name = False
 
 _LINE_PATTERNS = (re.compile(r"line:\s*(\d+)"), re.compile(r"\(line:(\d+)"))
+#: How many known predicates an "unknown predicate" message lists.
+_LISTED: Final = 20
 
 
 class PddlError(ValueError):
@@ -60,9 +74,48 @@ def _read_text(path: Path) -> str:
         raise PddlError(path, "file not found") from None
     except OSError as error:
         raise PddlError(path, f"cannot read file: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        line = error.object[: error.start].count(b"\n") + 1
+        raise PddlError(
+            path, f"not UTF-8 text: byte {error.object[error.start]:#04x}", line
+        ) from None
 
 
-def _translate(error: Exception, path: Path, text: str) -> PddlError:
+def _without_comments(text: str) -> str:
+    """``text`` with each ``;`` comment blanked to the end of its line (offsets and lines kept)."""
+    return re.sub(r";[^\n]*", lambda m: " " * len(m.group()), text)
+
+
+def _line_at(text: str, offset: int) -> int:
+    return text.count("\n", 0, offset) + 1
+
+
+def _unknown_predicate(error: Exception, text: str, known: tuple[str, ...]) -> str | None:
+    """A reason naming the unknown predicate if ``error`` is one in a problem, else None.
+
+    unified-planning reports ``(holdng a)`` as "Not able to handle" and a misspelt nullary
+    ``(hand-emtpy)`` as an invalid expression, the wording it also uses for an undefined object.
+    """
+    message = str(error)
+    match = re.search(r"Not able to handle: \(\s*([^\s()]+)", message)
+    if match is None:
+        found = re.search(r"Found invalid expression: ([^\s.()]+)", message)
+        line = _line_of(message)
+        if found is None or line is None:
+            return None
+        lines = _without_comments(text).splitlines()
+        nullary = re.compile(rf"\(\s*{re.escape(found.group(1))}\s*\)", re.IGNORECASE)
+        if line > len(lines) or not nullary.search(lines[line - 1]):
+            return None  # an argument: an undefined object indeed
+        match = found
+    name = match.group(1)
+    if name[:1] in (":", "?") or name.lower() in {k.lower() for k in known}:
+        return None  # a section or variable out of place, or a known predicate misused
+    listed = ", ".join(known[:_LISTED]) + (", ..." if len(known) > _LISTED else "")
+    return f"unknown predicate {name!r}; known predicates: {listed}"
+
+
+def _translate(error: Exception, path: Path, text: str, known: tuple[str, ...] = ()) -> PddlError:
     if isinstance(error, pyparsing.ParseBaseException):
         return PddlError(path, f"syntax error: {error.msg}", error.lineno)
     if isinstance(error, KeyError):
@@ -70,7 +123,12 @@ def _translate(error: Exception, path: Path, text: str) -> PddlError:
         return PddlError(
             path, f"unknown name {name!r} (undeclared type?)", _line_of_token(text, name)
         )
-    message = str(error).replace("Not able to handle:", "unknown predicate or malformed expression")
+    # Its hint about the flag is for names shared across kinds, which we allow already.
+    message = re.sub(r" Different elements of a problem can .* is disabled\.", "", str(error))
+    unknown = _unknown_predicate(error, text, known) if known else None
+    if unknown is not None:
+        return PddlError(path, unknown, _line_of(message))
+    message = message.replace("Not able to handle:", "unknown predicate or malformed expression")
     message = message.replace("Found invalid expression:", "undefined object or variable")
     reason = re.sub(r"\s*(Error )?[Ff]rom line:.*$|\s*found at line:.*$", "", message, flags=re.S)
     reason = re.sub(r"^\w*Error\('(.*)'\)$", r"\1", reason.strip())
@@ -138,24 +196,56 @@ def _conjunct_facts(expr: up_model.FNode, path: Path) -> list[Fact]:
     raise PddlError(path, f"goal {expr} is not a conjunction of positive facts")
 
 
+def _parse(
+    path: Path, domain_text: str, problem_text: str | None = None, known: tuple[str, ...] = ()
+) -> up_model.Problem:
+    """Parse a domain, or a domain and a problem; PddlError names ``path`` (the file that is
+    to blame: a problem's domain has been checked on its own) and the line. ``known``: the
+    domain's predicates, for the message about an unknown one."""
+    try:
+        with warnings.catch_warnings():  # the names shared across kinds, which PDDL allows
+            warnings.filterwarnings("ignore", message="Name .* already defined")
+            if problem_text is None:
+                return PDDLReader().parse_problem_string(domain_text)
+            return PDDLReader().parse_problem_string(domain_text, problem_text)
+    except Exception as error:  # unified-planning raises many types; all mean bad input here
+        if problem_text is None:
+            raise _translate(error, path, domain_text) from None
+        raise _translate(error, path, problem_text, known) from None
+
+
+@functools.lru_cache(maxsize=16)
+def _checked_domain(domain_path: Path, text: str) -> tuple[str, tuple[str, ...]]:
+    """Parse a domain text once (a parse costs ~0.3 s): its name and predicate names."""
+    domain = _parse(domain_path, text)
+    return str(domain.name), tuple(f.name for f in domain.fluents)
+
+
 def parse_domain(domain_path: Path | str) -> up_model.Problem:
     """Parse a domain file alone (no objects, no init); PddlError names the file and line."""
     path = Path(domain_path)
-    text = _read_text(path)
-    try:
-        return PDDLReader().parse_problem_string(text)
-    except Exception as error:  # unified-planning raises many types; all mean bad input here
-        raise _translate(error, path, text) from None
+    return _parse(path, _read_text(path))
+
+
+def _check_domain_name(domain: str, domain_path: Path, path: Path, text: str) -> None:
+    """PddlError unless the problem's ``(:domain ...)`` names the domain file's domain."""
+    match = re.search(r"\(\s*:domain\s+([^\s()]+)", _without_comments(text), re.IGNORECASE)
+    if match is None or match.group(1).lower() == domain.lower():
+        return  # a missing (:domain ...) is the parser's to report
+    raise PddlError(
+        path,
+        f"problem is for domain {match.group(1)!r}, but {domain_path.name} defines domain "
+        f"{domain!r}",
+        _line_at(text, match.start(1)),
+    )
 
 
 def load_task(domain_path: Path | str, problem_path: Path | str) -> PddlTask:
     """Parse a domain and a problem; PddlError names the offending file and line."""
     domain_path, problem_path = Path(domain_path), Path(problem_path)
-    parse_domain(domain_path)
     domain_text = _read_text(domain_path)
+    domain_name, predicates = _checked_domain(domain_path, domain_text)
     problem_text = _read_text(problem_path)
-    try:
-        problem = PDDLReader().parse_problem_string(domain_text, problem_text)
-    except Exception as error:
-        raise _translate(error, problem_path, problem_text) from None
+    _check_domain_name(domain_name, domain_path, problem_path, problem_text)
+    problem = _parse(problem_path, domain_text, problem_text, predicates)
     return PddlTask(domain_path, problem_path, problem)

@@ -4,8 +4,9 @@ import pytest
 
 from p2p_tamp.data.problems import FAMILY_SIZES, regenerate_pddl, scene_path_for
 from p2p_tamp.symbolic.pddl import PddlError, load_task, parse_domain
-from p2p_tamp.symbolic.records import Fact, GroundAction
-from tests.conftest import KITCHEN, PROBLEMS
+from p2p_tamp.symbolic.planning import PLANNERS, solve, validate
+from p2p_tamp.symbolic.records import Fact, GroundAction, PlanStatus
+from tests.conftest import KITCHEN, PROBLEMS, pddlgym_pddl_dir
 
 SHIPPED_PROBLEMS = sorted(PROBLEMS.glob("*/*/*.pddl"))
 # Parsing costs ~0.1 s a problem: the quick loop parses every train problem and the first test
@@ -125,6 +126,14 @@ def test_missing_file(tmp_path: Path) -> None:
         load_task(KITCHEN, tmp_path / "nope.pddl")
 
 
+def test_file_that_is_not_text(tmp_path: Path) -> None:
+    path = tmp_path / "binary.pddl"
+    path.write_bytes(b"(define (problem x)\n (:domain kitchen)\xff)")
+    with pytest.raises(PddlError) as info:
+        load_task(KITCHEN, path)
+    assert str(info.value) == f"{path}:2: not UTF-8 text: byte 0xff"
+
+
 def test_action_instance_checks_names_and_arity() -> None:
     task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl")
     assert task.action_instance(GroundAction("pick", ("box_1", "shelf_low"))).action.name == "pick"
@@ -148,3 +157,87 @@ def test_action_instance_checks_names_and_arity() -> None:
 def test_fact_parse(text: str, fact: Fact) -> None:
     assert Fact.parse(text) == fact
     assert Fact.parse(fact.pddl()) == fact
+
+
+# pddlgym's own blocks and hanoi: a predicate per action, named as the action (blocks also has an
+# object `robot` of type `robot`). Fast Downward solves them as they are; so must we.
+SHARED_NAME_DOMAINS = {"blocks": "blocks/problem1.pddl", "hanoi": "hanoi/problem0.pddl"}
+
+
+@pytest.mark.parametrize("name", sorted(SHARED_NAME_DOMAINS))
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_names_shared_across_kinds_are_accepted(name: str, planner: str) -> None:
+    base = pddlgym_pddl_dir()
+    task = load_task(base / f"{name}.pddl", base / SHARED_NAME_DOMAINS[name])
+    actions = {a.name for a in task.problem.actions}
+    predicates = {f.name for f in task.problem.fluents}
+    assert actions & predicates, "the files share names between actions and predicates"
+    assert any(f.predicate in actions for f in task.initial_state().facts)
+    result = solve(task, planner, timeout=60)
+    assert result.status is PlanStatus.SOLVED and result.valid, result.message
+    assert result.skeleton is not None
+    # Plans use the files' action names.
+    assert {a.name for a in result.skeleton.actions} <= actions
+    assert validate(task, result.skeleton) == (True, "")
+
+
+def test_names_within_one_kind_must_still_be_unique(tmp_path: Path) -> None:
+    path = _problem(
+        tmp_path,
+        "(define (problem x) (:domain kitchen)\n(:objects a - movable\n a - fixed)\n"
+        "(:init (hand-empty))\n(:goal (hand-empty)))",
+    )
+    with pytest.raises(PddlError, match="already defined"):
+        load_task(KITCHEN, path)
+
+
+def test_problem_for_another_domain_names_both_and_the_line(tmp_path: Path) -> None:
+    path = _problem(
+        tmp_path,
+        "; (:domain kitchen) in a comment does not count\n(define (problem x)\n"
+        "  (:domain blocks)\n(:objects a - movable)\n(:init (hand-empty))\n(:goal (holding a)))",
+    )
+    with pytest.raises(PddlError) as info:
+        load_task(KITCHEN, path)
+    assert info.value.line == 3
+    assert str(info.value) == (
+        f"{path}:3: problem is for domain 'blocks', but kitchen.pddl defines domain 'kitchen'"
+    )
+
+
+def test_domain_names_compare_as_pddl_does(tmp_path: Path) -> None:
+    shipped = PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl"
+    path = _problem(tmp_path, shipped.read_text().replace("(:domain kitchen)", "(:domain KITCHEN)"))
+    assert load_task(KITCHEN, path).goal() == load_task(KITCHEN, shipped).goal()
+
+
+KNOWN = "known predicates: on, inside, blocking, opened, closed, container, holding, hand-empty"
+
+
+@pytest.mark.parametrize(
+    ("init", "name", "line"),
+    [("(hand-emtpy)", "hand-emtpy", 2), ("(hand-empty)\n (holdng a)", "holdng", 3)],
+    ids=["nullary", "with arguments"],
+)
+def test_misspelt_predicate_in_init_is_an_unknown_predicate(
+    tmp_path: Path, init: str, name: str, line: int
+) -> None:
+    path = _problem(
+        tmp_path,
+        f"(define (problem x) (:domain kitchen) (:objects a - movable)\n(:init {init})\n"
+        "(:goal (holding a)))",
+    )
+    with pytest.raises(PddlError) as info:
+        load_task(KITCHEN, path)
+    assert str(info.value) == f"{path}:{line}: unknown predicate {name!r}; {KNOWN}"
+
+
+def test_undefined_object_is_still_an_undefined_object(tmp_path: Path) -> None:
+    path = _problem(
+        tmp_path,
+        "(define (problem x) (:domain kitchen) (:objects a - movable)\n(:init (hand-empty)\n"
+        " (holding b))\n(:goal (holding a)))",
+    )
+    with pytest.raises(PddlError, match="undefined object or variable b") as info:
+        load_task(KITCHEN, path)
+    assert info.value.line == 3

@@ -10,7 +10,14 @@ from p2p_tamp.symbolic.planning import PLANNERS, solve, validate
 from p2p_tamp.symbolic.records import GroundAction, PlanStatus, Skeleton
 from tests.conftest import KITCHEN, PROBLEMS
 
-TEST_PROBLEMS = sorted((PROBLEMS / "test").glob("*/*.pddl"))
+ALL_TEST_PROBLEMS = sorted((PROBLEMS / "test").glob("*/*.pddl"))
+# The default run samples problem 0 of every family and size; the audit of the whole catalogue
+# (when it is regenerated) is `P2P_AUDIT=1 python3 -m pytest tests/symbolic/test_planning.py`.
+TEST_PROBLEMS = (
+    ALL_TEST_PROBLEMS
+    if os.environ.get("P2P_AUDIT")
+    else [p for p in ALL_TEST_PROBLEMS if p.stem.endswith("-0")]
+)
 
 
 @pytest.mark.slow
