@@ -51,11 +51,15 @@ def _many(args: argparse.Namespace, planner: Planner, paths: list[Path]) -> int:
     if not problems:
         raise ValueError(f"no .pddl problems in {', '.join(map(str, paths))}")
     report = detection_report(planner, problems, None if args.json else sys.stderr)
-    lines = [f"{'family':16} {'problems':>8} {'facts':>6} {'precision':>9} {'recall':>7}"]
+    lines = [
+        f"{'family':16} {'problems':>8} {'facts':>6} {'precision':>9} {'recall':>7}"
+        f" {'+map: precision':>16} {'recall':>7}"
+    ]
     for family, row in sorted(report.items(), key=lambda kv: (kv[0] == "all", kv[0])):
         lines.append(
             f"{family:16} {row['problems']:8d} {row['true_facts']:6d} "
             f"{row['precision']:9.3f} {row['recall']:7.3f}"
+            f" {row['precision_with_map']:16.3f} {row['recall_with_map']:7.3f}"
         )
     emit(
         args,

@@ -73,8 +73,24 @@ def detect(
         relations.feasibility[0].numpy(),
     )
     present = scene.mask[0].numpy()
-    facts = facts_from_relations(arrays, thresholds, movable & present, drawers & present)
+    facts = exclusive_support(
+        facts_from_relations(arrays, thresholds, movable & present, drawers & present)
+    )
     return Detection(scene, features, arrays, facts, time.perf_counter() - start)
+
+
+def exclusive_support(facts: tuple[ScoredFact, ...]) -> tuple[ScoredFact, ...]:
+    """An object rests on or in one thing: of its detected on/inside facts keep the most
+    probable (an object inside the drawer is not also on the table the drawer stands over)."""
+    best: dict[str, ScoredFact] = {}
+    for scored in facts:
+        fact = scored.fact
+        if fact.predicate in ("on", "inside"):
+            held = best.get(fact.args[0])
+            if held is None or scored.probability > held.probability:
+                best[fact.args[0]] = scored
+    kept = set(best.values())
+    return tuple(f for f in facts if f.fact.predicate not in ("on", "inside") or f in kept)
 
 
 @dataclass(frozen=True)

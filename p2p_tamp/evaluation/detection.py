@@ -1,6 +1,7 @@
 """Fact-level detection accuracy over a catalogue: every problem's scene observed through its
 camera, facts detected from the clouds, compared with the problem's `:init` (the true geometry).
-Micro-averaged precision and recall per family and per predicate."""
+Micro-averaged precision and recall per family and per predicate, for the model's facts alone and
+with the facts the planner adds from the map (on the table when the table is not segmented)."""
 
 from __future__ import annotations
 
@@ -34,19 +35,31 @@ def detection_report(
         family = path.parent.name
         with World(problem.scene) as world:
             detection = planner.observe(problem, world, 0)
-        diff = compare_facts((f.fact for f in detection.facts), problem.true_geometric_facts())
+        model = {f.fact for f in detection.facts}
+        scene = detection.scene
+        with_map = model | problem.map_support_facts(
+            detection.names, scene.points[0].numpy(), scene.mask[0].numpy(), model
+        )
+        truth = problem.true_geometric_facts()
         for key in (family, "all"):
             seen[key] += 1
-            hidden[key] += int((~detection.scene.mask[0]).sum())
+            hidden[key] += int((~scene.mask[0]).sum())
+            diff = compare_facts(model, truth)
             for facts, slot in ((diff.matched, 0), (diff.missing, 1), (diff.spurious, 2)):
                 for fact in facts:
                     counts[key][fact.predicate][slot] += 1
                     counts[key]["*"][slot] += 1
+            diff = compare_facts(with_map, truth)
+            for facts, slot in ((diff.matched, 0), (diff.missing, 1), (diff.spurious, 2)):
+                counts[key]["+map"][slot] += len(facts)
         bar.update(n, problem.name)
     report: dict[str, Any] = {}
     for key, per in counts.items():
         tp, fn, fp = per["*"]
+        mtp, mfn, mfp = per["+map"]
         report[key] = {
+            "precision_with_map": _ratio(mtp, mtp + mfp),
+            "recall_with_map": _ratio(mtp, mtp + mfn),
             "problems": seen[key],
             "hidden_segments": hidden[key],
             "true_facts": tp + fn,
@@ -59,7 +72,7 @@ def detection_report(
                     "true": c[0] + c[1],
                 }
                 for p, c in sorted(per.items())
-                if p != "*"
+                if p not in ("*", "+map")
             },
         }
     return report

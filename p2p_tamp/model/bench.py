@@ -13,7 +13,7 @@ import torch
 
 from p2p_tamp.allocator import keep_freed_memory
 from p2p_tamp.model.config import ModelConfig
-from p2p_tamp.model.encoder import PointConvEncoder, kernels_built
+from p2p_tamp.model.encoder import PointConvEncoder
 
 #: ≈ 24 MFLOP per cloud at ≈ 88 GFLOP/s (fp32 matmul, 2 threads on the dev machine).
 FLOOR_US_PER_CLOUD = 300.0
@@ -30,10 +30,14 @@ def bench_encoder(
 
     Returns µs per cloud (median and min over `repeats` timed runs), the ratio of the median to the
     0.3 ms/cloud arithmetic floor, the thread count used, the minor page faults per timed run
-    (near 0 once the process keeps freed memory, see `p2p_tamp.allocator`), and whether the C
-    kernels were built (a build without a C compiler runs the same steps in torch, 10–20 %
-    slower).
+    (near 0 once the process keeps freed memory, see `p2p_tamp.allocator`), and `compiled`:
+    whether the forward ran through torch.compile (it does not; the encoder has one eager torch
+    code path, see `p2p_tamp.model.encoder`).
     """
+    if batch < 1 or repeats < 1 or warmup < 0:
+        raise ValueError(
+            f"need batch ≥ 1, repeats ≥ 1, warmup ≥ 0; got {batch}, {repeats}, {warmup}"
+        )
     generator = torch.Generator().manual_seed(seed)
     config = config or ModelConfig()
     torch.manual_seed(seed)
@@ -60,7 +64,7 @@ def bench_encoder(
         "us_per_cloud_min": min(per_cloud),
         "ratio_to_floor": median / FLOOR_US_PER_CLOUD,
         "minor_page_faults_per_run": faults / repeats,
-        "c_kernels": kernels_built(),
+        "compiled": False,
     }
 
 

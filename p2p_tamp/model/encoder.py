@@ -6,33 +6,19 @@ for those objects.
 
 Layout is channels-last throughout ((B, S, K, C) tensors and nn.Linear), which avoids the
 permute/contiguous copies a Conv2d(kernel 1) formulation costs on CPU.
+
+One code path, eager torch. C kernels for the top-k and the grouped conv were retired: about
+15 % faster, for a build step, a second tie-breaking rule and a private torch attribute.
+torch.compile (inductor, CPU) did not pay: compiling the per-chunk encode took 43–229 s and
+again for batch 1, and the compiled encode ran 4× slower than eager at 1 thread.
 """
 
 from __future__ import annotations
 
-import warnings
-from types import ModuleType
-
 import torch
-import torch.nn.functional as F
 from torch import Tensor, nn
-from torch.autograd import forward_ad
 
 from p2p_tamp.model.config import ModelConfig, SetAbstractionConfig
-
-try:  # inference kernels in C; setup.py builds them where a C compiler is
-    from p2p_tamp.model import _kernels as _built_kernels
-
-    _kernels: ModuleType | None = _built_kernels
-except ImportError:  # pragma: no cover - depends on the build
-    _kernels = None
-    warnings.warn(
-        "p2p_tamp's C kernels (p2p_tamp/model/_kernels.c) were not built at install, so the "
-        "encoder runs the same steps in torch, 10–20 % slower. Reinstall with a C compiler on "
-        "PATH to build them.",
-        RuntimeWarning,
-        stacklevel=1,
-    )
 
 
 class ChannelsLastGroupNorm(nn.Module):
@@ -106,33 +92,10 @@ def nearest_indices(dist: Tensor, k: int, sorted: bool) -> Tensor:
     """Indices of the k smallest entries of each row of squared distances (≥ 0, clamped):
     (..., N) -> (..., k), ascending by distance when sorted.
 
-    CPU float32 rows of up to 256 go through the C kernel when it was built, which always
-    sorts. In the encoder it takes half the time of torch.topk (≈ 38 against 77 µs/cloud), which
-    was the encoder's costliest op. It breaks ties by the lower index; torch.topk, used otherwise
-    on the integer view, may take another of the tied points.
+    torch.topk on the integer view of the distances (see `_order_keys`); among tied distances
+    it may take any of the tied points.
     """
-    if uses_select_kernel(dist, k):
-        keys = _order_keys(dist.detach()).contiguous()
-        out = torch.empty(*dist.shape[:-1], k, dtype=torch.long)
-        assert _kernels is not None
-        _kernels.smallest(keys.numpy(), dist.shape[-1], k, out.numpy())
-        return out
     return _order_keys(dist).topk(k, dim=-1, largest=False, sorted=sorted).indices
-
-
-def kernels_built() -> bool:
-    """Whether the C inference kernels were built (`p2p bench encoder` reports it)."""
-    return _kernels is not None
-
-
-def uses_select_kernel(dist: Tensor, k: int) -> bool:
-    """Whether `nearest_indices(dist, k, ...)` runs the C kernel."""
-    return (
-        _kernels is not None
-        and dist.device.type == "cpu"
-        and dist.dtype == torch.float32
-        and 1 <= k <= dist.shape[-1] <= 256
-    )
 
 
 def grouped_conv(
@@ -142,58 +105,11 @@ def grouped_conv(
     conv[b, s] = Σ_k weights[b, s, k] ⊗ relu(point_part[b, n_bsk] − centre_part[b, s]).
 
     point_part (B, N, C'), centre_part (B, S, C'), neighbours (B, S, K) indices into N,
-    weights (B, S, K, W) -> (B, S, W, C').
-
-    Without autograd, on CPU float32 with C' a multiple of 16 and W = 16, the C kernel does it
-    without storing the (B, S, K, C') gathered rows (about a quarter less time in the encoder);
-    otherwise gather, subtract, relu and one batched matmul in torch.
+    weights (B, S, K, W) -> (B, S, C', W), the layout self.linear's weights are stored for:
+    gather, subtract, relu and one batched matmul, (C', K) x (K, W) per centre.
     """
-    if uses_conv_kernel(point_part, centre_part, neighbours, weights):
-        assert _kernels is not None
-        batch, n, channels = point_part.shape
-        s, k = neighbours.shape[1:]
-        out = point_part.new_empty(batch, s, weights.shape[-1], channels)
-        _kernels.grouped_conv(
-            point_part.contiguous().numpy(),
-            centre_part.contiguous().numpy(),
-            neighbours.contiguous().numpy(),
-            weights.contiguous().numpy(),
-            out.numpy(),
-            batch,
-            n,
-            s,
-            k,
-            channels,
-        )
-        return out
     hidden = _gather_rows(point_part, neighbours).sub_(centre_part.unsqueeze(2)).relu_()
-    # One batched matmul: (W, K) x (K, C') per centre.
-    return torch.matmul(weights.transpose(-1, -2), hidden)
-
-
-def uses_conv_kernel(
-    point_part: Tensor, centre_part: Tensor, neighbours: Tensor, weights: Tensor
-) -> bool:
-    """Whether `grouped_conv` runs the C kernel for these inputs: no autograd of either mode
-    (the kernel has no derivative, and `.numpy()` would drop a forward-mode tangent), CPU, the
-    dtypes and sizes it takes."""
-    tensors = (point_part, centre_part, neighbours, weights)
-    return (
-        _kernels is not None
-        and not torch.is_grad_enabled()
-        and not _forward_ad_active()
-        and all(t.device.type == "cpu" for t in tensors)
-        and point_part.dtype == centre_part.dtype == weights.dtype == torch.float32
-        and neighbours.dtype == torch.long
-        and point_part.shape[-1] % 16 == 0
-        and weights.shape[-1] == 16
-        and min(point_part.shape[1], *neighbours.shape[1:]) >= 1
-    )
-
-
-def _forward_ad_active() -> bool:
-    """Whether a `torch.autograd.forward_ad.dual_level()` is open."""
-    return bool(forward_ad._current_level >= 0)
+    return torch.matmul(hidden.transpose(-1, -2), weights)
 
 
 def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:
@@ -215,7 +131,11 @@ def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:
     for _ in range(count):
         picked.append(current)
         point = flat.index_select(1, row_offset + current).unsqueeze(-1)  # (3, B, 1)
-        torch.minimum(nearest, (planes - point).square_().sum(0), out=nearest)
+        # x² + y² + z² as two in-place adds on the fresh squares: the sum(0) it replaces adds
+        # in the same order (same bits), but fills and reduces into a new tensor (FPS ≈ 15 %
+        # faster).
+        square = (planes - point).square_()
+        torch.minimum(nearest, square[0].add_(square[1]).add_(square[2]), out=nearest)
         current = _order_keys(nearest).argmax(-1)  # nearest ≥ 0
     return torch.stack(picked, 1)
 
@@ -233,8 +153,7 @@ class PointConvSetAbstraction(nn.Module):
 
     forward(xyz (B, N, 3), features (B, N, C), dist (B, N, N) squared distances of xyz,
     centre_idx (B, S) farthest-point samples of xyz when the layer samples S < N centres,
-    neighbours (B, S, K) indices of each centre's K nearest points, if already known,
-    linear_weight: `conv_linear_weight()`, if already made)
+    neighbours (B, S, K) indices of each centre's K nearest points, if already known)
     -> (centres (B, S, 3), features (B, S, C'), squared distances of the centres (B, S, S), or None
     after group-all).
 
@@ -265,7 +184,6 @@ class PointConvSetAbstraction(nn.Module):
         dist: Tensor,
         centre_idx: Tensor | None = None,
         neighbours: Tensor | None = None,
-        linear_weight: Tensor | None = None,
     ) -> tuple[Tensor, Tensor, Tensor | None]:
         batch, n, _ = xyz.shape
         # Kernel density estimate per input point; its inverse up-weights sparse regions.
@@ -320,29 +238,15 @@ class PointConvSetAbstraction(nn.Module):
         weights = self._kernel_weights(
             offsets, inv_grouped / inv_grouped.amax(dim=2, keepdim=True), inplace
         )  # (B, S, K, W)
-        # PointConv's density-weighted conv: (C', N) x (N, W) for group-all -> (B, 1, C', W), the
-        # layout self.linear's weights are stored for; (W, K) x (K, C') per centre for the
-        # grouped layers -> (B, S, W, C'), see `conv_linear_weight`.
+        # PointConv's density-weighted conv -> (B, S, C', W), the layout self.linear's weights are
+        # stored for: (C', N) x (N, W) for group-all, (C', K) x (K, W) per centre otherwise.
         if self.npoint is None:
             conv = torch.matmul(hidden.transpose(-1, -2), weights)
         else:
             assert neighbours is not None
             conv = grouped_conv(point_part, centre_part * scale, neighbours, weights)
-        if linear_weight is None:
-            linear_weight = self.conv_linear_weight()
-        out = F.linear(conv.reshape(batch, conv.shape[1], -1), linear_weight, self.linear.bias)
+        out = self.linear(conv.reshape(batch, conv.shape[1], -1))
         return centres, self.linear_norm(out, inplace=inplace).relu_(), centre_dist
-
-    def conv_linear_weight(self) -> Tensor:
-        """self.linear's weight for the conv's layout, (C'_out, W·C'). It is stored for
-        PointConv's (C', W) flattening, which group-all keeps (no copy: its weight is the
-        largest, 1 MB). The grouped layers' conv is (W, C'), which lets the conv kernel's
-        multiply-adds broadcast the kernel weights straight from memory."""
-        if self.npoint is None:
-            return self.linear.weight
-        channels, width = self.mlp.out_features, self.linear.in_features // self.mlp.out_features
-        weight = self.linear.weight.view(-1, channels, width).transpose(1, 2)
-        return weight.reshape(-1, width * channels)
 
     def _kernel_weights(self, offsets: Tensor, density: Tensor, inplace: bool) -> Tensor:
         """weightnet(offsets) · densitynet(density): (B, S, K, 3), (B, S, K, 1) -> (B, S, K, W).
@@ -372,7 +276,7 @@ class PointConvSetAbstraction(nn.Module):
                 x = x.relu_()
         width = weight_layers[-1].out_features
         kernel, scale = x[:, :width], x[:, width:]
-        if inplace:  # the product out of place: contiguous rows for the conv kernel, no copy
+        if inplace:  # the product out of place: contiguous rows for the conv's matmul
             weights = torch.mul(kernel.relu_(), scale.sigmoid_())
         else:
             weights = kernel.relu() * scale.sigmoid()
@@ -448,22 +352,15 @@ class PointConvEncoder(nn.Module):
         if points.shape[0] == 0:
             return points.new_zeros(0, self.feature_dim)
         centres = self.centre_indices(points)
-        # Reordered once per call rather than once per chunk (about 50 µs).
-        linear_weights = [layer.conv_linear_weight() for layer in self._set_abstractions()]
         if points.shape[0] <= self.chunk_size:
-            return self._encode(points, centres, linear_weights)
+            return self._encode(points, centres)
         chunks = []
         for start in range(0, points.shape[0], self.chunk_size):
             rows = slice(start, start + self.chunk_size)
             chunks.append(
-                self._encode(
-                    points[rows], [None if c is None else c[rows] for c in centres], linear_weights
-                )
+                self._encode(points[rows], [None if c is None else c[rows] for c in centres])
             )
         return torch.cat(chunks)
-
-    def _set_abstractions(self) -> list[PointConvSetAbstraction]:
-        return [layer for layer in self.layers if isinstance(layer, PointConvSetAbstraction)]
 
     def centre_indices(self, points: Tensor) -> list[Tensor | None]:
         """Per layer, the farthest-point-sampled centres as (N, S) indices into that layer's input
@@ -479,17 +376,15 @@ class PointConvEncoder(nn.Module):
             xyz = _gather_rows(xyz, index.unsqueeze(-1)).squeeze(2)
         return centres
 
-    def _encode(
-        self, points: Tensor, centres: list[Tensor | None], linear_weights: list[Tensor]
-    ) -> Tensor:
+    def _encode(self, points: Tensor, centres: list[Tensor | None]) -> Tensor:
         xyz, features = points, points
         # Squared distances once per chunk; each layer passes on those of its centres.
         dist: Tensor | None = squared_distances(points)
         # When a layer keeps every point, the next one groups over the same points: one sorted
         # nearest-neighbour search, as deep as the deeper of the two, serves both.
         shared: Tensor | None = None
-        for i, (layer, spec, centre_idx, linear_weight) in enumerate(
-            zip(self.layers, self.specs, centres, linear_weights, strict=True)
+        for i, (layer, spec, centre_idx) in enumerate(
+            zip(self.layers, self.specs, centres, strict=True)
         ):
             assert dist is not None  # ModelConfig: only the last layer groups all points
             n, neighbours = xyz.shape[1], None
@@ -508,5 +403,5 @@ class PointConvEncoder(nn.Module):
                 depth = min(max(spec.nsample, following.nsample), n)
                 shared = nearest_indices(dist, depth, sorted=True)
                 neighbours = shared[..., : min(spec.nsample, n)]
-            xyz, features, dist = layer(xyz, features, dist, centre_idx, neighbours, linear_weight)
+            xyz, features, dist = layer(xyz, features, dist, centre_idx, neighbours)
         return features.squeeze(1)

@@ -28,9 +28,9 @@ from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.translate import action_rows
 
 CONSTRAINTS: Final = ("blocked", "collision", "off-surface")
-#: Overlap of two predicted cloud boxes tolerated in xy (m): partial-view clouds are smaller than
-#: the objects by a few millimetres, so boxes of touching objects overlap by less than this.
-COLLISION_TOLERANCE: Final = 0.0
+#: Gap required between two predicted cloud boxes in xy (m): partial-view clouds are smaller
+#: than the objects by a few millimetres, and execution tolerates 5 mm of interpenetration.
+CLEARANCE: Final = 0.004
 #: How far a placed footprint may stick out of its region (m).
 SURFACE_TOLERANCE: Final = 0.01
 _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
@@ -126,7 +126,7 @@ def evaluate(
             placed_lo[:, None, 2], low[..., 2]
         )
         carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m): travels with m
-        hits = (overlap_xy > COLLISION_TOLERANCE) & overlap_z & others & ~carried
+        hits = (overlap_xy > -CLEARANCE) & overlap_z & others & ~carried
         violations["collision"][:, t] = hits.any(-1)
         r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
         r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE

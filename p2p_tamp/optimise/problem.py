@@ -24,6 +24,8 @@ from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 #: Kept between a placed object's footprint and its region's edge (m).
 EDGE_MARGIN = 0.005
+#: Depth (m) of the strip in front of the furniture that counts as the table's free region.
+FRONT_STRIP = 0.4
 
 
 @dataclass(frozen=True)
@@ -78,8 +80,9 @@ def free_region(
     names: Sequence[str], low: np.ndarray, high: np.ndarray, target: str, surfaces: np.ndarray
 ) -> Region:
     """`target`'s observed footprint, cut to the camera (−y) side of every smaller surface above
-    it that covers part of it: the table in front of the cupboard, not under it. A surface above
-    with the same footprint (the high shelf over the low one) leaves the region whole.
+    it that covers part of it, FRONT_STRIP deep: the table in front of the cupboard, not under
+    it. A surface above with the same footprint (the high shelf over the low one) leaves the
+    region whole.
     surfaces: (M,) bool."""
     t = list(names).index(target)
     lo, hi = low[t, :2].copy(), high[t, :2].copy()
@@ -90,6 +93,8 @@ def free_region(
         covered = np.all(low[s, :2] <= lo + 0.05) and np.all(high[s, :2] >= hi - 0.05)
         if overlaps and not covered:
             hi[1] = min(hi[1], low[s, 1])
+            # Within reach in front of the furniture, where the training data places objects.
+            lo[1] = max(lo[1], hi[1] - FRONT_STRIP)
     return Region(lo, hi, float(high[t, 2]))
 
 

@@ -50,13 +50,14 @@ def run_episode(
     execute_plan: bool = False,
     closed_loop: bool = False,
 ) -> Episode:
-    """Plan in `world` (and execute there, changing it)."""
+    """Plan in `world` (and execute there, changing it). A plan that stops before an object no
+    cloud shows yet is continued after its last step from a new observation, open loop too."""
     result = planner.plan(problem, world)
     if not execute_plan or result.status is not PlanStatus.SOLVED:
         return Episode(result, (), None)
-    if not closed_loop:
+    if not closed_loop and result.complete:
         return Episode(result, (), execute(world, problem, result))
-    return _closed_loop(planner, problem, world, result)
+    return _execute_observing(planner, problem, world, result, closed_loop)
 
 
 def predicted_clouds(result: PlanResult, steps_done: int) -> dict[str, np.ndarray]:
@@ -68,30 +69,46 @@ def predicted_clouds(result: PlanResult, steps_done: int) -> dict[str, np.ndarra
     }
 
 
-def _closed_loop(
-    planner: Planner, problem: PlanningProblem, world: World, first: PlanResult
+def _execute_observing(
+    planner: Planner,
+    problem: PlanningProblem,
+    world: World,
+    first: PlanResult,
+    closed_loop: bool,
 ) -> Episode:
+    """Execute step by step, re-observing after each; replan when the plan ends early (it was
+    made before some object could be seen) or, in closed loop, when an observed cloud ends
+    farther than REPLAN_DISTANCE from its prediction."""
     replans: list[PlanResult] = []
     current, index = first, 0
     origin = positions(world)
     outcomes: list[StepOutcome] = []
     memory: dict[str, np.ndarray] = {}
-    while index < len(current.plan):
-        predicted = current.predicted[index] if index < len(current.predicted) else None
-        outcomes.append(run_step(world, current.plan[index], predicted, origin))
-        index += 1
-        expected = predicted_clouds(current, index)
-        observed = planner.observe(problem, world, planner.config.seed + len(outcomes))
-        hidden = [n for n, ok in zip(observed.names, observed.scene.mask[0], strict=True) if not ok]
-        memory.update({n: expected[n] for n in hidden if n in expected})
-        drift = _divergence(observed.names, observed.scene.points[0].numpy(), hidden, expected)
-        if index == len(current.plan) or drift <= REPLAN_DISTANCE:
-            continue
+    while True:
+        finished = index >= len(current.plan)
+        if finished and current.complete:
+            break
+        if not finished:
+            predicted = current.predicted[index] if index < len(current.predicted) else None
+            outcomes.append(run_step(world, current.plan[index], predicted, origin))
+            index += 1
+            expected = predicted_clouds(current, index)
+            seed = planner.config.seed + len(outcomes)
+            observed = planner.observe(problem, world, seed)
+            shown = observed.scene.mask[0].tolist()
+            hidden = [n for n, ok in zip(observed.names, shown, strict=True) if not ok]
+            memory.update({n: expected[n] for n in hidden if n in expected})
+            points = observed.scene.points[0].numpy()
+            drift = _divergence(observed.names, points, hidden, expected)
+            if index < len(current.plan) and (not closed_loop or drift <= REPLAN_DISTANCE):
+                continue
+            if index == len(current.plan) and current.complete:
+                continue
         if len(replans) >= MAX_REPLANS:
             break
         replanned = planner.plan(problem, world, memory=memory)
         replans.append(replanned)
-        if replanned.status is not PlanStatus.SOLVED:
+        if replanned.status is not PlanStatus.SOLVED or not replanned.plan:
             break
         current, index, origin = replanned, 0, positions(world)
     return Episode(first, tuple(replans), check(world, problem, tuple(outcomes), len(replans)))

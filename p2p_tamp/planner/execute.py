@@ -30,10 +30,12 @@ def run_step(
     done = world.apply(step.primitive, step.object, target, step.params)
     now = positions(world)
     actual = now.get(step.object, np.zeros(3)) - origin.get(step.object, np.zeros(3))
-    moved = None if predicted is None else predicted.displacements.get(step.object)
+    tracked = step.object in origin  # movable objects; a drawer's displacement is not compared
+    moved = None if predicted is None or not tracked else predicted.displacements.get(step.object)
     error = None if moved is None else float(np.linalg.norm(np.subtract(moved[:2], actual[:2])))
     return StepOutcome(
         str(step),
+        step.object,
         moved,
         (float(actual[0]), float(actual[1]), float(actual[2])),
         error,
@@ -51,8 +53,11 @@ def check(
     for t, outcome in enumerate(steps):
         if outcome.penetration > PENETRATION_TOLERANCE:
             failures.append(f"step {t + 1} interpenetrated by {100 * outcome.penetration:.1f} cm")
-        if outcome.fell:
-            failures.append(f"step {t + 1}: {', '.join(outcome.fell)} fell")
+        # An object that tipped over is a failure unless a later step picks it up and places it.
+        later = {s.object for s in steps[t + 1 :]}
+        fallen = [name for name in outcome.fell if name not in later]
+        if fallen:
+            failures.append(f"step {t + 1}: {', '.join(fallen)} fell")
     final = tuple(sorted(set(world.pddl_facts()) | problem.static_facts()))
     missing = tuple(sorted(problem.task.goal().facts - set(final)))
     if missing:

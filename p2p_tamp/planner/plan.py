@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +48,8 @@ class PlannerConfig:
     skeletons: int = 4
     timeout: float = 120.0
     seed: int = 0
+    #: Below ε_s, the best feasible goal-reaching skeleton is still returned if it scores this.
+    fallback_score: float = 0.5
 
     def __post_init__(self) -> None:
         get_method(self.method)
@@ -103,6 +105,15 @@ class Planner:
         torch.manual_seed(config.seed)  # nothing should draw from it; pinned for safety
         detection = self.observe(problem, world, config.seed, memory)
         facts = {f.fact for f in detection.facts}
+        facts |= problem.map_support_facts(
+            detection.names,
+            detection.scene.points[0].numpy(),
+            detection.scene.mask[0].numpy(),
+            facts,
+        )
+        present = detection.scene.mask[0].numpy()
+        facts |= problem.hidden_object_facts(detection.names, present, facts)
+        visible = {n for n, ok in zip(detection.names, present, strict=True) if ok}
         if method.optimiser == "oracle":
             facts = set(world.pddl_facts())
         state = SymbolicState(frozenset(facts) | problem.static_facts())
@@ -112,7 +123,7 @@ class Planner:
         generator = torch.Generator().manual_seed(config.seed)
         rng = np.random.default_rng(config.seed)
         attempts: list[Attempt] = []
-        best: tuple[OptimiseResult, Skeleton, str] | None = None
+        best: tuple[OptimiseResult, Skeleton, str, bool] | None = None
         proposing = optimising = 0.0
         status = PlanStatus.NO_SKELETON
         message = ""
@@ -131,10 +142,18 @@ class Planner:
                         break
                     tick = time.perf_counter()
                     steps = problem.bindings.to_primitives(proposal.skeleton)
+                    # Steps that move an object no cloud shows wait for a new observation: the
+                    # plan is made up to them (without a goal score) and continued later.
+                    seen = [s.object in visible for s in steps]
+                    if not seen[0]:
+                        continue
+                    reach = seen.index(False) if not all(seen) else len(steps)
+                    steps = steps[:reach]
+                    goal = sorted(task.goal().facts) if reach == len(seen) else []
                     opt_problem = build_problem(
                         detection,
                         steps,
-                        sorted(task.goal().facts),
+                        goal,
                         self.thresholds,
                         movable,
                         problem.fixed_centres(),
@@ -156,11 +175,13 @@ class Planner:
                     )
                     # Below ε_s, only a skeleton whose symbolic effects reach the goal is kept
                     # as the fallback: the model's word alone must pass ε_s.
-                    acceptable = result.feasible and (
-                        proposal.reaches_goal or result.status is OptimiseStatus.SOLVED
+                    acceptable = result.status is OptimiseStatus.SOLVED or (
+                        result.feasible
+                        and proposal.reaches_goal
+                        and result.score >= config.fallback_score
                     )
                     if acceptable and (best is None or result.score > best[0].score):
-                        best = (result, proposal.skeleton, proposal.proposer)
+                        best = (result, proposal.skeleton, proposal.proposer, reach < len(seen))
                     if result.status is OptimiseStatus.SOLVED:
                         break
                     tick = time.perf_counter()
@@ -169,16 +190,22 @@ class Planner:
         seconds = StageSeconds(perception, proposing, optimising, time.perf_counter() - start)
         if best is None:
             if attempts and status is not PlanStatus.TIMEOUT:
-                status, message = PlanStatus.INFEASIBLE, "no skeleton had a feasible candidate"
+                status = PlanStatus.INFEASIBLE
+                message = (
+                    "no skeleton had a feasible candidate scoring ε_s (or, reaching the goal "
+                    f"symbolically, {config.fallback_score})"
+                )
             elif status is PlanStatus.NO_SKELETON:
                 message = f"no proposer found a skeleton within depth {config.proposer.depth}"
             return self._result(
                 problem, status, (), None, "", attempts, detection, seconds, message
             )
-        result, skeleton, proposer_name = best
+        result, skeleton, proposer_name, partial = best
         if result.status is not OptimiseStatus.SOLVED:
             message = f"best score {result.score:.3f} is below ε_s = {config.cem.success}"
-        steps = problem.bindings.to_primitives(skeleton)
+        steps = problem.bindings.to_primitives(skeleton)[: len(result.params)]
+        if partial:
+            message = f"planned up to {steps[-1]}: the rest moves objects no cloud shows yet"
         plan = tuple(
             PlanStep(
                 s.primitive,
@@ -188,7 +215,7 @@ class Planner:
             )
             for t, s in enumerate(steps)
         )
-        return self._result(
+        planned = self._result(
             problem,
             PlanStatus.SOLVED,
             plan,
@@ -199,6 +226,7 @@ class Planner:
             seconds,
             message,
         )
+        return replace(planned, complete=not partial)
 
     def _choose(
         self,
@@ -240,6 +268,6 @@ class Planner:
             result.unscored if result is not None else (),
             seconds,
             message,
-            detection.names,
-            detection.scene.points[0].numpy(),
+            names=detection.names,
+            initial_points=detection.scene.points[0].numpy(),
         )

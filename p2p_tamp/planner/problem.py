@@ -20,6 +20,9 @@ from p2p_tamp.symbolic.pddl import PddlError, PddlTask, load_task
 from p2p_tamp.symbolic.records import Fact, SymbolicState
 from p2p_tamp.symbolic.writer import problem_pddl
 
+#: A cloud whose lowest point is this close to a map surface's top rests on it (m).
+SUPPORT_GAP = 0.02
+
 
 @dataclass(frozen=True, eq=False)
 class PlanningProblem:
@@ -50,6 +53,44 @@ class PlanningProblem:
         movable = np.array([types.get(n) == "movable" for n in names])
         drawers = np.array([types.get(n) == "drawer" for n in names])
         return movable, drawers
+
+    def map_support_facts(
+        self, names: tuple[str, ...], points: np.ndarray, present: np.ndarray, facts: set[Fact]
+    ) -> set[Fact]:
+        """on(x, s) for surfaces s of the map that the camera does not segment (the table in the
+        largest scenes): a present movable object with no detected support whose cloud's bottom
+        lies within SUPPORT_GAP of s's top and whose centre is over s's footprint."""
+        supported = {f.args[0] for f in facts if f.predicate in ("on", "inside")}
+        movable, _ = self.types_of(names)
+        out: set[Fact] = set()
+        for part in environment_parts(self.scene.environment):
+            if part.name in names or part.cls not in ("table", "shelf"):
+                continue
+            top = part.origin[2] + part.size[2] / 2
+            lo = np.subtract(part.origin[:2], np.divide(part.size[:2], 2))
+            hi = np.add(part.origin[:2], np.divide(part.size[:2], 2))
+            for i, name in enumerate(names):
+                if not (present[i] and movable[i]) or name in supported:
+                    continue
+                centre = (points[i].max(0) + points[i].min(0)) / 2
+                near = abs(float(points[i, :, 2].min()) - top) <= SUPPORT_GAP
+                if near and np.all(centre[:2] >= lo) and np.all(centre[:2] <= hi):
+                    out.add(Fact("on", (name, part.name)))
+        return out
+
+    def hidden_object_facts(
+        self, names: tuple[str, ...], present: np.ndarray, facts: set[Fact]
+    ) -> set[Fact]:
+        """inside(x, d) for each movable object of the problem that no cloud shows, when exactly
+        one drawer is detected closed: the only place a named object can be out of sight. A
+        prior of the planner (what the robot last saw), not a detection; a plan that needs x is
+        made up to the step that opens the drawer and continued once x is seen."""
+        closed = [f.args[0] for f in facts if f.predicate == "closed"]
+        if len(closed) != 1:
+            return set()
+        visible = {n for n, ok in zip(names, present, strict=True) if ok}
+        movable = [n for n, t in self.task.objects().items() if t == "movable"]
+        return {Fact("inside", (n, closed[0])) for n in movable if n not in visible}
 
     def fixed_centres(self) -> dict[str, tuple[float, float, float]]:
         """Centres of the scene's static environment parts (the map: the bin is not observed)."""

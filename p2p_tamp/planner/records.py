@@ -88,6 +88,9 @@ class PlanResult:
     unscored: tuple[Fact, ...]
     seconds: StageSeconds
     message: str = ""
+    #: False when the plan stops before a step that needs an object no cloud shows yet (shut in
+    #: a drawer): execution re-observes after it and plans the rest.
+    complete: bool = True
     #: the observation the plan was made from (not in `to_dict`): segment names and their
     #: (M, P, 3) clouds, world frame; predicted clouds are these moved by `predicted`.
     names: tuple[str, ...] = ()
@@ -104,6 +107,7 @@ class StepOutcome:
     """One executed primitive: where the object was predicted to go and where it went."""
 
     step: str
+    object: str
     predicted: tuple[float, float, float] | None  # displacement of the object (m)
     actual: tuple[float, float, float]
     error: float | None  # |predicted − actual| (m)
