@@ -85,7 +85,45 @@ def bench_encoder(batch: int = 512, repeats: int = 10) -> BenchFigure:
     )
 
 
+def bench_plan(problems: int = 5, samples: int = 256) -> BenchFigure:
+    """Median seconds from observation to plan on 4-object packing (`problems` shipped test
+    problems, `samples` = CEM K), and the batched population rollout against Algorithm 1's
+    per-candidate loop on packing-4-0, same model and K."""
+    _check_count(problems, "--problems")
+    _check_count(samples, "--samples")
+    from pathlib import Path
+
+    from p2p_tamp.optimise.cem import CemConfig
+    from p2p_tamp.planner.bench import bench_plan as plan
+    from p2p_tamp.planner.bench import bench_rollout
+    from p2p_tamp.planner.plan import PlannerConfig
+
+    folder = Path("problems/test/packing")
+    paths = [folder / f"packing-4-{i}.pddl" for i in range(problems)]
+    missing = [str(p) for p in paths if not p.exists()]
+    if missing:
+        raise ValueError(f"bench plan runs in the repository root: no {missing[0]}")
+    config = PlannerConfig(cem=CemConfig(samples=samples, elites=min(16, samples)))
+    timing = plan(paths, config)
+    rollout = bench_rollout(paths[0], samples)
+    return BenchFigure(
+        "plan",
+        float(timing["median_seconds"]),  # type: ignore[arg-type]
+        "s observation to plan",
+        "≤ 5 s (stretch 2 s); batched rollout ≥ 10× the per-candidate loop",
+        {
+            "per_problem_seconds": timing["seconds"],
+            "statuses": timing["statuses"],
+            "rollout_batched_s": round(float(rollout["batched_seconds"]), 3),  # type: ignore[arg-type]
+            "rollout_loop_s": round(float(rollout["loop_seconds"]), 3),  # type: ignore[arg-type]
+            "rollout_speedup": round(float(rollout["speedup"]), 1),  # type: ignore[arg-type]
+            "samples": samples,
+        },
+    )
+
+
 BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "datagen": lambda a: bench_datagen(a.workers, a.transitions),
     "encoder": lambda a: bench_encoder(a.batch, a.repeats),
+    "plan": lambda a: bench_plan(a.problems, a.samples),
 }

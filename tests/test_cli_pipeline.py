@@ -107,7 +107,8 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     card = (tuned / "MODEL_CARD.md").read_text()
     assert (
-        f"Run 1 (its weights were then in `{model.name}`):" in card and "Run 2, this checkpoint:" in card
+        f"Run 1 (its weights were then in `{model.name}`):" in card
+        and "Run 2, this checkpoint:" in card
     )
     assert card.count(f"`{data.name}`: 16 transitions") >= 2
     assert "- trained in ≤ 90 min wall time, all runs: met" in card

@@ -4,22 +4,29 @@ from __future__ import annotations
 
 import argparse
 
+from p2p_tamp.bench import BENCHMARKS
 from p2p_tamp.cli.common import EXIT_OK, emit
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     bench = sub.add_parser("bench", help="measure a speed target and print the figure")
-    bench.add_argument("what", choices=("datagen", "encoder"))
+    bench.add_argument("what", choices=sorted(BENCHMARKS))
     bench.add_argument("--workers", type=int, default=2, help="datagen: worker processes")
     bench.add_argument("--transitions", type=int, default=400, help="datagen: transitions to time")
     bench.add_argument("--batch", type=int, default=512, help="encoder: clouds per forward")
     bench.add_argument("--repeats", type=int, default=10, help="encoder: timed forwards (median)")
+    bench.add_argument("--problems", type=int, default=5, help="plan: packing-4 problems timed")
+    bench.add_argument("--samples", type=int, default=256, help="plan: CEM samples K")
+    bench.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
     bench.add_argument("--json", action="store_true", help="one JSON object on stdout")
     bench.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from p2p_tamp.bench import BENCHMARKS
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
 
     result = BENCHMARKS[args.what](args)
     emit(args, {"status": "ok", "benchmark": args.what, **result.to_dict()}, result.describe())

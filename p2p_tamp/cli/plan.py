@@ -99,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "plan.json").write_text(json.dumps(payload, indent=1, sort_keys=True))
+        (out / f"{result.problem}.detected.pddl").write_text(result.detected_problem)
         assert initial is not None
         plan_picture(result, initial.rgb, None if final is None else final.rgb, out / "plan.png")
         payload["out"] = str(out)
@@ -143,5 +144,5 @@ def _describe(result, execution, out) -> str:  # type: ignore[no-untyped-def]
         if execution.replans:
             lines.append(f"replanned {execution.replans} times")
     if out:
-        lines.append(f"wrote {out}/plan.json and {out}/plan.png")
+        lines.append(f"wrote plan.json, plan.png and {result.problem}.detected.pddl in {out}")
     return "\n".join(lines)

@@ -5,11 +5,17 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import tempfile
 import time
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from p2p_tamp.cli.common import EXIT_NO_PLAN, EXIT_OK, emit, positive, positive_int
 from p2p_tamp.proposers import proposer_names
 from p2p_tamp.symbolic.planning import PLANNERS
+
+if TYPE_CHECKING:
+    from p2p_tamp.planner.problem import PlanningProblem
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -34,22 +40,29 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from p2p_tamp.planner.problem import load_planning_problem
+
+    problem = load_planning_problem(args.problem, args.domain)
+    with tempfile.TemporaryDirectory(prefix="p2p_detected_") as folder:
+        return _propose(args, problem, folder)
+
+
+def _propose(args: argparse.Namespace, problem: PlanningProblem, folder: str) -> int:
     from p2p_tamp.planner.plan import Planner, PlannerConfig
-    from p2p_tamp.planner.problem import load_planning_problem, with_initial_state
+    from p2p_tamp.planner.problem import with_initial_state
     from p2p_tamp.proposers import ProposerConfig, build_proposer
     from p2p_tamp.proposers.enumerate import count_sequences
     from p2p_tamp.sim.world import World
     from p2p_tamp.symbolic.records import SymbolicState
     from p2p_tamp.symbolic.successors import TransitionModel
 
-    problem = load_planning_problem(args.problem, args.domain)
     task = problem.task
     if not args.true_init:
         planner = Planner(PlannerConfig(), args.model_dir)
         with World(problem.scene) as world:
             detection = planner.observe(problem, world, 0)
         state = SymbolicState(detection.state(problem.static_facts()).facts)
-        task = with_initial_state(task, state)
+        task = with_initial_state(task, state, Path(folder))
     config = ProposerConfig(depth=args.depth, timeout=args.timeout, planner=args.planner)
     proposer = build_proposer(args.proposer, config)
     rows = []

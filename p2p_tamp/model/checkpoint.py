@@ -231,7 +231,8 @@ def load_tensors(path: Path) -> dict[str, Tensor]:
         raise CheckpointError(f"no weights file {path}") from None
     except (pickle.UnpicklingError, RuntimeError, EOFError) as error:
         raise CheckpointError(
-            f"{path} is not a plain tensor file (refusing to unpickle objects): {error}"
+            f"{path} is not a plain tensor file (refusing to unpickle objects): "
+            f"{str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__}"
         ) from None
     if not isinstance(data, dict) or not all(
         isinstance(k, str) and isinstance(v, Tensor) for k, v in data.items()

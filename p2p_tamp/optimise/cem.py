@@ -33,7 +33,8 @@ from p2p_tamp.vocabulary import MAX_PARAMETERS
 @dataclass(frozen=True)
 class CemConfig:
     """samples K, iterations I, elites E; success: ε_s on the goal score; min_std (m) keeps the
-    search from collapsing onto one point."""
+    search from collapsing onto one point; stop_early: stop once a feasible candidate passes
+    ε_s."""
 
     samples: int = 256
     iterations: int = 4
@@ -41,6 +42,8 @@ class CemConfig:
     success: float = 0.9
     min_std: float = 0.005
     stop_early: bool = True
+    #: After an iteration in which no candidate scored this, the skeleton is given up.
+    hopeless: float = 0.02
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -116,9 +119,12 @@ def optimise(
         result = evaluate(model, strategy, problem, params)
         for c, name in enumerate(CONSTRAINTS):
             rejections[c] += result.violations[name].sum(0)
-        n_violated = torch.stack([v.sum(-1) for v in result.violations.values()]).sum(0)
-        # Feasible candidates rank above infeasible ones, which rank by fewer violations.
-        key = torch.where(result.feasible, result.score, -1.0 - n_violated.float() + result.score)
+        # Feasible candidates rank above infeasible ones, which rank by how many steps they
+        # get through before the first violation, then by score: elites of a hard problem
+        # first fix the early placements, then the later ones (STAP's per-step success).
+        violated = torch.stack(list(result.violations.values())).any(0)  # (K, H)
+        clean = torch.cumprod((~violated).long(), -1).sum(-1)  # leading steps without one
+        key = torch.where(result.feasible, result.score, clean.float() - h - 1 + result.score)
         order = torch.argsort(key, descending=True)
         elites = params[order[:e]]
         top = int(order[0])
@@ -130,6 +136,8 @@ def optimise(
         std = torch.clamp(elites.std(0, unbiased=False), min=config.min_std) * used
         if config.stop_early and bool(result.feasible[top]) and feasible_score >= config.success:
             break
+        if float(result.score.max()) < config.hopeless:
+            break  # no candidate comes near the goal: the skeleton, not the search, is wrong
     assert best is not None
     _, best_params, evaluation, row = best
     feasible = bool(evaluation.feasible[row])

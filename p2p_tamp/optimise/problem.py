@@ -132,7 +132,10 @@ def build_problem(
             half = (high[o, :2] - low[o, :2]) / 2 + EDGE_MARGIN
             inner_lo, inner_hi = region.low + half, region.high - half
             # A region narrower than the object keeps its centre: the constraint will say why.
-            inner_hi = np.maximum(inner_hi, inner_lo)
+            narrow = inner_lo > inner_hi
+            middle = (region.low + region.high) / 2
+            inner_lo = np.where(narrow, middle, inner_lo)
+            inner_hi = np.where(narrow, middle, inner_hi)
             lo[:2] = np.clip(lo[:2], inner_lo, inner_hi)
             hi[:2] = np.clip(hi[:2], inner_lo, inner_hi)
         specs.append(

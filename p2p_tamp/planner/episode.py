@@ -61,11 +61,13 @@ def run_episode(
 
 
 def predicted_clouds(result: PlanResult, steps_done: int) -> dict[str, np.ndarray]:
-    """Each observed object's cloud (P, 3) as `result` predicts it after `steps_done` steps."""
+    """Each seen object's cloud (P, 3) as `result` predicts it after `steps_done` steps (objects
+    the plan's observation did not show have no prediction)."""
     shift = result.predicted[steps_done - 1].displacements if steps_done else {}
     return {
         name: result.initial_points[i] + np.asarray(shift.get(name, (0.0, 0.0, 0.0)), np.float32)
         for i, name in enumerate(result.names)
+        if result.present[i]
     }
 
 

@@ -13,13 +13,18 @@ import numpy as np
 from p2p_tamp.optimise.cem import PredictedStep
 from p2p_tamp.planner.problem import PlanningProblem
 from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStep, StepOutcome
+from p2p_tamp.sim.environment import DRAWER
 from p2p_tamp.sim.execution import PENETRATION_TOLERANCE
 from p2p_tamp.sim.world import World
 
 
 def positions(world: World) -> dict[str, np.ndarray]:
-    """Movable objects' positions (m, world frame) in the true state."""
-    return {o.name: np.asarray(o.position, np.float64) for o in world.scene.objects}
+    """Movable objects' positions (m, world frame) in the true state, and the drawer's offset
+    from its closed pose (it slides along −y as it opens)."""
+    out = {o.name: np.asarray(o.position, np.float64) for o in world.scene.objects}
+    if world.has_part(DRAWER):
+        out[DRAWER] = np.array([0.0, -world.drawer_opening, 0.0])
+    return out
 
 
 def run_step(
@@ -28,10 +33,8 @@ def run_step(
     """Execute one primitive; displacements are measured from `origin` (positions at planning)."""
     target = step.target if step.target is not None else step.object
     done = world.apply(step.primitive, step.object, target, step.params)
-    now = positions(world)
-    actual = now.get(step.object, np.zeros(3)) - origin.get(step.object, np.zeros(3))
-    tracked = step.object in origin  # movable objects; a drawer's displacement is not compared
-    moved = None if predicted is None or not tracked else predicted.displacements.get(step.object)
+    actual = positions(world)[step.object] - origin[step.object]
+    moved = None if predicted is None else predicted.displacements.get(step.object)
     error = None if moved is None else float(np.linalg.norm(np.subtract(moved[:2], actual[:2])))
     return StepOutcome(
         str(step),

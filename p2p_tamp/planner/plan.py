@@ -9,6 +9,7 @@ else the best feasible one once the proposer's budget is spent, else the next pr
 
 from __future__ import annotations
 
+import tempfile
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -100,6 +101,16 @@ class Planner:
     ) -> PlanResult:
         """Observe `world` (with `memory` for hidden objects), propose, optimise; `world` is not
         changed."""
+        with tempfile.TemporaryDirectory(prefix="p2p_detected_") as folder:
+            return self._plan(problem, world, memory, Path(folder))
+
+    def _plan(
+        self,
+        problem: PlanningProblem,
+        world: World,
+        memory: Mapping[str, np.ndarray] | None,
+        folder: Path,
+    ) -> PlanResult:
         config, method = self.config, self.method
         start = time.perf_counter()
         torch.manual_seed(config.seed)  # nothing should draw from it; pinned for safety
@@ -117,7 +128,7 @@ class Planner:
         if method.optimiser == "oracle":
             facts = set(world.pddl_facts())
         state = SymbolicState(frozenset(facts) | problem.static_facts())
-        task = with_initial_state(problem.task, state)
+        task = with_initial_state(problem.task, state, folder)
         perception = time.perf_counter() - start
         movable, _ = problem.types_of(detection.names)
         generator = torch.Generator().manual_seed(config.seed)
@@ -148,6 +159,8 @@ class Planner:
                     if not seen[0]:
                         continue
                     reach = seen.index(False) if not all(seen) else len(steps)
+                    if reach < len(seen) and not proposal.reaches_goal:
+                        continue  # a prefix is only worth executing on the way to the goal
                     steps = steps[:reach]
                     goal = sorted(task.goal().facts) if reach == len(seen) else []
                     opt_problem = build_problem(
@@ -198,7 +211,16 @@ class Planner:
             elif status is PlanStatus.NO_SKELETON:
                 message = f"no proposer found a skeleton within depth {config.proposer.depth}"
             return self._result(
-                problem, status, (), None, "", attempts, detection, seconds, message
+                problem,
+                status,
+                (),
+                None,
+                "",
+                attempts,
+                detection,
+                seconds,
+                message,
+                task.problem_path.read_text(),
             )
         result, skeleton, proposer_name, partial = best
         if result.status is not OptimiseStatus.SOLVED:
@@ -225,6 +247,7 @@ class Planner:
             detection,
             seconds,
             message,
+            task.problem_path.read_text(),
         )
         return replace(planned, complete=not partial)
 
@@ -253,6 +276,7 @@ class Planner:
         detection: Detection,
         seconds: StageSeconds,
         message: str,
+        detected_problem: str,
     ) -> PlanResult:
         detected: tuple[ScoredFact, ...] = detection.facts
         return PlanResult(
@@ -270,4 +294,6 @@ class Planner:
             message,
             names=detection.names,
             initial_points=detection.scene.points[0].numpy(),
+            present=tuple(bool(v) for v in detection.scene.mask[0]),
+            detected_problem=detected_problem,
         )

@@ -5,7 +5,6 @@ facts (on, inside, blocking, opened, closed): it detects them from the clouds.""
 from __future__ import annotations
 
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -134,14 +133,12 @@ def load_planning_problem(
     return PlanningProblem(task, bindings, load_problem_scene(problem_path))
 
 
-def with_initial_state(
-    task: PddlTask, state: SymbolicState, folder: Path | None = None
-) -> PddlTask:
-    """The task with `state` as its :init (written as PDDL, so file-based tools see it too)."""
+def with_initial_state(task: PddlTask, state: SymbolicState, folder: Path) -> PddlTask:
+    """The task with `state` as its :init, written as PDDL into `folder` (file-based tools such
+    as pddlgym read it from there)."""
     objects = task.objects()
     domain = _domain_name(task.problem_path)
     text = problem_pddl(task.name, domain, objects, state.facts, task.goal(), "init: detected")
-    directory = Path(tempfile.mkdtemp(prefix="p2p_detected_")) if folder is None else folder
-    path = directory / f"{task.name}.detected.pddl"
+    path = folder / f"{task.name}.detected.pddl"
     path.write_text(text)
     return load_task(task.domain_path, path)

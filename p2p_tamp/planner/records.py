@@ -73,8 +73,9 @@ class StageSeconds:
 
 @dataclass(frozen=True, eq=False)
 class PlanResult:
-    """What planning produced. `plan` and `predicted` are those of the accepted skeleton (or of
-    the best feasible one when `status` is not SOLVED but `fallback_plan` was allowed)."""
+    """What planning produced. `plan` and `predicted` are those of the accepted skeleton: the
+    first whose goal score passed ε_s, or, when none did, the best feasible goal-reaching one
+    scoring at least the fallback score (`message` then says so)."""
 
     status: PlanStatus
     problem: str
@@ -95,6 +96,8 @@ class PlanResult:
     #: (M, P, 3) clouds, world frame; predicted clouds are these moved by `predicted`.
     names: tuple[str, ...] = ()
     initial_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3), np.float32))
+    present: tuple[bool, ...] = ()  # which clouds were seen (or remembered)
+    detected_problem: str = ""  # the PDDL problem the proposers saw: detected :init, the goal
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)

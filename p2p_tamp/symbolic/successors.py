@@ -61,6 +61,7 @@ class TransitionModel:
 
     def __init__(self, task: PddlTask) -> None:
         self._workdir = Path(tempfile.mkdtemp(prefix="p2p_pddlgym_"))
+        self._applicable: dict[SymbolicState, list[GroundAction]] = {}
         self.grounded = not _is_strips(task)
         self._ground_names: dict[str, GroundAction] = {}
         if self.grounded:
@@ -145,12 +146,20 @@ class TransitionModel:
         return predicate(*(self._names[a] for a in action.args))
 
     def applicable(self, state: SymbolicState) -> list[GroundAction]:
-        """The ground actions whose preconditions hold in `state`, sorted."""
-        literals = self.env.action_space.all_ground_literals(self._to_state(state))
-        return sorted(self._to_action(lit) for lit in literals)
+        """The ground actions whose preconditions hold in `state`, sorted (memoised by state)."""
+        found = self._applicable.get(state)
+        if found is None:
+            literals = self.env.action_space.all_ground_literals(self._to_state(state))
+            found = sorted(self._to_action(lit) for lit in literals)
+            self._applicable[state] = found
+        return list(found)
 
     def successor(self, state: SymbolicState, action: GroundAction) -> SymbolicState:
         """The state after applying `action`; ValueError if it is not applicable."""
+        # Checked here, not left to pddlgym: for grounded (parameterless) operators its
+        # successor function applies the effects even when object preconditions are false.
+        if action not in self.applicable(state):
+            raise ValueError(f"{action} is not applicable")
         current = self._to_state(state)
         after = get_successor_state(
             current,
@@ -159,7 +168,5 @@ class TransitionModel:
             raise_error_on_invalid_action=False,
             inference_mode="csp",
         )
-        if after == current and action not in self.applicable(state):
-            raise ValueError(f"{action} is not applicable")
         carried = {f for f in state.facts if f.predicate not in self._predicates}
         return SymbolicState(frozenset(self._from_literals(after.literals) | carried))

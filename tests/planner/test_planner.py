@@ -1,0 +1,471 @@
+"""The planner stage: methods, problem loading, planning from detected facts, execution, the
+closed loop and its memory of hidden objects."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from p2p_tamp.optimise.cem import CemConfig, PredictedStep
+from p2p_tamp.planner import (
+    PlanningProblem,
+    PlanResult,
+    PlanStatus,
+    PlanStep,
+    execute,
+    get_method,
+    load_planning_problem,
+    method_names,
+)
+from p2p_tamp.planner import episode as episode_module
+from p2p_tamp.planner.episode import predicted_clouds, run_episode
+from p2p_tamp.planner.execute import positions, run_step
+from p2p_tamp.planner.methods import Method, register_method
+from p2p_tamp.planner.plan import Planner, PlannerConfig
+from p2p_tamp.planner.records import StageSeconds
+from p2p_tamp.rollout.strategies import rollout_strategies
+from p2p_tamp.sim.catalogue import drawer_scene
+from p2p_tamp.sim.scene import SceneError
+from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.bindings import bindings_path_for, load_bindings
+from p2p_tamp.symbolic.pddl import PddlError, load_task
+from p2p_tamp.symbolic.records import Fact
+from tests.conftest import KITCHEN, PROBLEMS
+
+ROOT = PROBLEMS.parent
+PACKING = PROBLEMS / "test" / "packing" / "packing-1-0.pddl"  # mug_1: table -> shelf_low
+DRAWER = PROBLEMS / "test" / "drawer" / "drawer-1-0.pddl"  # cylinder_1 in the open drawer_1
+PAPER_METHODS = (
+    "points2plans",
+    "points2plans-geo",
+    "points2plans-delta",
+    "erdtransformer",
+    "pairwise-rd",
+    "greedy",
+    "oracle",
+)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_thread() -> Iterator[None]:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # the machine's cores are shared
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.fixture(scope="module")
+def planner() -> Planner:
+    return Planner(PlannerConfig(), ROOT / "learned_models")
+
+
+# ----------------------------------------------------------------------------- methods
+def test_the_seven_paper_methods_are_registered() -> None:
+    assert method_names() == PAPER_METHODS
+    for name in PAPER_METHODS:
+        method = get_method(name)
+        assert method.name == name
+        assert (ROOT / "learned_models" / method.checkpoint / "config.json").is_file()
+        assert method.rollout in rollout_strategies()
+        assert method.optimiser in {"cem", "greedy", "oracle"}
+    assert get_method("greedy").optimiser == "greedy" and get_method("oracle").optimiser == "oracle"
+
+
+def test_unknown_method_and_duplicate_registration() -> None:
+    with pytest.raises(ValueError, match="unknown method 'llm'; known: points2plans, ") as error:
+        get_method("llm")
+    assert "oracle" in str(error.value)
+    with pytest.raises(ValueError, match="method 'greedy' is already registered"):
+        register_method(Method("greedy", "delta", "commanded", "greedy", "again"))
+    assert method_names() == PAPER_METHODS
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"method": "llm"}, "unknown method 'llm'"),
+        ({"proposers": ("pddl", "llm")}, "unknown proposer 'llm'; known: "),
+        ({"skeletons": 0}, "skeletons: must be at least 1"),
+        ({"timeout": 0.0}, "timeout: must be positive"),
+    ],
+)
+def test_planner_config_validation(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        PlannerConfig(**kwargs)  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------------------- loading
+def test_load_planning_problem(tmp_path: Path) -> None:
+    problem = load_planning_problem(PACKING)
+    assert problem.name == "packing-1-0"
+    assert problem.task.domain_path.resolve() == KITCHEN.resolve()  # found upwards
+    assert {o.name for o in problem.scene.objects} == {"mug_1"}
+    assert problem.static_facts() == {Fact("hand-empty"), Fact("container", ("bin_1",))}
+    assert problem.true_geometric_facts() == {Fact("on", ("mug_1", "table"))}
+    movable, drawers = problem.types_of(("mug_1", "shelf_low", "table"))
+    assert movable.tolist() == [True, False, False] and not drawers.any()
+    assert set(problem.fixed_centres()) >= {"bin_1"}
+
+
+def test_load_planning_problem_errors(tmp_path: Path) -> None:
+    alone = tmp_path / "alone.pddl"
+    shutil.copy(PACKING, alone)  # without its scene, and with no domains/ folder above
+    with pytest.raises(
+        PddlError, match=r"no domains/kitchen\.pddl beside it or above; pass --domain"
+    ):
+        load_planning_problem(alone)
+    with pytest.raises(SceneError, match=r"alone\.scene\.json: cannot read"):
+        load_planning_problem(alone, KITCHEN)
+    with pytest.raises(PddlError, match="file not found"):
+        load_planning_problem(tmp_path / "missing.pddl")
+    no_domain = tmp_path / "nodomain.pddl"
+    no_domain.write_text("(define (problem p) (:objects a - movable) (:init) (:goal (and)))")
+    with pytest.raises(PddlError, match=r"no \(:domain NAME\)"):
+        load_planning_problem(no_domain)
+
+
+# ----------------------------------------------------------------------------- planning
+@dataclass(frozen=True)
+class Planned:
+    problem: PlanningProblem
+    result: PlanResult
+    leftovers: tuple[str, ...]  # temporary files and folders the call left behind
+
+
+@pytest.fixture(scope="module")
+def packing_plan(planner: Planner, tmp_path_factory: pytest.TempPathFactory) -> Planned:
+    problem = load_planning_problem(PACKING)
+    scratch = tmp_path_factory.mktemp("planner-tmp")
+    with World(problem.scene) as world, pytest.MonkeyPatch.context() as patch:
+        patch.setattr(tempfile, "tempdir", str(scratch))  # where the call's temporary files go
+        result = planner.plan(problem, world)
+    return Planned(problem, result, tuple(sorted(p.name for p in scratch.iterdir())))
+
+
+def _step_summary(result: PlanResult) -> list[tuple[str, str, str | None, tuple[float, ...]]]:
+    return [(s.primitive, s.object, s.target, s.params) for s in result.plan]
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_plan_and_execute_packing(packing_plan: Planned) -> None:
+    problem, result = packing_plan.problem, packing_plan.result
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.score >= 0.9 and result.message == ""
+    assert [(s.primitive, s.object, s.target) for s in result.plan] == [
+        ("pick_and_place", "mug_1", "shelf_low")
+    ]
+    assert len(result.predicted) == len(result.plan)
+    assert result.attempts and result.attempts[-1].status.value == "solved"
+    assert result.names and result.initial_points.shape == (len(result.names), 128, 3)
+    with World(problem.scene) as world:
+        outcome = execute(world, problem, result)
+        assert outcome.success, outcome.reason
+        assert outcome.goal_missing == ()
+        assert set(problem.task.goal().facts) <= set(outcome.final_facts)
+        assert set(outcome.final_facts) == set(world.pddl_facts()) | problem.static_facts()
+    (step,) = outcome.steps
+    assert step.error is not None and step.error < 0.05  # the prediction was close
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_plan_result_to_dict_is_json(packing_plan: Planned) -> None:
+    data = packing_plan.result.to_dict()
+    again = json.loads(json.dumps(data))
+    assert again == data
+    assert data["status"] == "solved" and data["method"] == "points2plans"
+    assert "initial_points" not in data
+    assert data["plan"][0]["object"] == "mug_1" and len(data["plan"][0]["params"]) == 2
+    assert {"fact", "probability"} <= set(data["detected"][0])
+    assert data["attempts"][-1]["status"] == "solved"
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_plan_leaves_no_temporary_files(packing_plan: Planned) -> None:
+    assert packing_plan.leftovers == ()
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_plans_from_detected_facts_not_from_init(
+    packing_plan: Planned, planner: Planner, tmp_path: Path
+) -> None:
+    """A copy whose :init wrongly says mug_1 is already on shelf_low (the goal): a planner that
+    read :init would find nothing to do; ours detects the mug on the table and plans as for the
+    original problem."""
+    wrong = tmp_path / "packing-1-0.pddl"
+    text = PACKING.read_text()
+    assert "(on mug_1 table)" in text
+    wrong.write_text(text.replace("(on mug_1 table)", "(on mug_1 shelf_low) (on mug_1 shelf_high)"))
+    shutil.copy(PACKING.with_name("packing-1-0.scene.json"), tmp_path)
+    problem = load_planning_problem(wrong, KITCHEN)
+    assert problem.true_geometric_facts() == {
+        Fact("on", ("mug_1", "shelf_low")),
+        Fact("on", ("mug_1", "shelf_high")),
+    }
+    with World(problem.scene) as world:
+        result = planner.plan(problem, world)
+    original = packing_plan.result
+    assert result.status is PlanStatus.SOLVED
+    assert result.detected == original.detected
+    detected = {f.fact for f in result.detected}
+    assert Fact("on", ("mug_1", "table")) in detected
+    assert Fact("on", ("mug_1", "shelf_low")) not in detected
+    assert _step_summary(result) == _step_summary(original)
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+@pytest.mark.parametrize("method", ["greedy", "oracle"])
+def test_baselines_plan_and_execute(method: str) -> None:
+    planner = Planner(PlannerConfig(method=method), ROOT / "learned_models")
+    problem = load_planning_problem(PACKING)
+    with World(problem.scene) as world:
+        result = planner.plan(problem, world)
+        assert result.status is PlanStatus.SOLVED and result.method == method
+        assert result.predicted == ()  # neither predicts with the model
+        outcome = execute(world, problem, result)
+    assert outcome.success, outcome.reason
+    ((primitive, obj, target, _),) = _step_summary(result)
+    assert (primitive, obj, target) == ("pick_and_place", "mug_1", "shelf_low")
+
+
+# ----------------------------------------------------------------------------- closed loop (real)
+@pytest.mark.slow
+@pytest.mark.sim
+def test_closed_loop_episode_record(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(episode_module, "MAX_REPLANS", 1)  # bound the run time
+    config = PlannerConfig(
+        proposers=("pddl",), skeletons=2, cem=CemConfig(samples=48, iterations=2, elites=6)
+    )
+    planner = Planner(config, ROOT / "learned_models")
+    problem = load_planning_problem(DRAWER)
+    with World(problem.scene) as world:
+        episode = run_episode(planner, problem, world, execute_plan=True, closed_loop=True)
+        final = set(world.pddl_facts()) | problem.static_facts()
+    assert episode.plan.status is PlanStatus.SOLVED
+    execution = episode.execution
+    assert execution is not None
+    assert execution.replans == len(episode.replans) <= 1
+    assert set(execution.final_facts) == final
+    assert execution.goal_missing == tuple(sorted(problem.task.goal().facts - final))
+    assert episode.success == execution.success
+    assert execution.success == (execution.reason == "goal met")
+    # what ran: a prefix of each plan in turn (at least the first step of every plan that was
+    # replanned after; the last may have run none, if the loop stopped at it)
+    executed = [s.step for s in execution.steps]
+    plans = [episode.plan, *episode.replans]
+    i = 0
+    for n, plan in enumerate(plans):
+        k = 0
+        while i < len(executed) and k < len(plan.plan) and executed[i] == str(plan.plan[k]):
+            i, k = i + 1, k + 1
+        assert k >= 1 or n == len(plans) - 1, f"{plan.plan} did not run: executed {executed}"
+    assert i == len(executed), executed
+    assert executed, "nothing ran"
+
+
+# ----------------------------------------------------------------------------- memory
+DRAWER_TASK = """(define (problem drawer-memory) (:domain kitchen)
+ (:objects box_1 cup_1 - movable drawer_1 - drawer table - fixed bin_1 - bin)
+ (:init (hand-empty) (container drawer_1) (container bin_1) (opened drawer_1)
+        (inside box_1 drawer_1) (on cup_1 table))
+ (:goal (and (closed drawer_1) (inside cup_1 bin_1))))
+"""
+
+
+def catalogue_drawer_problem(tmp_path: Path, opening: float) -> PlanningProblem:
+    """The catalogue's drawer scene (box_1 in drawer_1, cup_1 on the table) as a problem."""
+    path = tmp_path / "drawer-memory.pddl"
+    path.write_text(DRAWER_TASK)
+    task = load_task(KITCHEN, path)
+    bindings = load_bindings(bindings_path_for(KITCHEN), task.problem)
+    return PlanningProblem(task, bindings, drawer_scene(opening))
+
+
+@pytest.mark.sim
+def test_observe_memory_fills_in_a_hidden_object(planner: Planner, tmp_path: Path) -> None:
+    opening = 0.2
+    open_problem = catalogue_drawer_problem(tmp_path, opening)
+    with World(open_problem.scene) as world:
+        seen = planner.observe(open_problem, world, seed=0)
+    box = seen.names.index("box_1")
+    assert bool(seen.scene.mask[0, box])
+    # where box_1 is once the drawer is shut: its cloud moved back with the drawer (+y)
+    remembered = seen.scene.points[0, box].numpy() + np.array([0.0, opening, 0.0], np.float32)
+
+    closed_problem = catalogue_drawer_problem(tmp_path, 0.0)
+    with World(closed_problem.scene) as world:
+        blind = planner.observe(closed_problem, world, seed=0)
+        recalled = planner.observe(closed_problem, world, seed=0, memory={"box_1": remembered})
+        # memory is only used for what the camera cannot see
+        visible_cup = blind.scene.points[0, blind.names.index("cup_1")].numpy()
+        ignored = planner.observe(
+            closed_problem, world, seed=0, memory={"cup_1": np.zeros_like(visible_cup)}
+        )
+    assert not bool(blind.scene.mask[0, box])
+    assert all("box_1" not in f.fact.args for f in blind.facts)
+    assert bool(recalled.scene.mask[0, box])
+    np.testing.assert_array_equal(recalled.scene.points[0, box].numpy(), remembered)
+    recalled_facts = {f.fact for f in recalled.facts}
+    # the shipped model reads box_1 in the shut drawer (p ≈ 0.52 against the 0.5 threshold)
+    assert Fact("inside", ("box_1", "drawer_1")) in recalled_facts
+    # relations are decoded per pair: the other objects' facts are untouched by the memory
+    others = {f.fact for f in blind.facts}
+    assert {f for f in recalled_facts if "box_1" not in f.args} == others
+    np.testing.assert_array_equal(
+        ignored.scene.points[0, ignored.names.index("cup_1")].numpy(), visible_cup
+    )
+
+
+class ScriptedPlanner(Planner):
+    """A planner whose plans are scripted; it records the memory each call was given and
+    observes the world (with that memory) as the real planner does."""
+
+    def __init__(self, script: Sequence[tuple[Sequence[PlanStep], Sequence[PredictedStep]]]):
+        super().__init__(PlannerConfig(), ROOT / "learned_models")
+        self.script = list(script)
+        self.calls: list[tuple[dict[str, np.ndarray] | None, PlanResult]] = []
+
+    def plan(
+        self,
+        problem: PlanningProblem,
+        world: World,
+        memory: Mapping[str, np.ndarray] | None = None,
+    ) -> PlanResult:
+        detection = self.observe(problem, world, self.config.seed, memory)
+        steps, predicted = self.script[len(self.calls)]
+        result = PlanResult(
+            PlanStatus.SOLVED,
+            problem.name,
+            "scripted",
+            tuple(steps),
+            tuple(predicted),
+            1.0,
+            "scripted",
+            (),
+            detection.facts,
+            (),
+            StageSeconds(),
+            "",
+            names=detection.names,
+            initial_points=detection.scene.points[0].numpy().copy(),
+            present=tuple(bool(v) for v in detection.scene.mask[0]),
+        )
+        self.calls.append((None if memory is None else dict(memory), result))
+        return result
+
+
+CLOSE = PlanStep("close", "drawer_1", None, (0.2,))
+TOSS_CUP = PlanStep("pick_and_toss", "cup_1", "bin_1", (-0.6, -0.4))
+BIN_SHIFT = (-0.95, 0.05, 0.0)  # cup_1 at (0.35, -0.45) into the bin at (-0.6, -0.4)
+
+
+@pytest.mark.sim
+def test_closed_loop_replans_with_the_predicted_cloud_of_a_hidden_object(tmp_path: Path) -> None:
+    """Close the drawer (box_1 disappears), with a wrong prediction for cup_1 so the loop must
+    replan: the replan gets box_1's predicted cloud as memory and sees box_1 through it."""
+    problem = catalogue_drawer_problem(tmp_path, 0.2)
+    moved_box = (0.0, 0.2, 0.0)  # box_1 rides with the closing drawer
+    first = (
+        [CLOSE, TOSS_CUP],
+        [
+            PredictedStep(
+                "close", {"drawer_1": moved_box, "box_1": moved_box, "cup_1": (0.1, 0, 0)}, (), 1
+            ),
+            PredictedStep("toss", {"cup_1": BIN_SHIFT}, (), 1),
+        ],
+    )
+    replan = ([TOSS_CUP], [PredictedStep("toss", {"cup_1": BIN_SHIFT}, (), 1)])
+    planner = ScriptedPlanner([first, replan])
+    with World(problem.scene) as world:
+        episode = run_episode(planner, problem, world, execute_plan=True, closed_loop=True)
+    assert len(planner.calls) == 2
+    (memory0, result0), (memory1, result1) = planner.calls
+    assert memory0 is None
+    assert memory1 is not None and set(memory1) == {"box_1"}
+    box = result0.names.index("box_1")
+    expected = result0.initial_points[box] + np.array(moved_box, np.float32)
+    np.testing.assert_allclose(memory1["box_1"], expected, atol=1e-6)
+    np.testing.assert_allclose(result1.initial_points[box], expected, atol=1e-6)
+    assert episode.replans == (result1,)
+    assert episode.execution is not None
+    assert [s.step for s in episode.execution.steps] == [str(CLOSE), str(TOSS_CUP)]
+    assert episode.execution.replans == 1
+    assert episode.execution.success, episode.execution.reason
+
+
+@pytest.mark.sim
+def test_closed_loop_memory_holds_only_objects_that_were_seen(tmp_path: Path) -> None:
+    problem = catalogue_drawer_problem(tmp_path, 0.0)  # box_1 shut in the drawer from the start
+    nudge = PlanStep("pick_and_place", "cup_1", "table", (0.3, -0.5))
+    first = (
+        [nudge, TOSS_CUP],
+        [  # a wrong prediction for the nudge forces a replan
+            PredictedStep("nudge", {"cup_1": (0.2, 0.0, 0.0)}, (), 1),
+            PredictedStep("toss", {"cup_1": BIN_SHIFT}, (), 1),
+        ],
+    )
+    replan = ([TOSS_CUP], [PredictedStep("toss", {"cup_1": BIN_SHIFT}, (), 1)])
+    planner = ScriptedPlanner([first, replan])
+    with World(problem.scene) as world:
+        run_episode(planner, problem, world, execute_plan=True, closed_loop=True)
+    assert len(planner.calls) == 2
+    memory = planner.calls[1][0]
+    assert memory is not None and "box_1" not in memory
+
+
+def test_predicted_clouds() -> None:
+    names = ("cup_1", "box_1", "table")
+    initial = np.random.default_rng(0).normal(size=(3, 128, 3)).astype(np.float32)
+    result = PlanResult(
+        PlanStatus.SOLVED,
+        "p",
+        "m",
+        (),
+        (
+            PredictedStep("one", {"cup_1": (0.1, 0.0, 0.0)}, (), 1.0),
+            PredictedStep("two", {"cup_1": (0.1, 0.2, 0.0), "box_1": (0.0, 0.0, 0.3)}, (), 1.0),
+        ),
+        1.0,
+        "",
+        (),
+        (),
+        (),
+        StageSeconds(),
+        names=names,
+        initial_points=initial,
+        present=(True, True, True),
+    )
+    cases: list[tuple[int, dict[str, tuple[float, float, float]]]] = [
+        (0, {}),
+        (1, {"cup_1": (0.1, 0, 0)}),
+        (2, {"cup_1": (0.1, 0.2, 0), "box_1": (0, 0, 0.3)}),
+    ]
+    for done, shifts in cases:
+        clouds = predicted_clouds(result, done)
+        assert set(clouds) == set(names)
+        for i, name in enumerate(names):
+            shift = np.array(shifts.get(name, (0.0, 0.0, 0.0)), np.float32)
+            np.testing.assert_allclose(clouds[name], initial[i] + shift, atol=1e-6)
+
+
+@pytest.mark.sim
+def test_run_step_reports_the_drawer_motion_of_close() -> None:
+    with World(drawer_scene(0.2)) as world:
+        origin = positions(world)
+        predicted = PredictedStep("close", {"drawer_1": (0.0, 0.2, 0.0)}, (), 1.0)
+        outcome = run_step(world, CLOSE, predicted, origin)
+        assert world.drawer_opening == pytest.approx(0.0, abs=1e-6)  # it did close
+    assert outcome.actual[1] == pytest.approx(0.2, abs=0.01)
+    assert outcome.error is not None and outcome.error < 0.01

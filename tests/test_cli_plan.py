@@ -1,0 +1,305 @@
+"""`p2p plan` and `p2p detect` as a user runs them: exit codes, one-line errors, --json, --out.
+
+Importing the library takes most of a `p2p` call's time on a small machine, so the bad-input
+cases run through one driver process that imports `p2p_tamp.cli` once and then runs each command
+as `python -m p2p_tamp.cli` would (runpy, `__main__`) in a fork of its own, with its own stdout,
+stderr and exit status. The successful `plan --execute` runs as a plain subprocess.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import KITCHEN, PROBLEMS
+
+ROOT = PROBLEMS.parent
+PACKING = PROBLEMS / "test" / "packing" / "packing-1-0.pddl"  # mug_1: table -> shelf_low
+DRAWER = PROBLEMS / "test" / "drawer" / "drawer-1-1.pddl"  # cylinder_1 shut in drawer_1
+
+_DRIVER = r"""
+import json, os, runpy, sys, traceback
+import p2p_tamp.cli  # noqa: F401  (imported once, before the forks)
+
+jobs, folder = json.loads(sys.argv[1]), sys.argv[2]
+for i, argv in enumerate(jobs):
+    pid = os.fork()
+    if pid == 0:
+        out = os.open(f"{folder}/{i}.out", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
+        err = os.open(f"{folder}/{i}.err", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
+        os.dup2(out, 1)
+        os.dup2(err, 2)
+        sys.argv = ["p2p", *argv]
+        code = 0
+        try:  # what `python -m p2p_tamp.cli ARGV` does, exit status included
+            runpy.run_module("p2p_tamp.cli", run_name="__main__", alter_sys=True)
+        except SystemExit as stop:
+            if stop.code is None or isinstance(stop.code, int):
+                code = stop.code or 0
+            else:
+                print(stop.code, file=sys.stderr)
+                code = 1
+        except BaseException:
+            traceback.print_exc()
+            code = 1
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    print(os.waitstatus_to_exitcode(status), flush=True)
+"""
+
+
+@dataclass(frozen=True)
+class Run:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def p2p(*args: str, timeout: float = 300) -> Run:
+    out = subprocess.run(
+        [sys.executable, "-m", "p2p_tamp.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=ROOT,
+    )
+    return Run(out.returncode, out.stdout, out.stderr)
+
+
+def p2p_many(commands: list[list[str]], folder: Path, timeout: float = 300) -> list[Run]:
+    """Each command as `python -m p2p_tamp.cli COMMAND`, one import shared by all (see above)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    driver = subprocess.run(
+        [sys.executable, "-c", _DRIVER, json.dumps(commands), str(folder)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=ROOT,
+    )
+    assert driver.returncode == 0, driver.stderr
+    codes = [int(line) for line in driver.stdout.split()]
+    assert len(codes) == len(commands), driver.stderr
+    return [
+        Run(code, (folder / f"{i}.out").read_text(), (folder / f"{i}.err").read_text())
+        for i, code in enumerate(codes)
+    ]
+
+
+# ----------------------------------------------------------------------------- plan --execute
+@dataclass(frozen=True)
+class Executed:
+    run: Run
+    out: Path
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory: pytest.TempPathFactory) -> Executed:
+    out = tmp_path_factory.mktemp("plan-out") / "result"
+    run = p2p("plan", str(PACKING), "--execute", "--json", "--threads", "1", "--out", str(out))
+    return Executed(run, out)
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_plan_execute_json_solves_and_succeeds(executed: Executed) -> None:
+    run = executed.run
+    assert run.returncode == 0, run.stderr
+    assert len(run.stdout.strip().splitlines()) == 1  # exactly one JSON object
+    payload = json.loads(run.stdout)
+    assert payload["status"] == "solved"
+    assert payload["plan"]["status"] == "solved" and payload["plan"]["problem"] == "packing-1-0"
+    steps = payload["plan"]["plan"]
+    assert [(s["primitive"], s["object"], s["target"]) for s in steps] == [
+        ("pick_and_place", "mug_1", "shelf_low")
+    ]
+    assert payload["execution"]["success"] is True
+    assert payload["execution"]["goal_missing"] == []
+    assert ["on", ["mug_1", "shelf_low"]] in [
+        [f["predicate"], f["args"]] for f in payload["execution"]["final_facts"]
+    ]
+    assert payload["replans"] == []
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_plan_out_writes_plan_json_and_png(executed: Executed) -> None:
+    assert executed.run.returncode == 0, executed.run.stderr
+    payload = json.loads(executed.run.stdout)
+    assert payload["out"] == str(executed.out)
+    written = json.loads((executed.out / "plan.json").read_text())
+    assert written == {k: v for k, v in payload.items() if k != "out"}
+    png = (executed.out / "plan.png").read_bytes()
+    assert png.startswith(b"\x89PNG\r\n\x1a\n") and len(png) > 1000
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_plan_out_holds_the_detected_problem(executed: Executed) -> None:
+    assert executed.run.returncode == 0, executed.run.stderr
+    assert list(executed.out.glob("*.pddl")), sorted(p.name for p in executed.out.iterdir())
+
+
+# ----------------------------------------------------------------------------- bad input
+def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
+    """case -> (command, text the one error line must contain)."""
+    alone = tmp / "alone" / "packing-1-0.pddl"  # without its scene file
+    alone.parent.mkdir()
+    shutil.copy(PACKING, alone)
+
+    ghost = tmp / "ghost" / "packing-1-0.pddl"  # the goal names an object that does not exist
+    ghost.parent.mkdir()
+    text = PACKING.read_text()
+    assert "(on mug_1 shelf_low)" in text
+    ghost.write_text(text.replace("(on mug_1 shelf_low)", "(on ghost_1 shelf_low)"))
+    shutil.copy(PACKING.with_name("packing-1-0.scene.json"), ghost.parent)
+
+    models = tmp / "models"  # learned_models/ with a corrupt delta checkpoint
+    (models / "delta").mkdir(parents=True)
+    shutil.copy(ROOT / "learned_models" / "delta" / "config.json", models / "delta")
+    (models / "delta" / "weights.pt").write_bytes(b"not a checkpoint\n" * 20)
+
+    problem = str(PACKING)
+    return {
+        "unknown-method": (["plan", problem, "--method", "llm"], "invalid choice: 'llm'"),
+        "unknown-proposer": (
+            ["plan", problem, "--proposer", "llm"],
+            "argument --proposer: invalid choice: 'llm'",
+        ),
+        "zero-samples": (["plan", problem, "--samples", "0"], "must be at least 1, got 0"),
+        "missing-problem": (["plan", "missing.pddl"], "missing.pddl: file not found"),
+        "no-scene": (
+            ["plan", str(alone), "--domain", str(KITCHEN)],
+            f"{alone.with_name('packing-1-0.scene.json')}: cannot read",
+        ),
+        "no-domain": (["plan", str(alone)], "no domains/kitchen.pddl beside it or above"),
+        "corrupt-checkpoint": (
+            ["plan", problem, "--model-dir", str(models)],
+            f"{models / 'delta' / 'weights.pt'} is not a plain tensor file",
+        ),
+        "unknown-goal-object": (["plan", str(ghost), "--domain", str(KITCHEN)], "ghost_1"),
+        "closed-loop-without-execute": (
+            ["plan", problem, "--closed-loop"],
+            "--closed-loop needs --execute",
+        ),
+        "detect-missing-problem": (["detect", "missing.pddl"], "missing.pddl: file not found"),
+    }
+
+
+#: cases where argparse prints its usage before the error line
+_USAGE_FIRST = {"unknown-method", "unknown-proposer", "zero-samples"}
+
+
+@dataclass(frozen=True)
+class Batch:
+    runs: dict[str, Run]
+    needles: dict[str, str]
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory: pytest.TempPathFactory) -> Batch:
+    tmp = tmp_path_factory.mktemp("cli-inputs")
+    cases = _bad_inputs(tmp)
+    extra = {
+        "json-bad-input": ["plan", "missing.pddl", "--json"],
+        "detect-json": ["detect", str(DRAWER), "--json"],
+        "help": ["plan", "--help"],
+    }
+    names = [*cases, *extra]
+    commands = [cases[n][0] for n in cases] + list(extra.values())
+    runs = p2p_many(commands, tmp / "runs")
+    return Batch(dict(zip(names, runs, strict=True)), {n: cases[n][1] for n in cases})
+
+
+_CASES = (
+    "unknown-method",
+    "unknown-proposer",
+    "zero-samples",
+    "missing-problem",
+    "no-scene",
+    "no-domain",
+    "corrupt-checkpoint",
+    "unknown-goal-object",
+    "closed-loop-without-execute",
+    "detect-missing-problem",
+)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", _CASES)
+def test_bad_input_exits_2_with_one_line_and_no_traceback(batch: Batch, case: str) -> None:
+    run = batch.runs[case]
+    assert run.returncode == 2, run.stderr
+    assert "Traceback" not in run.stderr
+    lines = run.stderr.splitlines()
+    error_lines = [line for line in lines if line.startswith("p2p: error:")]
+    assert len(error_lines) == 1, run.stderr
+    assert batch.needles[case] in error_lines[0], error_lines[0]
+    assert lines[-1] == error_lines[0]
+    if case not in _USAGE_FIRST:
+        assert lines == error_lines, run.stderr  # one line, nothing else
+    assert run.stdout == ""
+
+
+@pytest.mark.slow
+def test_plan_help_lists_the_registries_choices(batch: Batch) -> None:
+    run = batch.runs["help"]  # also: the driver passes stdout and exit status 0 through
+    assert run.returncode == 0 and run.stderr == ""
+    assert run.stdout.startswith("usage: p2p plan")
+    for word in ("--closed-loop", "--out", "points2plans-geo", "oracle", "enumerate"):
+        assert word in run.stdout
+
+
+@pytest.mark.slow
+def test_bad_input_with_json_prints_one_json_object(batch: Batch) -> None:
+    run = batch.runs["json-bad-input"]
+    assert run.returncode == 2
+    assert json.loads(run.stdout) == {
+        "status": "bad-input",
+        "error": "missing.pddl: file not found",
+    }
+    assert run.stderr.strip() == "p2p: error: missing.pddl: file not found"
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_detect_json(batch: Batch) -> None:
+    run = batch.runs["detect-json"]
+    assert run.returncode == 0, run.stderr
+    payload = json.loads(run.stdout)
+    assert payload["status"] == "ok" and payload["problem"] == "drawer-1-1"
+    assert payload["model"] == "delta"
+    assert {"facts", "missing", "spurious", "hidden", "precision", "recall"} <= set(payload)
+    assert all(
+        set(f) == {"fact", "probability"} and 0.0 < f["probability"] <= 1.0
+        for f in payload["facts"]
+    )
+    # the drawer is shut: cylinder_1 cannot be seen, so its fact cannot be detected
+    assert payload["hidden"] == ["cylinder_1"]
+    assert "inside(cylinder_1, drawer_1)" in payload["missing"]
+    # missing / spurious are the differences between the detected facts and the :init's
+    init = {
+        _call(line.strip())
+        for line in DRAWER.read_text().split("(:init")[1].split("(:goal")[0].splitlines()
+        if line.strip().startswith(("(on ", "(inside ", "(blocking ", "(opened ", "(closed "))
+    }
+    detected = {f["fact"] for f in payload["facts"]}
+    assert set(payload["missing"]) == init - detected
+    assert set(payload["spurious"]) == detected - init
+    matched = len(init & detected)
+    assert payload["recall"] == pytest.approx(matched / len(init))
+    if detected:
+        assert payload["precision"] == pytest.approx(matched / len(detected))
+
+
+def _call(pddl: str) -> str:
+    """ "(on a b)" -> "on(a, b)", as the facts are printed."""
+    name, *args = pddl.strip("()").split()
+    return f"{name}({', '.join(args)})"
