@@ -44,6 +44,10 @@ class CemConfig:
     stop_early: bool = True
     #: After an iteration in which no candidate scored this, the skeleton is given up.
     hopeless: float = 0.02
+    #: The first sampling distribution fills each surface from the back: the k-th of n
+    #: placements onto one region is centred at the k-th of n slots along y, far side first
+    #: (how people pack a shelf; the dynamics model still checks every sample). False: uniform.
+    back_first: bool = True
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -106,7 +110,7 @@ def optimise(
     used = torch.zeros(h, MAX_PARAMETERS, dtype=torch.bool)
     for t, s in enumerate(problem.steps):
         used[t, : s.dims] = True
-    mean, std = (low + high) / 2, (high - low) / 2
+    mean, std = _initial(problem, low, high, config.back_first)
     rejections = torch.zeros(len(CONSTRAINTS), h, dtype=torch.long)
     elites: torch.Tensor | None = None
     best: tuple[float, torch.Tensor, Evaluation, int] | None = None
@@ -161,6 +165,23 @@ def optimise(
         tuple(unscored),
         time.perf_counter() - start,
     )
+
+
+def _initial(
+    problem: OptimisationProblem, low: torch.Tensor, high: torch.Tensor, back_first: bool
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Mean and std (H, MAX_PARAMETERS) of the first iteration's Gaussian."""
+    mean, std = (low + high) / 2, (high - low) / 2
+    if not back_first:
+        return mean, std
+    targets = [s.target if s.region is not None and s.dims == 2 else None for s in problem.steps]
+    for target in {t for t in targets if t is not None}:
+        rows = [i for i, t in enumerate(targets) if t == target]
+        for k, t in enumerate(rows):
+            slot = (high[t, 1] - low[t, 1]) / len(rows)
+            mean[t, 1] = high[t, 1] - (k + 0.5) * slot
+            std[t, 1] = slot
+    return mean, std
 
 
 def _trajectory(

@@ -28,6 +28,7 @@ from p2p_tamp.planner.oracle import oracle
 from p2p_tamp.planner.problem import PlanningProblem, with_initial_state
 from p2p_tamp.planner.records import Attempt, PlanResult, PlanStatus, PlanStep, StageSeconds
 from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
+from p2p_tamp.proposers.base import ProposerError
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
 from p2p_tamp.symbolic.records import Skeleton, SymbolicState
@@ -147,7 +148,10 @@ class Planner:
                     if time.perf_counter() - start > config.timeout:
                         status, message = PlanStatus.TIMEOUT, f"timed out after {config.timeout} s"
                         break
-                    proposal = next(proposals, None)
+                    try:
+                        proposal = next(proposals, None)
+                    except ProposerError as error:
+                        proposal, message = None, f"{name} proposer failed: {error}"
                     proposing += time.perf_counter() - tick
                     if proposal is None:
                         break
@@ -208,7 +212,7 @@ class Planner:
                     "no skeleton had a feasible candidate scoring ε_s (or, reaching the goal "
                     f"symbolically, {config.fallback_score})"
                 )
-            elif status is PlanStatus.NO_SKELETON:
+            elif status is PlanStatus.NO_SKELETON and not message:
                 message = f"no proposer found a skeleton within depth {config.proposer.depth}"
             return self._result(
                 problem,

@@ -36,6 +36,11 @@ class ProposerConfig:
             raise ValueError(f"timeout: must be positive, got {self.timeout}")
 
 
+class ProposerError(RuntimeError):
+    """A proposer failed (not: found no skeleton), e.g. its planner crashed; the message says
+    how. The planner moves on to the next proposer."""
+
+
 @dataclass(frozen=True)
 class Proposal:
     """One skeleton and where it came from (`note`: e.g. "planner", "reordered", "depth 4");

@@ -16,7 +16,7 @@ from typing import Final
 
 from unified_planning.shortcuts import And, Equals, Not
 
-from p2p_tamp.proposers.base import Proposal, Proposer, register_proposer
+from p2p_tamp.proposers.base import Proposal, Proposer, ProposerError, register_proposer
 from p2p_tamp.symbolic.bindings import Bindings, PrimitiveStep
 from p2p_tamp.symbolic.pddl import PddlTask
 from p2p_tamp.symbolic.planning import solve
@@ -26,10 +26,6 @@ from p2p_tamp.symbolic.successors import TransitionModel
 #: Reorderings tried per planner plan, and planner calls with a forbidden action, at most.
 REORDERINGS: Final = 3
 REPLANS: Final = 6
-
-
-class ProposerError(RuntimeError):
-    """The planner failed (not: found no plan); the message says how."""
 
 
 def forbid(task: PddlTask, actions: tuple[GroundAction, ...]) -> PddlTask:
@@ -67,6 +63,8 @@ class PddlProposer(Proposer):
             calls += 1
             result = solve(forbid(task, banned), self.config.planner, self.config.timeout)
             if result.status is PlanStatus.ERROR:
+                if banned:
+                    continue  # an alternative failed; the plans found so far stand
                 raise ProposerError(f"{self.config.planner}: {result.message}")
             if result.skeleton is None:
                 continue  # infeasible (or timed out) with these actions banned
