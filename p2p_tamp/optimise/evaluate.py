@@ -30,7 +30,7 @@ from p2p_tamp.translate import action_rows
 CONSTRAINTS: Final = ("blocked", "collision", "off-surface")
 #: Gap required between two predicted cloud boxes in xy (m): partial-view clouds are smaller
 #: than the objects by a few millimetres, and execution tolerates 5 mm of interpenetration.
-CLEARANCE: Final = 0.002
+CLEARANCE: Final = 0.004
 #: How far a placed footprint may stick out of its region (m).
 SURFACE_TOLERANCE: Final = 0.01
 _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")

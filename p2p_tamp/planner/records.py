@@ -1,4 +1,6 @@
-"""Frozen records of the planner: the plan, why skeletons were rejected, execution outcomes."""
+"""Frozen records of the planner: the plan, why skeletons were rejected, execution outcomes.
+
+`PlanStatus` is the symbolic layer's, re-exported here."""
 
 from __future__ import annotations
 
@@ -10,17 +12,7 @@ import numpy as np
 
 from p2p_tamp.optimise.cem import OptimiseStatus, PredictedStep
 from p2p_tamp.symbolic.facts import ScoredFact
-from p2p_tamp.symbolic.records import Fact
-
-
-class PlanStatus(enum.Enum):
-    """Outcome of `plan()`."""
-
-    SOLVED = "solved"  # a skeleton's best candidate passed ε_s
-    INFEASIBLE = "infeasible"  # skeletons were tried, none passed (no feasible one at all)
-    TIMEOUT = "timeout"
-    NO_SKELETON = "no-skeleton"  # no proposer found a skeleton within the depth
-    ERROR = "error"
+from p2p_tamp.symbolic.records import Fact, PlanStatus
 
 
 @dataclass(frozen=True)

@@ -102,11 +102,13 @@ class Skeleton:
 
 
 class PlanStatus(enum.Enum):
-    """Outcome of a planning call."""
+    """Outcome of a planning call, symbolic (`symbolic.planning.solve`) or from point clouds
+    (`planner.Planner.plan`, which adds NO_SKELETON)."""
 
     SOLVED = "solved"
-    INFEASIBLE = "infeasible"
+    INFEASIBLE = "infeasible"  # no plan (or no skeleton had a feasible, good enough candidate)
     TIMEOUT = "timeout"
+    NO_SKELETON = "no-skeleton"  # no proposer found a skeleton within the depth
     ERROR = "error"
 
 
