@@ -7,10 +7,13 @@ for those objects.
 Layout is channels-last throughout ((B, S, K, C) tensors and nn.Linear), which avoids the
 permute/contiguous copies a Conv2d(kernel 1) formulation costs on CPU.
 
-One code path, eager torch. C kernels for the top-k and the grouped conv were retired: about
-15 % faster, for a build step, a second tie-breaking rule and a private torch attribute.
-torch.compile (inductor, CPU) did not pay: compiling the per-chunk encode took 43–229 s and
-again for batch 1, and the compiled encode ran 4× slower than eager at 1 thread.
+One code path, eager torch. C kernels for the top-k and the grouped conv were retired: this
+path takes 1.16–1.29× their time at 1 thread (CPU time, batch 512, interleaved in one process),
+but they cost a build step, a second tie-breaking rule and a private torch attribute.
+torch.compile (inductor, CPU, torch 2.13) did not pay: compiling the per-chunk encode took
+43–229 s, recompiled for batch 1 (7–100 s) and other sizes, and ran 4× slower than eager at 1
+thread; grouped_conv alone took 61 s, farthest-point sampling alone did not finish compiling in
+8 minutes.
 """
 
 from __future__ import annotations
@@ -132,8 +135,8 @@ def farthest_point_indices(xyz: Tensor, count: int) -> Tensor:
         picked.append(current)
         point = flat.index_select(1, row_offset + current).unsqueeze(-1)  # (3, B, 1)
         # x² + y² + z² as two in-place adds on the fresh squares: the sum(0) it replaces adds
-        # in the same order (same bits), but fills and reduces into a new tensor (FPS ≈ 15 %
-        # faster).
+        # in the same order (same bits), but fills and reduces into a new tensor (FPS 86 -> 76
+        # µs/cloud at 1 thread, batch 512, alternating in one process).
         square = (planes - point).square_()
         torch.minimum(nearest, square[0].add_(square[1]).add_(square[2]), out=nearest)
         current = _order_keys(nearest).argmax(-1)  # nearest ≥ 0

@@ -1,4 +1,3 @@
-import shutil
 import subprocess
 import sys
 
@@ -7,21 +6,16 @@ import torch
 import torch.nn.functional as F
 from torch.autograd import forward_ad
 
-import p2p_tamp.model.encoder as encoder_module
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.encoder import (
     ChannelsLastGroupNorm,
     PointConvEncoder,
     PointConvSetAbstraction,
-    _kernels,
     _order_keys,
     farthest_point_indices,
     grouped_conv,
-    kernels_built,
     nearest_indices,
     squared_distances,
-    uses_conv_kernel,
-    uses_select_kernel,
 )
 
 
@@ -55,8 +49,6 @@ def test_nearest_indices_are_the_k_smallest_with_ties_and_zeros(dtype: torch.dty
     for k in (1, 8, 16):
         expected = _stable_smallest(dist, k)
         got = nearest_indices(dist, k, sorted=True)
-        if uses_select_kernel(dist, k):  # ties go to the lower index
-            assert torch.equal(got, expected)
         # Whichever tied point the search takes, the distances are the k smallest, in order.
         assert torch.equal(dist.gather(-1, got), dist.gather(-1, expected))
         unsorted = nearest_indices(dist, k, sorted=False)
@@ -70,47 +62,6 @@ def test_integer_view_top_k_matches_float_top_k() -> None:
         assert torch.equal(_order_keys(dist).topk(k, -1, largest=False).indices, expected)
 
 
-@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
-def test_select_kernel_matches_a_stable_sort_on_any_shape() -> None:
-    generator = torch.Generator().manual_seed(1)
-    cases = [(1, 1, 1), (3, 7, 7), (17, 128, 16), (33, 128, 8), (5, 200, 64), (2, 256, 256)]
-    for rows, n, k in cases:
-        # Values spread over many binades, with ties, zeros and infinities.
-        dist = torch.rand(rows, n, generator=generator) ** 8 * 10.0
-        dist[:, n // 2 :: 3] = dist[:, 0:1].clone()
-        dist[:, ::5] = 0.0
-        dist[:, 1::7] = float("inf")
-        assert torch.equal(nearest_indices(dist, k, sorted=True), _stable_smallest(dist, k))
-    # Keys one pattern apart, inside one search bucket: the per-row step must order them.
-    close = torch.full((16, 64), 1.0).view(torch.int32)
-    close += torch.randperm(64, generator=generator).to(torch.int32)
-    dist = close.view(torch.float32)
-    assert torch.equal(nearest_indices(dist, 20, sorted=True), _stable_smallest(dist, 20))
-
-
-@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
-def test_select_kernel_refuses_bad_sizes() -> None:
-    keys = torch.zeros(4, 10, dtype=torch.int32).numpy()
-    out = torch.zeros(4, 3, dtype=torch.long).numpy()
-    with pytest.raises(ValueError, match="k <= n"):
-        _kernels.smallest(keys, 10, 11, out)
-    with pytest.raises(ValueError, match="whole rows"):
-        _kernels.smallest(keys, 7, 3, out)
-    with pytest.raises(ValueError, match="rows x k"):
-        _kernels.smallest(keys, 10, 2, out)
-
-
-@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler to build the kernel with")
-def test_kernels_are_built_where_a_c_compiler_is() -> None:
-    # setup.py builds them as optional, so a failed build would only show as a slower encoder.
-    assert _kernels is not None and kernels_built()
-    assert uses_select_kernel(torch.zeros(2, 128, 128), 16)
-    inputs = _conv_inputs(2, 128, 64, 8, 32)
-    with torch.inference_mode():
-        assert uses_conv_kernel(*inputs)
-    assert not uses_conv_kernel(*inputs)  # autograd
-
-
 def _conv_inputs(batch: int, n: int, s: int, k: int, channels: int) -> list[torch.Tensor]:
     generator = torch.Generator().manual_seed(batch * 1000 + n + s + k + channels)
     point_part = torch.randn(batch, n, channels, generator=generator)
@@ -120,70 +71,47 @@ def _conv_inputs(batch: int, n: int, s: int, k: int, channels: int) -> list[torc
     return [point_part, centre_part, neighbours, weights]
 
 
-@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
-def test_grouped_conv_kernel_matches_the_torch_steps() -> None:
-    for shape in [(1, 1, 1, 1, 16), (3, 128, 128, 8, 32), (2, 128, 64, 16, 64), (2, 50, 7, 5, 48)]:
+def _direct_grouped_conv(
+    point_part: torch.Tensor,
+    centre_part: torch.Tensor,
+    neighbours: torch.Tensor,
+    weights: torch.Tensor,
+) -> torch.Tensor:
+    """Reference: one centre at a time, Σ_k relu(p[n_k] − q) ⊗ weights[k], (C', W)."""
+    batch, s, _ = neighbours.shape
+    out = point_part.new_zeros(batch, s, point_part.shape[-1], weights.shape[-1])
+    for b in range(batch):
+        for i in range(s):
+            for k, j in enumerate(neighbours[b, i].tolist()):
+                hidden = (point_part[b, j] - centre_part[b, i]).relu()  # (C',)
+                out[b, i] += torch.outer(hidden, weights[b, i, k])
+    return out
+
+
+def test_grouped_conv_matches_a_direct_sum_over_the_neighbours() -> None:
+    for shape in [(1, 1, 1, 1, 16), (3, 20, 12, 8, 32), (2, 50, 7, 5, 48), (2, 30, 10, 4, 8)]:
         inputs = _conv_inputs(*shape)
-        reference = grouped_conv(*inputs)  # autograd on: the torch steps
+        expected = _direct_grouped_conv(*inputs)
         with torch.inference_mode():
-            fused = grouped_conv(*inputs)
-        assert fused.shape == reference.shape == (shape[0], shape[2], 16, shape[4])
-        assert torch.allclose(fused, reference, rtol=1e-5, atol=1e-5)
-
-
-@pytest.mark.skipif(_kernels is None, reason="the C kernels were not built")
-def test_grouped_conv_kernel_refuses_bad_sizes_and_indices() -> None:
-    point_part, centre_part, neighbours, weights = (
-        t.numpy() for t in _conv_inputs(2, 10, 4, 3, 16)
-    )
-    out = torch.empty(2, 4, 16, 16).numpy()
-    args = (point_part, centre_part, neighbours, weights, out)
-    _kernels.grouped_conv(*args, 2, 10, 4, 3, 16)
-    with pytest.raises(ValueError, match="multiple of 16"):
-        _kernels.grouped_conv(*args, 2, 10, 4, 3, 8)
-    with pytest.raises(ValueError, match="sizes must be"):
-        _kernels.grouped_conv(*args, 2, 10, 4, 2, 16)
-    neighbours[1, 2, 0] = 10
-    with pytest.raises(IndexError, match="out of range"):
-        _kernels.grouped_conv(*args, 2, 10, 4, 3, 16)
-    # Sizes whose byte counts overflow to the buffers' real lengths must not pass the check.
-    huge_n = 2**58 + 10
-    with pytest.raises(ValueError, match="sizes must be"):
-        _kernels.grouped_conv(*args, 2, huge_n, 4, 3, 16)
-    with pytest.raises(ValueError, match="sizes must be"):
-        _kernels.grouped_conv(*args, 2, 10, 4, 3, 2**60 + 16)
+            fast = grouped_conv(*inputs)
+        assert fast.shape == (shape[0], shape[2], shape[4], 16)
+        assert torch.allclose(fast, expected, rtol=1e-5, atol=1e-5)
+        assert torch.allclose(grouped_conv(*inputs), expected, rtol=1e-5, atol=1e-5)
 
 
 # Forward-mode AD warns of its own use of the deprecated torch.jit.script.
 @pytest.mark.filterwarnings("ignore:`torch.jit.script` is deprecated:DeprecationWarning")
-def test_grouped_conv_takes_the_torch_steps_for_other_dtypes_and_forward_mode_ad() -> None:
+def test_grouped_conv_takes_int32_indices_and_forward_mode_ad() -> None:
     point_part, centre_part, neighbours, weights = _conv_inputs(2, 30, 10, 4, 16)
     reference = grouped_conv(point_part, centre_part, neighbours, weights)
     with torch.inference_mode():
-        assert not uses_conv_kernel(point_part, centre_part, neighbours.int(), weights)
         int32 = grouped_conv(point_part, centre_part, neighbours.int(), weights)
     assert torch.allclose(int32, reference, atol=1e-5)
     tangent = torch.randn_like(point_part)
     with torch.no_grad(), forward_ad.dual_level():
         dual = forward_ad.make_dual(point_part, tangent)
-        assert not uses_conv_kernel(dual, centre_part, neighbours, weights)
         derivative = forward_ad.unpack_dual(grouped_conv(dual, centre_part, neighbours, weights))
     assert derivative.tangent is not None and derivative.tangent.abs().sum() > 0
-
-
-def test_encoder_gives_the_same_features_with_and_without_the_kernels(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    torch.manual_seed(0)
-    encoder = PointConvEncoder(ModelConfig()).eval()
-    points = torch.rand(20, 1, 3) * 0.6 + torch.rand(20, 128, 3) * 0.1
-    with torch.inference_mode():
-        features = encoder(points)
-        monkeypatch.setattr(encoder_module, "_kernels", None)
-        fallback = encoder(points)
-    # Near-ties in float32 distances may pick another, as near, neighbour: a small difference.
-    assert torch.allclose(features, fallback, atol=2e-3)
-    assert (features - fallback).abs().mean() < 1e-4
 
 
 def test_farthest_point_sampling_spreads_points() -> None:
@@ -210,6 +138,26 @@ def test_farthest_point_sampling_matches_a_per_cloud_reference() -> None:
         assert row.tolist() == chosen
     # A cloud's picks do not depend on the rest of the batch (re-encoding one cloud is exact).
     assert torch.equal(farthest_point_indices(clouds[2:4], 12), picked[2:4])
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_farthest_point_sampling_sums_the_squares_as_a_sum_over_xyz_does(
+    dtype: torch.dtype,
+) -> None:
+    # Same bits as (planes − point)².sum(0), so the picks (and the shipped models' features) are
+    # those of the formulation it replaced, near-ties included.
+    generator = torch.Generator().manual_seed(7)
+    xyz = torch.rand(64, 1, 3, generator=generator, dtype=dtype) * 0.6
+    xyz = xyz + torch.rand(64, 128, 3, generator=generator, dtype=dtype) * 0.1
+    planes = xyz.permute(2, 0, 1)
+    nearest = torch.full(xyz.shape[:2], float("inf"), dtype=dtype)
+    current, expected = torch.zeros(64, dtype=torch.long), []
+    for _ in range(48):
+        expected.append(current)
+        point = planes[:, torch.arange(64), current].unsqueeze(-1)
+        nearest = torch.minimum(nearest, (planes - point).square().sum(0))
+        current = nearest.argmax(-1)
+    assert torch.equal(farthest_point_indices(xyz, 48), torch.stack(expected, 1))
 
 
 def test_encoder_shape_and_default_sizes() -> None:
@@ -382,22 +330,19 @@ def test_weightnet_and_densitynet_need_the_same_depth() -> None:
         ModelConfig(weightnet_hidden=(8,), densitynet_hidden=(16, 8))
 
 
-def test_a_build_without_the_kernels_warns_and_still_encodes() -> None:
-    # A None entry in sys.modules makes the import fail, as a build without a compiler does.
+def test_importing_the_encoder_warns_of_nothing() -> None:
     script = """
-import sys, warnings
-sys.modules["p2p_tamp.model._kernels"] = None
-with warnings.catch_warnings(record=True) as caught:
-    warnings.simplefilter("always")
-    import p2p_tamp.model.encoder as encoder
+import warnings
+warnings.simplefilter("error")
 import torch
 from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.encoder import PointConvEncoder
 with torch.inference_mode():
-    features = encoder.PointConvEncoder(ModelConfig()).eval()(torch.rand(3, 128, 3))
-print(encoder.kernels_built(), tuple(features.shape), [str(w.message) for w in caught])
+    features = PointConvEncoder(ModelConfig()).eval()(torch.rand(3, 128, 3))
+print(tuple(features.shape))
 """
     result = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, check=True
     )
-    assert result.stdout.startswith("False (3, 128) [")
-    assert "C kernels (p2p_tamp/model/_kernels.c) were not built" in result.stdout
+    assert result.stdout.strip() == "(3, 128)"
+    assert result.stderr == ""
