@@ -44,10 +44,10 @@ class CemConfig:
     stop_early: bool = True
     #: After an iteration in which no candidate scored this, the skeleton is given up.
     hopeless: float = 0.02
-    #: The first sampling distribution fills each surface from the back: the k-th of n
-    #: placements onto one region is centred at the k-th of n slots along y, far side first
-    #: (how people pack a shelf; the dynamics model still checks every sample). False: uniform.
-    back_first: bool = True
+    #: True: the first sampling distribution fills each surface from the back (the k-th of n
+    #: placements onto one region centred at the k-th of n slots along y, far side first).
+    #: Off by default: on the 20 four-object packing problems it did worse (see the README).
+    back_first: bool = False
 
     def __post_init__(self) -> None:
         if self.samples < 1:

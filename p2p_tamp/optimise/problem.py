@@ -23,7 +23,7 @@ from p2p_tamp.translate import world_bounds
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 #: Kept between a placed object's footprint and its region's edge (m).
-EDGE_MARGIN = 0.002
+EDGE_MARGIN = 0.005
 #: Depth (m) of the strip in front of the furniture that counts as the table's free region.
 FRONT_STRIP = 0.4
 
