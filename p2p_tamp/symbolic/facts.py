@@ -96,7 +96,7 @@ class FactThresholds:
         return value
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RelationArrays:
     """Relations of M named objects as arrays (probabilities or 0/1), in vocabulary order.
 
@@ -114,7 +114,10 @@ class RelationArrays:
             return np.asarray(self.unary[:, UNARY_PREDICATES.index(name)])
         if name in SPATIAL_PREDICATES:
             return np.asarray(self.spatial[..., SPATIAL_PREDICATES.index(name)])
-        return np.asarray(self.feasibility[..., FEASIBILITY_PREDICATES.index(name)])
+        if name in FEASIBILITY_PREDICATES:
+            return np.asarray(self.feasibility[..., FEASIBILITY_PREDICATES.index(name)])
+        known = (*UNARY_PREDICATES, *SPATIAL_PREDICATES, *FEASIBILITY_PREDICATES)
+        raise ValueError(f"unknown relation {name!r}; known: {', '.join(known)}")
 
 
 @dataclass(frozen=True, order=True)
