@@ -9,7 +9,7 @@ from pathlib import Path
 
 from p2p_tamp.cli.common import EXIT_NO_PLAN, EXIT_OK, emit, positive, positive_int
 from p2p_tamp.planner.methods import method_names
-from p2p_tamp.proposers import proposer_names
+from p2p_tamp.proposers import fallback_chain, proposer_names
 from p2p_tamp.symbolic.planning import PLANNERS
 
 
@@ -61,12 +61,9 @@ def run(args: argparse.Namespace) -> int:
         import torch
 
         torch.set_num_threads(args.threads)
-    chain = ("pddl", "enumerate")
-    first = chain.index(args.proposer) if args.proposer in chain else len(chain)
-    proposers = (args.proposer, *chain[first + 1 :])
     config = PlannerConfig(
         method=args.method,
-        proposers=proposers,
+        proposers=fallback_chain(args.proposer),
         proposer=ProposerConfig(depth=args.depth, timeout=args.timeout, planner=args.planner),
         cem=CemConfig(
             samples=args.samples,

@@ -53,15 +53,13 @@ def _propose(args: argparse.Namespace, problem: PlanningProblem, folder: str) ->
     from p2p_tamp.proposers import ProposerConfig, build_proposer
     from p2p_tamp.proposers.enumerate import count_sequences
     from p2p_tamp.sim.world import World
-    from p2p_tamp.symbolic.records import SymbolicState
     from p2p_tamp.symbolic.successors import TransitionModel
 
     task = problem.task
     if not args.true_init:
         planner = Planner(PlannerConfig(), args.model_dir)
         with World(problem.scene) as world:
-            detection = planner.observe(problem, world, 0)
-        state = SymbolicState(detection.state(problem.static_facts()).facts)
+            state = planner.symbolic_state(problem, planner.observe(problem, world, 0), world)
         task = with_initial_state(task, state, Path(folder))
     config = ProposerConfig(depth=args.depth, timeout=args.timeout, planner=args.planner)
     proposer = build_proposer(args.proposer, config)

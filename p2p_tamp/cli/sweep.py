@@ -10,7 +10,7 @@ from pathlib import Path
 from p2p_tamp.cli.common import EXIT_OK, emit, positive, positive_int
 from p2p_tamp.data.problems import FAMILY_SIZES
 from p2p_tamp.planner.methods import method_names
-from p2p_tamp.proposers import proposer_names
+from p2p_tamp.proposers import fallback_chain, proposer_names
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -48,15 +48,9 @@ def run(args: argparse.Namespace) -> int:
         paths = paths[: args.limit]
     if not paths:
         raise ValueError(f"{folder}: no {args.family}-{args.objects}-*.pddl problems")
-    chain = ("pddl", "enumerate")
-    proposers = (
-        (args.proposer, *chain[chain.index(args.proposer) + 1 :])
-        if args.proposer in chain
-        else (args.proposer,)
-    )
     config = PlannerConfig(
         method=args.method,
-        proposers=proposers,
+        proposers=fallback_chain(args.proposer),
         cem=CemConfig(samples=args.samples, iterations=args.iterations),
         timeout=args.timeout,
         seed=args.seed,

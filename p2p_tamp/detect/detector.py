@@ -23,7 +23,7 @@ from p2p_tamp.symbolic.facts import (
     ScoredFact,
     facts_from_relations,
 )
-from p2p_tamp.symbolic.records import Fact, SymbolicState
+from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.translate import SceneTensors
 
 
@@ -45,10 +45,6 @@ class Detection:
     @property
     def names(self) -> tuple[str, ...]:
         return self.scene.names
-
-    def state(self, static: Iterable[Fact] = ()) -> SymbolicState:
-        """The detected facts plus `static` ones the clouds cannot show (hand-empty, container)."""
-        return SymbolicState(frozenset({f.fact for f in self.facts} | set(static)))
 
 
 def detect(

@@ -12,6 +12,7 @@ from __future__ import annotations
 import enum
 import time
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import torch
@@ -19,13 +20,7 @@ import torch
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.evaluate import CONSTRAINTS, Evaluation, evaluate, scored_goal
 from p2p_tamp.optimise.problem import OptimisationProblem
-from p2p_tamp.symbolic.facts import (
-    FACT_DEFINITIONS,
-    RelationArrays,
-    ScoredFact,
-    fact_probability,
-    facts_from_relations,
-)
+from p2p_tamp.symbolic.facts import RelationArrays, ScoredFact, fact_value, facts_from_relations
 from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
@@ -209,12 +204,10 @@ def _trajectory(
         }
         score = 1.0
         for fact, idx in scored:
-            score *= _fact_probability(arrays, fact, idx)
+            score *= float(fact_value(fact.predicate, partial(_at, arrays, idx)))
         out.append(PredictedStep(str(step), moved, facts, score))
     return tuple(out)
 
 
-def _fact_probability(arrays: RelationArrays, fact: Fact, indices: tuple[int, ...]) -> float:
-    definition = FACT_DEFINITIONS[fact.predicate]
-    parts = [arrays.relation(r)[indices] for r in definition.relations]
-    return float(fact_probability(definition, parts))
+def _at(arrays: RelationArrays, indices: tuple[int, ...], relation: str) -> float:
+    return float(arrays.relation(relation)[indices])

@@ -23,7 +23,7 @@ from p2p_tamp.model.decoders import Relations
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.rollout.strategies import RolloutResult, rollout
-from p2p_tamp.symbolic.facts import FACT_DEFINITIONS, fact_probability, relation_lookup
+from p2p_tamp.symbolic.facts import fact_value, relation_lookup
 from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.translate import action_rows
 
@@ -46,17 +46,10 @@ class Evaluation:
     rollout: RolloutResult
 
 
-def relation_of(relations: Relations, name: str, args: tuple[int, ...]) -> Tensor:
-    """(K,) probability of a decoded relation on slot indices `args`."""
-    return relations.get(name, *args)
-
-
 def fact_score(relations: Relations, fact: Fact, indices: tuple[int, ...]) -> Tensor:
     """(K,) probability of a PDDL fact from decoded relations, by its definition."""
-    definition = FACT_DEFINITIONS[fact.predicate]
-    return fact_probability(
-        definition, [relation_of(relations, r, indices) for r in definition.relations]
-    )
+    score: Tensor = fact_value(fact.predicate, lambda r: relations.get(r, *indices))
+    return score
 
 
 def scored_goal(

@@ -28,7 +28,7 @@ from p2p_tamp.planner.oracle import oracle
 from p2p_tamp.planner.problem import PlanningProblem, with_initial_state
 from p2p_tamp.planner.records import Attempt, PlanResult, PlanStatus, PlanStep, StageSeconds
 from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
-from p2p_tamp.proposers.base import ProposerError
+from p2p_tamp.proposers.base import FALLBACK, ProposerError
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
 from p2p_tamp.symbolic.records import Skeleton, SymbolicState
@@ -44,7 +44,7 @@ class PlannerConfig:
     proposer may offer the optimiser; timeout: seconds for the whole call."""
 
     method: str = "points2plans"
-    proposers: tuple[str, ...] = ("pddl", "enumerate")
+    proposers: tuple[str, ...] = FALLBACK
     proposer: ProposerConfig = field(default_factory=ProposerConfig)
     cem: CemConfig = field(default_factory=CemConfig)
     skeletons: int = 4
@@ -94,6 +94,21 @@ class Planner:
         movable, drawers = problem.types_of(clouds.names)
         return detect(self.checkpoint.model, self.thresholds, scene, movable, drawers)
 
+    def symbolic_state(
+        self, problem: PlanningProblem, detection: Detection, world: World
+    ) -> SymbolicState:
+        """The state the proposers plan from: the detected facts, the map's facts for
+        unsegmented surfaces and hidden objects, and the problem's static facts. The oracle
+        reads the true facts off the simulator instead."""
+        if self.method.optimiser == "oracle":
+            return SymbolicState(frozenset(world.pddl_facts()) | problem.static_facts())
+        points = detection.scene.points[0].numpy()
+        present = detection.scene.mask[0].numpy()
+        facts = {f.fact for f in detection.facts}
+        facts |= problem.map_support_facts(detection.names, points, present, facts)
+        facts |= problem.hidden_object_facts(detection.names, present, facts)
+        return SymbolicState(frozenset(facts) | problem.static_facts())
+
     def plan(
         self,
         problem: PlanningProblem,
@@ -112,23 +127,12 @@ class Planner:
         memory: Mapping[str, np.ndarray] | None,
         folder: Path,
     ) -> PlanResult:
-        config, method = self.config, self.method
+        config = self.config
         start = time.perf_counter()
-        torch.manual_seed(config.seed)  # nothing should draw from it; pinned for safety
         detection = self.observe(problem, world, config.seed, memory)
-        facts = {f.fact for f in detection.facts}
-        facts |= problem.map_support_facts(
-            detection.names,
-            detection.scene.points[0].numpy(),
-            detection.scene.mask[0].numpy(),
-            facts,
-        )
         present = detection.scene.mask[0].numpy()
-        facts |= problem.hidden_object_facts(detection.names, present, facts)
         visible = {n for n, ok in zip(detection.names, present, strict=True) if ok}
-        if method.optimiser == "oracle":
-            facts = set(world.pddl_facts())
-        state = SymbolicState(frozenset(facts) | problem.static_facts())
+        state = self.symbolic_state(problem, detection, world)
         task = with_initial_state(problem.task, state, folder)
         perception = time.perf_counter() - start
         movable, _ = problem.types_of(detection.names)

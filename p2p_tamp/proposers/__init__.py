@@ -7,6 +7,7 @@ from p2p_tamp.proposers.base import (
     Proposer,
     ProposerConfig,
     build_proposer,
+    fallback_chain,
     proposer_names,
     register_proposer,
 )
@@ -16,6 +17,7 @@ __all__ = [
     "Proposer",
     "ProposerConfig",
     "build_proposer",
+    "fallback_chain",
     "proposer_names",
     "register_proposer",
 ]

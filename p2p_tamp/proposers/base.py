@@ -12,7 +12,7 @@ from __future__ import annotations
 import abc
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from typing import ClassVar
+from typing import ClassVar, Final
 
 from p2p_tamp.symbolic.bindings import Bindings
 from p2p_tamp.symbolic.pddl import PddlTask
@@ -104,6 +104,16 @@ def register_proposer(name: str) -> Callable[[type[Proposer]], type[Proposer]]:
 
 def proposer_names() -> tuple[str, ...]:
     return tuple(_PROPOSERS)
+
+
+#: The planner's fallback order (paper: the task planner, then search).
+FALLBACK: Final = ("pddl", "enumerate")
+
+
+def fallback_chain(first: str) -> tuple[str, ...]:
+    """`first`, then the proposers after it in FALLBACK (an LLM proposer falls back to all)."""
+    rest = FALLBACK[FALLBACK.index(first) + 1 :] if first in FALLBACK else FALLBACK
+    return (first, *rest)
 
 
 def build_proposer(name: str, config: ProposerConfig) -> Proposer:

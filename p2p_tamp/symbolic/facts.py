@@ -143,6 +143,13 @@ def fact_probability(definition: FactDefinition, parts: list[Any]) -> Any:
     return 1 - parts[0]
 
 
+def fact_value(predicate: str, relation: Callable[[str], Any]) -> Any:
+    """The probability of a fact from `relation(name)`, each relation's probability on the
+    fact's arguments (an array, tensor or float): the one formula of the module docstring."""
+    definition = FACT_DEFINITIONS[predicate]
+    return fact_probability(definition, [relation(r) for r in definition.relations])
+
+
 def _holds(
     definition: FactDefinition, parts: list[np.ndarray], thresholds: FactThresholds
 ) -> np.ndarray:
