@@ -1,9 +1,12 @@
 ; Kitchen domain of Points2Plans (Huang et al. 2024): the predicate vocabulary of the paper's prompts
 ; (On, Inside, Blocking, Opened, Closed) plus what the actions need (holding, hand-empty, movable).
 ; (blocking ?a ?b): ?a blocks ?b, so ?b cannot be picked while ?a is where it is.
+; (hidden ?a): no point cloud shows ?a, so it cannot be picked before something reveals it (opening
+; the drawer it is in). The planner asserts it from perception; a benchmark :init never has it.
 (define (domain kitchen)
   (:requirements :typing :negative-preconditions :disjunctive-preconditions
-                 :universal-preconditions :conditional-effects :equality)
+                 :existential-preconditions :universal-preconditions :conditional-effects
+                 :equality)
   (:types
     movable fixed - object   ; movable objects vs environment parts (shelves, table, ground)
     drawer bin - fixed)
@@ -15,13 +18,14 @@
     (closed ?d - object)
     (container ?b - object)   ; placing into ?b gives inside, not on (drawers, bins, bowls)
     (holding ?a - movable)
+    (hidden ?a - movable)
     (hand-empty))
 
   ; Cannot Pick while holding something, an object that is blocked or has something on it, or out of
   ; a closed drawer.
   (:action pick
     :parameters (?a - movable ?b - object)
-    :precondition (and (hand-empty)
+    :precondition (and (hand-empty) (not (hidden ?a))
                        (or (on ?a ?b) (inside ?a ?b))
                        (not (closed ?b))
                        (forall (?c - movable)
@@ -49,11 +53,14 @@
     :precondition (holding ?a)
     :effect (and (hand-empty) (not (holding ?a)) (inside ?a ?b)))
 
-  ; Cannot Open or Close while holding something.
+  ; Cannot Open or Close while holding something. An opened drawer is opened further only to
+  ; reveal what is hidden in it; opening shows the drawer's contents.
   (:action open
     :parameters (?d - drawer)
-    :precondition (and (hand-empty) (closed ?d))
-    :effect (and (opened ?d) (not (closed ?d))))
+    :precondition (and (hand-empty)
+                       (or (closed ?d) (exists (?x - movable) (and (hidden ?x) (inside ?x ?d)))))
+    :effect (and (opened ?d) (not (closed ?d))
+                 (forall (?x - movable) (when (inside ?x ?d) (not (hidden ?x))))))
 
   (:action close
     :parameters (?d - drawer)

@@ -9,6 +9,7 @@ stderr and exit status. The successful `plan --execute` runs as a plain subproce
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -74,6 +75,10 @@ def p2p(*args: str, timeout: float = 300) -> Run:
     return Run(out.returncode, out.stdout, out.stderr)
 
 
+#: variables that would configure the llm proposer; cleared so the tests see none
+_LLM_ENVIRONMENT = ("OPENAI_BASE_URL", "OPENAI_API_KEY", "OPENAI_MODEL", "P2P_LLM_MODEL")
+
+
 def p2p_many(commands: list[list[str]], folder: Path, timeout: float = 300) -> list[Run]:
     """Each command as `python -m p2p_tamp.cli COMMAND`, one import shared by all (see above)."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -83,6 +88,7 @@ def p2p_many(commands: list[list[str]], folder: Path, timeout: float = 300) -> l
         text=True,
         timeout=timeout,
         cwd=ROOT,
+        env={k: v for k, v in os.environ.items() if k not in _LLM_ENVIRONMENT},
     )
     assert driver.returncode == 0, driver.stderr
     codes = [int(line) for line in driver.stdout.split()]
@@ -170,9 +176,14 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
     return {
         "unknown-method": (["plan", problem, "--method", "llm"], "invalid choice: 'llm'"),
         "unknown-proposer": (
-            ["plan", problem, "--proposer", "llm"],
-            "argument --proposer: invalid choice: 'llm'",
+            ["plan", problem, "--proposer", "nope"],
+            "argument --proposer: invalid choice: 'nope'",
         ),
+        "llm-without-endpoint": (
+            ["plan", problem, "--proposer", "llm"],
+            "the llm proposer needs a base URL (--llm-base-url or OPENAI_BASE_URL) and a model",
+        ),
+        "unparsable-goal-text": (["plan", problem, "--goal", "paint the mug red"], "paint"),
         "zero-samples": (["plan", problem, "--samples", "0"], "must be at least 1, got 0"),
         "missing-problem": (["plan", "missing.pddl"], "missing.pddl: file not found"),
         "no-scene": (
@@ -229,6 +240,8 @@ _CASES = (
     "unknown-goal-object",
     "closed-loop-without-execute",
     "detect-missing-problem",
+    "llm-without-endpoint",
+    "unparsable-goal-text",
 )
 
 

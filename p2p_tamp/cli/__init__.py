@@ -18,6 +18,7 @@ from p2p_tamp.cli import (
     detect,
     eval_model,
     generate,
+    goal,
     make_problems,
     plan,
     plot_horizons,
@@ -39,6 +40,7 @@ COMMANDS = (
     eval_model,
     plot_horizons,
     detect,
+    goal,
     propose,
     plan,
     sweep,
@@ -65,9 +67,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Every input error of the library is a ValueError subclass naming the file / key at
         # fault (PddlError, BindingsError, SceneError, ShardError, CheckpointError, config
         # checks); OSError covers unreadable or unwritable paths.
+        # One line, whatever the message (the goal reader lists its accepted forms).
+        text = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
         if getattr(args, "json", False):
-            print(json.dumps({"status": "bad-input", "error": str(error)}))
-        print(f"p2p: error: {error}", file=sys.stderr)
+            print(json.dumps({"status": "bad-input", "error": text}))
+        print(f"p2p: error: {text}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("p2p: interrupted", file=sys.stderr)

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from p2p_tamp.language.endpoint import LlmSettings
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -37,3 +40,31 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
     return value
+
+
+def add_llm_arguments(parser: argparse.ArgumentParser) -> None:
+    """The llm proposer's endpoint flags (environment variables fill what is not given)."""
+    group = parser.add_argument_group("llm proposer (any OpenAI-compatible chat endpoint)")
+    group.add_argument("--llm-base-url", help="e.g. http://127.0.0.1:8000/v1 (OPENAI_BASE_URL)")
+    group.add_argument("--llm-model", help="model name (P2P_LLM_MODEL or OPENAI_MODEL)")
+    group.add_argument("--llm-key", help="API key (OPENAI_API_KEY; local servers take any)")
+    group.add_argument("--llm-timeout", type=positive, default=60.0, help="seconds per call")
+    group.add_argument("--llm-retries", type=int, default=3, help="on 429, 5xx and timeouts")
+    group.add_argument("--candidates", type=positive_int, default=5, help="task plans asked, N")
+    group.add_argument("--temperature", type=float, default=0.0)
+
+
+def llm_settings(args: argparse.Namespace) -> LlmSettings:
+    """The endpoint from the flags and environment; EndpointNotConfigured (exit 2) if none."""
+    from p2p_tamp.language.endpoint import LlmSettings
+
+    return LlmSettings.from_env(
+        args.llm_base_url,
+        args.llm_model,
+        args.llm_key,
+        timeout=args.llm_timeout,
+        retries=args.llm_retries,
+        candidates=args.candidates,
+        temperature=args.temperature,
+        seed=args.seed,
+    )

@@ -5,9 +5,18 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import asdict
 from pathlib import Path
 
-from p2p_tamp.cli.common import EXIT_NO_PLAN, EXIT_OK, emit, positive, positive_int
+from p2p_tamp.cli.common import (
+    EXIT_NO_PLAN,
+    EXIT_OK,
+    add_llm_arguments,
+    emit,
+    llm_settings,
+    positive,
+    positive_int,
+)
 from p2p_tamp.planner.methods import method_names
 from p2p_tamp.proposers import fallback_chain, proposer_names
 from p2p_tamp.symbolic.planning import PLANNERS
@@ -25,6 +34,18 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="first proposer; the ones after it in the fallback chain follow (default pddl)",
     )
     pl.add_argument("--planner", choices=PLANNERS, default="fast-downward", help="for pddl")
+    pl.add_argument(
+        "--goal",
+        metavar="TEXT",
+        help="the goal in plain words instead of the problem's (e.g. \"put all the cups on "
+        'the low shelf"); the llm proposer also reads it as the instruction',
+    )
+    pl.add_argument(
+        "--no-feasibility-facts",
+        action="store_true",
+        help="leave Blocking out of the state the proposers see (Points2Plans−Feasibility)",
+    )
+    add_llm_arguments(pl)
     pl.add_argument("--method", choices=method_names(), default="points2plans")
     pl.add_argument("--samples", type=positive_int, default=256, help="CEM samples K")
     pl.add_argument("--iterations", type=positive_int, default=4, help="CEM iterations I")
@@ -61,10 +82,21 @@ def run(args: argparse.Namespace) -> int:
         import torch
 
         torch.set_num_threads(args.threads)
+    problem = load_planning_problem(args.problem, args.domain)
+    if args.goal is not None:
+        from p2p_tamp.language.goals import SceneVocabulary, parse_goal
+
+        problem = problem.with_goal(parse_goal(args.goal, SceneVocabulary.from_problem(problem)))
     config = PlannerConfig(
         method=args.method,
         proposers=fallback_chain(args.proposer),
-        proposer=ProposerConfig(depth=args.depth, timeout=args.timeout, planner=args.planner),
+        proposer=ProposerConfig(
+            depth=args.depth,
+            timeout=args.timeout,
+            planner=args.planner,
+            instruction=args.goal or "",
+            llm=llm_settings(args) if args.proposer == "llm" else None,
+        ),
         cem=CemConfig(
             samples=args.samples,
             iterations=args.iterations,
@@ -74,8 +106,8 @@ def run(args: argparse.Namespace) -> int:
         skeletons=args.skeletons,
         timeout=args.timeout,
         seed=args.seed,
+        feasibility_facts=not args.no_feasibility_facts,
     )
-    problem = load_planning_problem(args.problem, args.domain)
     planner = Planner(config, args.model_dir)
     with World(problem.scene) as world:
         initial = world.render() if args.out else None
@@ -97,10 +129,15 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         (out / "plan.json").write_text(json.dumps(payload, indent=1, sort_keys=True))
         (out / f"{result.problem}.detected.pddl").write_text(result.detected_problem)
+        if result.proposer_log.transcript:
+            messages = [asdict(m) for m in result.proposer_log.transcript]
+            (out / "messages.json").write_text(json.dumps(messages, indent=1))
         assert initial is not None
         plan_picture(result, initial.rgb, None if final is None else final.rgb, out / "plan.png")
         payload["out"] = str(out)
     emit(args, payload, _describe(result, execution, args.out))
+    for warning in result.proposer_log.warnings:
+        print(f"p2p plan: warning: {warning}; fell back to the next proposer", file=sys.stderr)
     if result.status is not PlanStatus.SOLVED:
         if not args.json:
             print(f"p2p plan: {result.status.value}: {result.message}", file=sys.stderr)

@@ -30,6 +30,7 @@ from typing import Any, Final
 import numpy as np
 
 from p2p_tamp.sim.environment import BIN, DRAWER, SHELF_HIGH, SHELF_LOW, TABLE, environment_parts
+from p2p_tamp.sim.execution import unsettled
 from p2p_tamp.sim.generate import TASKS, random_scene
 from p2p_tamp.sim.geometry import CONTAINER_CLASSES
 from p2p_tamp.sim.scene import Scene, load_scene
@@ -223,6 +224,23 @@ def _rounded(value: Any) -> Any:
     return value
 
 
+def _observable_at_rest(scene_path: Path) -> bool:
+    """The camera sees every object except those shut in a closed drawer (a planner works from
+    what it sees; a drawer opened so little that its contents stay out of sight has no solution
+    from point clouds), and no object falls, tips or slides when the scene is left alone (a mesh
+    balanced on an edge would tip whatever a planner did, and execution would blame the plan)."""
+    with World(load_scene(scene_path)) as world:
+        facts = set(world.pddl_facts())
+        clouds = world.observe(np.random.default_rng(0), on_empty="flag")
+        shut = {f.args[0] for f in facts if f.predicate == "closed"}
+        movable = {o.name for o in world.scene.objects}
+        for name, seen in zip(clouds.names, clouds.valid, strict=True):
+            in_shut = any(Fact("inside", (name, d)) in facts for d in shut)
+            if name in movable and not seen and not in_shut:
+                return False
+        return not unsettled(world)
+
+
 def _solvable(pddl_path: Path, domain: Path) -> bool:
     result = solve(load_task(domain, pddl_path), "fast-downward", timeout=_PLAN_TIMEOUT)
     if result.status is PlanStatus.ERROR:
@@ -241,9 +259,11 @@ def generate_problems(
 ) -> list[BenchmarkProblem]:
     """Write ``count`` solvable problems ``<task>-<n_objects>-<k>`` (k = 0…count−1) to ``out_dir``.
 
-    Each scene is written, read back (so the facts come from exactly what is on disk), turned into
-    PDDL and solved with Fast Downward; an unsolvable one is discarded and redrawn with the next
-    attempt's seed, and counted in :attr:`BenchmarkProblem.redraws`.
+    Each scene is written, read back (so the facts come from exactly what is on disk), observed
+    and settled in the simulator, turned into PDDL and solved with Fast Downward; one with an
+    object the camera cannot see (outside a closed drawer), not at rest (an object falls, tips
+    or slides by itself) or unsolvable is discarded and redrawn with the next attempt's seed,
+    and counted in :attr:`BenchmarkProblem.redraws`.
     """
     _family_id(task)
     if n_objects not in FAMILY_SIZES[task]:
@@ -266,7 +286,7 @@ def generate_problems(
             record.scene_path.write_text(_compact_scene_json(replace(scene, name=name)))
             text = pddl_from_scene(load_scene(record.scene_path), task, name, _header(record))
             pddl_path.write_text(text)
-            if _solvable(pddl_path, Path(domain)):
+            if _observable_at_rest(record.scene_path) and _solvable(pddl_path, Path(domain)):
                 written.append(record)
                 break
         else:

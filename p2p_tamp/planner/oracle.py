@@ -1,9 +1,12 @@
 """The oracle: parameters checked on the true simulator state, an upper bound for the methods.
 
-For each step, K uniform samples within the step's bounds are tried back-first (largest y, the
-far side of the surface, first: the order a packer that knows the future would use) by executing
-them on a copy of the true state; the first whose execution is stable, without interpenetration,
-and gives the step's symbolic effect (on/inside the target) is kept.
+For each step, candidates are tried by executing them on a copy of the true state; the first
+whose execution is stable (nothing fell, no interpenetration) and gives the step's symbolic effect
+(on/inside the target) is kept. The first candidate of a placement is where a packing search on
+the true shapes (`sim.packing.pack_on_shelf`, orientations kept, the objects that stay on the
+surface as obstacles) puts the object among everything the skeleton places on that surface: a
+joint packing, so an early placement does not take the room a later one needs. Then come K
+uniform samples within the step's bounds, back-first (largest y, the far side of the surface).
 """
 
 from __future__ import annotations
@@ -14,7 +17,9 @@ import numpy as np
 
 from p2p_tamp.optimise.cem import OptimiseResult, OptimiseStatus
 from p2p_tamp.optimise.evaluate import CONSTRAINTS
-from p2p_tamp.optimise.problem import OptimisationProblem
+from p2p_tamp.optimise.problem import OptimisationProblem, StepSpec
+from p2p_tamp.sim.packing import pack_on_shelf
+from p2p_tamp.sim.scene import Scene
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import MAX_PARAMETERS
@@ -30,6 +35,7 @@ def oracle(
     chosen = np.zeros((h, MAX_PARAMETERS), np.float32)
     rejections = {c: [0] * h for c in CONSTRAINTS}
     found = True
+    packed = _joint_packing(state, problem.steps, set(world.pddl_facts()), rng)
     with World(state, validate=False) as sandbox:
         current = state
         for t, step in enumerate(problem.steps):
@@ -37,6 +43,8 @@ def oracle(
             draws[:, step.dims :] = 0.0
             if step.dims == 2:
                 draws = draws[np.lexsort((draws[:, 0], -draws[:, 1]))]
+            if t in packed:
+                draws = np.concatenate([packed[t][None], draws])
             accepted = None
             for draw in draws:
                 sandbox.reset(current, validate=False)
@@ -71,3 +79,39 @@ def oracle(
         (),
         time.perf_counter() - start,
     )
+
+
+def _joint_packing(
+    scene: Scene, steps: tuple[StepSpec, ...], facts: set[Fact], rng: np.random.Generator
+) -> dict[int, np.ndarray]:
+    """Step index → (MAX_PARAMETERS,) parameters putting its object where a joint packing of
+    every object the skeleton places on that surface puts it (only for surfaces of the map
+    and packings within the step's bounds)."""
+    surfaces = {o.name for o in scene.objects}
+    moved = {s.obj for s in steps}
+    by_target: dict[str, dict[str, int]] = {}
+    for t, step in enumerate(steps):
+        if step.primitive == "pick_and_place" and step.target not in (None, *surfaces):
+            by_target.setdefault(str(step.target), {})[step.obj] = t  # its last placement
+    out: dict[int, np.ndarray] = {}
+    for target, placed in by_target.items():
+        staying = tuple(
+            o.name
+            for o in scene.objects
+            if o.name not in moved
+            and any(Fact(p, (o.name, target)) in facts for p in ("on", "inside"))
+        )
+        try:
+            packing = pack_on_shelf(
+                scene, tuple(placed), surface=target, rng=rng, keep_orientation=True, fixed=staying
+            )
+        except ValueError:
+            continue  # not a surface the packing search knows
+        for placement in packing or ():
+            t = placed[placement.name]
+            params = np.zeros(MAX_PARAMETERS, np.float32)
+            params[:2] = placement.position[:2]
+            step = steps[t]
+            if np.all(params >= step.low) and np.all(params <= step.high):
+                out[t] = params
+    return out

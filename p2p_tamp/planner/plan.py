@@ -26,9 +26,16 @@ from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
 from p2p_tamp.planner.methods import Method, get_method
 from p2p_tamp.planner.oracle import oracle
 from p2p_tamp.planner.problem import PlanningProblem, with_initial_state
-from p2p_tamp.planner.records import Attempt, PlanResult, PlanStatus, PlanStep, StageSeconds
+from p2p_tamp.planner.records import (
+    Attempt,
+    PlanResult,
+    PlanStatus,
+    PlanStep,
+    ProposerLog,
+    StageSeconds,
+)
 from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
-from p2p_tamp.proposers.base import FALLBACK, ProposerError
+from p2p_tamp.proposers.base import FALLBACK, Proposer, ProposerError
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
 from p2p_tamp.symbolic.records import Skeleton, SymbolicState
@@ -41,7 +48,9 @@ DEFAULT_MODEL_DIR = Path("learned_models")
 @dataclass(frozen=True)
 class PlannerConfig:
     """method: a registered method; proposers: tried in this order; skeletons: how many each
-    proposer may offer the optimiser; timeout: seconds for the whole call."""
+    proposer may offer the optimiser; timeout: seconds for the whole call; feasibility_facts:
+    False leaves Blocking out of the state the proposers see (the paper's
+    Points2Plans−Feasibility ablation; the optimiser's constraints are unchanged)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -52,6 +61,7 @@ class PlannerConfig:
     seed: int = 0
     #: Below ε_s, the best feasible goal-reaching skeleton is still returned if it scores this.
     fallback_score: float = 0.5
+    feasibility_facts: bool = True
 
     def __post_init__(self) -> None:
         get_method(self.method)
@@ -107,6 +117,8 @@ class Planner:
         facts = {f.fact for f in detection.facts}
         facts |= problem.map_support_facts(detection.names, points, present, facts)
         facts |= problem.hidden_object_facts(detection.names, present, facts)
+        if not self.config.feasibility_facts:
+            facts = {f for f in facts if f.predicate != "blocking"}
         return SymbolicState(frozenset(facts) | problem.static_facts())
 
     def plan(
@@ -143,9 +155,12 @@ class Planner:
         proposing = optimising = 0.0
         status = PlanStatus.NO_SKELETON
         message = ""
+        used: list[Proposer] = []
+        warnings: list[str] = []
         with TransitionModel(task) as transitions:
             for name in config.proposers:
                 proposer = build_proposer(name, config.proposer)
+                used.append(proposer)
                 tick = time.perf_counter()
                 proposals = proposer.propose(task, problem.bindings, transitions)
                 for _ in range(config.skeletons):
@@ -156,6 +171,7 @@ class Planner:
                         proposal = next(proposals, None)
                     except ProposerError as error:
                         proposal, message = None, f"{name} proposer failed: {error}"
+                        warnings.append(message)
                     proposing += time.perf_counter() - tick
                     if proposal is None:
                         break
@@ -170,7 +186,8 @@ class Planner:
                     if reach < len(seen) and not proposal.reaches_goal:
                         continue  # a prefix is only worth executing on the way to the goal
                     steps = steps[:reach]
-                    goal = sorted(task.goal().facts) if reach == len(seen) else []
+                    target = proposal.goal if proposal.goal is not None else task.goal()
+                    goal = sorted(target.facts) if reach == len(seen) else []
                     opt_problem = build_problem(
                         detection,
                         steps,
@@ -209,6 +226,11 @@ class Planner:
                 if best is not None or status is PlanStatus.TIMEOUT:
                     break  # the best feasible skeleton of this proposer, before the next
         seconds = StageSeconds(perception, proposing, optimising, time.perf_counter() - start)
+        log = ProposerLog(
+            tuple(d for p in used for d in p.dropped),
+            tuple(m for p in used for m in p.transcript),
+            tuple(warnings),
+        )
         if best is None:
             if attempts and status is not PlanStatus.TIMEOUT:
                 status = PlanStatus.INFEASIBLE
@@ -229,6 +251,7 @@ class Planner:
                 seconds,
                 message,
                 task.problem_path.read_text(),
+                log,
             )
         result, skeleton, proposer_name, partial = best
         if result.status is not OptimiseStatus.SOLVED:
@@ -236,14 +259,15 @@ class Planner:
         steps = problem.bindings.to_primitives(skeleton)[: len(result.params)]
         if partial:
             message = f"planned up to {steps[-1]}: the rest moves objects no cloud shows yet"
-        plan = tuple(
-            PlanStep(
-                s.primitive,
-                s.object,
-                s.target,
-                tuple(float(v) for v in result.params[t, : len(s.parameters)]),
-            )
+        values = [
+            tuple(float(v) for v in result.params[t, : len(s.parameters)])
             for t, s in enumerate(steps)
+        ]
+        if partial and steps[-1].primitive == "open":
+            # Opened to see what is hidden inside: as far as it goes.
+            values[-1] = tuple(p.high for p in steps[-1].parameters)
+        plan = tuple(
+            PlanStep(s.primitive, s.object, s.target, v) for s, v in zip(steps, values, strict=True)
         )
         planned = self._result(
             problem,
@@ -256,6 +280,7 @@ class Planner:
             seconds,
             message,
             task.problem_path.read_text(),
+            log,
         )
         return replace(planned, complete=not partial)
 
@@ -285,6 +310,7 @@ class Planner:
         seconds: StageSeconds,
         message: str,
         detected_problem: str,
+        log: ProposerLog,
     ) -> PlanResult:
         detected: tuple[ScoredFact, ...] = detection.facts
         return PlanResult(
@@ -304,4 +330,5 @@ class Planner:
             initial_points=detection.scene.points[0].numpy(),
             present=tuple(bool(v) for v in detection.scene.mask[0]),
             detected_problem=detected_problem,
+            proposer_log=log,
         )

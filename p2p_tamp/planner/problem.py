@@ -5,7 +5,7 @@ facts (on, inside, blocking, opened, closed): it detects them from the clouds.""
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +16,7 @@ from p2p_tamp.sim.scene import Scene
 from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
 from p2p_tamp.symbolic.facts import FACT_DEFINITIONS
 from p2p_tamp.symbolic.pddl import PddlError, PddlTask, load_task
-from p2p_tamp.symbolic.records import Fact, SymbolicState
+from p2p_tamp.symbolic.records import Fact, Goal, SymbolicState
 from p2p_tamp.symbolic.writer import problem_pddl
 
 #: A cloud whose lowest point is this close to a map surface's top rests on it (m).
@@ -63,7 +63,7 @@ class PlanningProblem:
         movable, _ = self.types_of(names)
         out: set[Fact] = set()
         for part in environment_parts(self.scene.environment):
-            if part.name in names or part.cls not in ("table", "shelf"):
+            if part.cls not in ("table", "shelf"):
                 continue
             top = part.origin[2] + part.size[2] / 2
             lo = np.subtract(part.origin[:2], np.divide(part.size[:2], 2))
@@ -80,16 +80,25 @@ class PlanningProblem:
     def hidden_object_facts(
         self, names: tuple[str, ...], present: np.ndarray, facts: set[Fact]
     ) -> set[Fact]:
-        """inside(x, d) for each movable object of the problem that no cloud shows, when exactly
-        one drawer is detected closed: the only place a named object can be out of sight. A
-        prior of the planner (what the robot last saw), not a detection; a plan that needs x is
-        made up to the step that opens the drawer and continued once x is seen."""
-        closed = [f.args[0] for f in facts if f.predicate == "closed"]
-        if len(closed) != 1:
+        """inside(x, d) and hidden(x) for each movable object of the problem that no cloud shows,
+        when exactly one drawer is detected (closed, or opened too little to show its back): the
+        only place a named object can be out of sight. A prior of the planner (what the robot
+        last saw), not a detection; a plan that needs x is made up to the step that opens the
+        drawer (further) and continued once x is seen."""
+        drawers = {f.args[0] for f in facts if f.predicate in ("closed", "opened")}
+        if len(drawers) != 1:
             return set()
+        (drawer,) = drawers
         visible = {n for n, ok in zip(names, present, strict=True) if ok}
         movable = [n for n, t in self.task.objects().items() if t == "movable"]
-        return {Fact("inside", (n, closed[0])) for n in movable if n not in visible}
+        hidden = [n for n in movable if n not in visible]
+        return {Fact("inside", (n, drawer)) for n in hidden} | {
+            Fact("hidden", (n,)) for n in hidden
+        }
+
+    def with_goal(self, goal: Goal) -> PlanningProblem:
+        """This problem with another goal (e.g. one parsed from the user's words)."""
+        return replace(self, task=self.task.with_goal(goal))
 
     def fixed_centres(self) -> dict[str, tuple[float, float, float]]:
         """Centres of the scene's static environment parts (the map: the bin is not observed)."""

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from p2p_tamp.optimise.cem import OptimiseStatus, PredictedStep
+from p2p_tamp.proposers.base import Dropped, Message
 from p2p_tamp.symbolic.facts import ScoredFact
 from p2p_tamp.symbolic.records import Fact, PlanStatus
 
@@ -63,6 +64,16 @@ class StageSeconds:
     total: float = 0.0
 
 
+@dataclass(frozen=True)
+class ProposerLog:
+    """What the proposers did besides proposing: candidates dropped (and why), messages
+    exchanged with an external model, and warnings (a proposer that failed and was skipped)."""
+
+    dropped: tuple[Dropped, ...] = ()
+    transcript: tuple[Message, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
 @dataclass(frozen=True, eq=False)
 class PlanResult:
     """What planning produced. `plan` and `predicted` are those of the accepted skeleton: the
@@ -90,6 +101,7 @@ class PlanResult:
     initial_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3), np.float32))
     present: tuple[bool, ...] = ()  # which clouds were seen (or remembered)
     detected_problem: str = ""  # the PDDL problem the proposers saw: detected :init, the goal
+    proposer_log: ProposerLog = field(default_factory=ProposerLog)
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)

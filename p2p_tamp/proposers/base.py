@@ -12,22 +12,29 @@ from __future__ import annotations
 import abc
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from typing import ClassVar, Final
+from typing import TYPE_CHECKING, ClassVar, Final
 
 from p2p_tamp.symbolic.bindings import Bindings
 from p2p_tamp.symbolic.pddl import PddlTask
-from p2p_tamp.symbolic.records import Skeleton
+from p2p_tamp.symbolic.records import Goal, Skeleton
 from p2p_tamp.symbolic.successors import TransitionModel
+
+if TYPE_CHECKING:
+    from p2p_tamp.language.endpoint import LlmSettings
 
 
 @dataclass(frozen=True)
 class ProposerConfig:
-    """Options every proposer understands. depth: most PDDL actions in a skeleton (a
-    pick-and-place is two); timeout: seconds for one call of an external planner."""
+    """Options of the proposers. depth: most PDDL actions in a skeleton (a pick-and-place is
+    two); timeout: seconds for one call of an external planner; instruction: the user's words,
+    for proposers that read language (empty: they phrase the task's goal themselves); llm: the
+    endpoint of the llm proposer."""
 
     depth: int = 12
     timeout: float = 30.0
     planner: str = "fast-downward"
+    instruction: str = ""
+    llm: LlmSettings | None = None
 
     def __post_init__(self) -> None:
         if self.depth < 1:
@@ -44,13 +51,33 @@ class ProposerError(RuntimeError):
 @dataclass(frozen=True)
 class Proposal:
     """One skeleton and where it came from (`note`: e.g. "planner", "reordered", "depth 4");
-    `reaches_goal`: its symbolic effects reach the goal from the detected state (set by
-    `Proposer.propose`)."""
+    `goal`: the goal it was made for when the proposer predicted one (the LLM's), else None
+    (the task's); `reaches_goal`: its symbolic effects reach that goal from the detected state
+    (set by `Proposer.propose`)."""
 
     skeleton: Skeleton
     proposer: str
     note: str = ""
+    goal: Goal | None = None
     reaches_goal: bool = False
+
+
+@dataclass(frozen=True)
+class Dropped:
+    """A candidate a proposer produced but never offered the optimiser, and why."""
+
+    candidate: str
+    proposer: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class Message:
+    """One message exchanged with an external model (role: system, user, assistant, or error
+    for a failed call), kept so that a run can be audited."""
+
+    role: str
+    content: str
 
 
 class Proposer(abc.ABC):
@@ -60,6 +87,9 @@ class Proposer(abc.ABC):
 
     def __init__(self, config: ProposerConfig) -> None:
         self.config = config
+        #: filled while proposing: candidates dropped with the reason, messages exchanged
+        self.dropped: list[Dropped] = []
+        self.transcript: list[Message] = []
 
     def propose(
         self, task: PddlTask, bindings: Bindings, transitions: TransitionModel
@@ -68,17 +98,38 @@ class Proposer(abc.ABC):
         seen: set[Skeleton] = set()
         for proposal in self._propose(task, bindings, transitions):
             skeleton = proposal.skeleton
-            if skeleton in seen or len(skeleton) > self.config.depth:
+            if skeleton in seen:
                 continue
             seen.add(skeleton)
+            reason = self.invalid(skeleton, bindings, transitions)
+            if reason:
+                self.drop(str(skeleton), reason)  # an invalid candidate is never optimised
+                continue
+            state = transitions.initial_state()
+            for action in skeleton.actions:
+                state = transitions.successor(state, action)
+            goal = proposal.goal if proposal.goal is not None else task.goal()
+            yield replace(proposal, reaches_goal=goal.satisfied_by(state))
+
+    def invalid(self, skeleton: Skeleton, bindings: Bindings, transitions: TransitionModel) -> str:
+        """Why `skeleton` may not be optimised ("" when it may): too deep, not bindable to
+        primitives, or a step whose preconditions fail in the state reached before it."""
+        if len(skeleton) > self.config.depth:
+            return f"{len(skeleton)} actions, deeper than the depth {self.config.depth}"
+        try:
+            bindings.to_primitives(skeleton)
+        except ValueError as error:
+            return str(error)
+        state = transitions.initial_state()
+        for t, action in enumerate(skeleton.actions):
             try:
-                bindings.to_primitives(skeleton)
-                state = transitions.initial_state()
-                for action in skeleton.actions:
-                    state = transitions.successor(state, action)
-            except ValueError:
-                continue  # an invalid candidate is never optimised
-            yield replace(proposal, reaches_goal=task.goal().satisfied_by(state))
+                state = transitions.successor(state, action)
+            except ValueError as error:
+                return f"step {t + 1}: {error}"
+        return ""
+
+    def drop(self, candidate: str, reason: str) -> None:
+        self.dropped.append(Dropped(candidate, self.name, reason))
 
     @abc.abstractmethod
     def _propose(

@@ -128,15 +128,7 @@ def execute(world: World, action: Action) -> PrimitiveResult:
     penetration = world._penetration(moved)
     commanded = goal.copy()
     after_teleport = {pt.name: pt.position.copy() for pt in world._movable_parts()}
-    world._settle(world.settle_steps)
-    fell, disturbed = [], []
-    for pt in world._movable_parts():
-        start = after_teleport[pt.name]
-        tilt = _tilt_deg(start_quat[pt.name], pt.quat)
-        if start[2] - pt.position[2] > FALL_DROP or tilt > FALL_TILT_DEG:
-            fell.append(pt.name)
-        elif pt.name not in moved and np.linalg.norm(pt.position - start) > DISTURB_DISTANCE:
-            disturbed.append(pt.name)
+    fell, disturbed = _settle_and_compare(world, after_teleport, start_quat, moved)
     achieved = world._part(obj).position
     return PrimitiveResult(
         action,
@@ -155,3 +147,32 @@ def _tilt_deg(q0: np.ndarray, q1: np.ndarray) -> float:
     z0 = quat_to_matrix(q0)[:, 2]
     z1 = quat_to_matrix(q1)[:, 2]
     return math.degrees(math.acos(float(np.clip(z0 @ z1, -1.0, 1.0))))
+
+
+def _settle_and_compare(
+    world: World,
+    positions: dict[str, np.ndarray],
+    quats: dict[str, np.ndarray],
+    moved: tuple[str, ...],
+) -> tuple[list[str], list[str]]:
+    """Settle `world`; the objects that fell (dropped or tipped from `positions`, `quats`) and
+    those not in `moved` that were disturbed."""
+    world._settle(world.settle_steps)
+    fell, disturbed = [], []
+    for pt in world._movable_parts():
+        start = positions[pt.name]
+        tilt = _tilt_deg(quats[pt.name], pt.quat)
+        if start[2] - pt.position[2] > FALL_DROP or tilt > FALL_TILT_DEG:
+            fell.append(pt.name)
+        elif pt.name not in moved and np.linalg.norm(pt.position - start) > DISTURB_DISTANCE:
+            disturbed.append(pt.name)
+    return fell, disturbed
+
+
+def unsettled(world: World) -> tuple[str, ...]:
+    """Objects that fall or slide when `world` is left alone (a scene not at rest): settles
+    the world, so call it on a throwaway one."""
+    positions = {pt.name: pt.position.copy() for pt in world._movable_parts()}
+    quats = {pt.name: pt.quat.copy() for pt in world._movable_parts()}
+    fell, disturbed = _settle_and_compare(world, positions, quats, ())
+    return tuple(fell + disturbed)

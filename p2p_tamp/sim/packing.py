@@ -49,20 +49,34 @@ def pack_on_shelf(
     surface: str = SHELF_LOW,
     orders: int = 6,
     rng: np.random.Generator | None = None,
+    keep_orientation: bool = False,
+    fixed: tuple[str, ...] = (),
 ) -> tuple[Placement, ...] | None:
     """A collision-free placement of ``names`` (default: every object) on ``surface``.
 
-    Objects not being packed are ignored (they are assumed to be elsewhere). Tries the
+    Objects not being packed are ignored (they are assumed to be elsewhere), except those in
+    ``fixed``, obstacles where they stand. keep_orientation: each object keeps its orientation
+    (what pick-and-place does) instead of trying two axis-aligned yaws. Tries the
     largest-footprint-first order, then ``orders − 1`` random orders from ``rng``.
     """
     objs = [scene.object(n) for n in (names or tuple(o.name for o in scene.objects))]
     obstacles, lo, hi = _structure(scene, surface)
+    for name in fixed:
+        obj = scene.object(name)
+        body = FclBody.build(object_pieces(obj.cls, obj.size, obj.mesh))
+        body.set_pose(np.asarray(obj.position), np.asarray(obj.orientation))
+        a_lo, a_hi = world_aabbs(
+            np.asarray(obj.position)[None],
+            np.asarray(obj.orientation)[None],
+            np.asarray(obj.size)[None],
+        )
+        obstacles.append((body, a_lo[0], a_hi[0]))
     order = sorted(objs, key=lambda o: -o.size[0] * o.size[1])
     generator = rng if rng is not None else np.random.default_rng(0)
     for attempt in range(orders):
         if attempt > 0:
             order = [objs[i] for i in generator.permutation(len(objs))]
-        result = _greedy(order, obstacles, lo, hi)
+        result = _greedy(order, obstacles, lo, hi, keep_orientation)
         if result is not None:
             return result
     return None
@@ -120,13 +134,26 @@ def pack_myopically(
 
 
 def _greedy(
-    objs: list[SceneObject], obstacles: list[_Placed], lo: np.ndarray, hi: np.ndarray
+    objs: list[SceneObject],
+    obstacles: list[_Placed],
+    lo: np.ndarray,
+    hi: np.ndarray,
+    keep_orientation: bool,
 ) -> tuple[Placement, ...] | None:
     placed: list[_Placed] = []
     out = []
     for obj in objs:
         body = FclBody.build(object_pieces(obj.cls, obj.size, obj.mesh))
-        found = _place_one(obj, body, obstacles, placed, lo, hi)
+        poses: tuple[tuple[float, np.ndarray], ...]
+        if keep_orientation:
+            quat = np.asarray(obj.orientation, float)
+            yaw = math.atan2(
+                2 * (quat[3] * quat[2] + quat[0] * quat[1]), 1 - 2 * (quat[1] ** 2 + quat[2] ** 2)
+            )
+            poses = ((yaw, quat),)
+        else:
+            poses = tuple((y, np.asarray(quat_about_z(y))) for y in (0.0, math.pi / 2))
+        found = _place_one(obj, body, obstacles, placed, lo, hi, poses)
         if found is None:
             return None
         out.append(found)
@@ -140,10 +167,11 @@ def _place_one(
     placed: list[_Placed],
     lo: np.ndarray,
     hi: np.ndarray,
+    poses: tuple[tuple[float, np.ndarray], ...],
 ) -> Placement | None:
+    """The back-most, then left-most free grid cell for ``obj`` in one of ``poses`` (yaw, quat)."""
     z = hi[2] + obj.size[2] / 2 + PLACE_CLEARANCE
-    for yaw in (0.0, math.pi / 2):
-        quat = np.asarray(quat_about_z(yaw))
+    for yaw, quat in poses:
         _, a_hi = world_aabbs(np.zeros((1, 3)), quat[None], np.asarray(obj.size)[None])
         half = a_hi[0]
         xs = np.arange(lo[0] + half[0] + CLEARANCE, hi[0] - half[0] - CLEARANCE + 1e-9, GRID_STEP)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import re
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Final
 
@@ -186,6 +186,32 @@ class PddlTask:
                 raise ValueError(f"{action}: unknown object {arg!r}")
             objects.append(self.problem.object(arg))
         return ActionInstance(up_action, tuple(objects))
+
+    def with_goal(self, goal: Goal) -> PddlTask:
+        """This task with `goal` instead of its own (in memory; `problem_path` still names the
+        file it came from). ValueError naming the fact for an unknown predicate or object, a
+        wrong arity or an argument of the wrong type."""
+        if not goal.facts:
+            raise ValueError("the goal has no facts")
+        problem = self.problem.clone()
+        problem.clear_goals()
+        for fact in sorted(goal.facts):
+            if not problem.has_fluent(fact.predicate):
+                known = ", ".join(f.name for f in problem.fluents)
+                raise ValueError(f"goal {fact}: unknown predicate; known: {known}")
+            fluent = problem.fluent(fact.predicate)
+            if fluent.arity != len(fact.args):
+                raise ValueError(f"goal {fact}: {fluent.name} takes {fluent.arity} arguments")
+            args = []
+            for arg, param in zip(fact.args, fluent.signature, strict=True):
+                if not problem.has_object(arg):
+                    raise ValueError(f"goal {fact}: unknown object {arg!r}")
+                obj = problem.object(arg)
+                if not param.type.is_compatible(obj.type):
+                    raise ValueError(f"goal {fact}: {arg} is not a {param.type.name}")
+                args.append(obj)
+            problem.add_goal(fluent(*args))
+        return replace(self, problem=problem)
 
 
 def _conjunct_facts(expr: up_model.FNode, path: Path) -> list[Fact]:

@@ -12,7 +12,9 @@ import contextlib
 import multiprocessing
 import multiprocessing.connection
 import os
+import shutil
 import signal
+import tempfile
 import time
 from collections.abc import Callable
 
@@ -77,9 +79,12 @@ def _to_ground(action: ActionInstance) -> GroundAction:
 
 
 def _solve_in_child(
-    task: PddlTask, planner: str, send: multiprocessing.connection.Connection
+    task: PddlTask, planner: str, send: multiprocessing.connection.Connection, workdir: str
 ) -> None:
     os.setsid()  # lead a new process group so the parent can kill the planner's children too
+    # Fast Downward writes its translation and plan files into the working directory: two
+    # planners started from one directory (sweep workers, catalogue jobs) read each other's.
+    os.chdir(workdir)
     try:
         problem = task.problem
         map_back: Callable[[ActionInstance], ActionInstance | None] = lambda a: a  # noqa: E731
@@ -132,7 +137,10 @@ def solve(
     start = time.perf_counter()
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
-    child = context.Process(target=_solve_in_child, args=(task, planner, send), daemon=True)
+    workdir = tempfile.mkdtemp(prefix="p2p_planner_")
+    child = context.Process(
+        target=_solve_in_child, args=(task, planner, send, workdir), daemon=True
+    )
     child.start()
     send.close()
     try:
@@ -146,6 +154,7 @@ def solve(
         child.kill()  # in case the timeout fired before the child became a group leader
         child.join()
         receive.close()
+        shutil.rmtree(workdir, ignore_errors=True)
     seconds = time.perf_counter() - start
     if outcome is None:
         return SymbolicPlanResult(PlanStatus.TIMEOUT, planner, None, None, seconds, "timed out")

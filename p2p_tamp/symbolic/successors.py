@@ -61,7 +61,7 @@ class TransitionModel:
 
     def __init__(self, task: PddlTask) -> None:
         self._workdir = Path(tempfile.mkdtemp(prefix="p2p_pddlgym_"))
-        self._applicable: dict[SymbolicState, list[GroundAction]] = {}
+        self._applicable: dict[SymbolicState, dict[GroundAction, Literal]] = {}
         self.grounded = not _is_strips(task)
         self._ground_names: dict[str, GroundAction] = {}
         if self.grounded:
@@ -134,36 +134,32 @@ class TransitionModel:
             return self._ground_names[literal.predicate.name.lower()]
         return GroundAction(literal.predicate.name, tuple(str(v.name) for v in literal.variables))
 
-    def _to_literal(self, action: GroundAction) -> Literal:
-        if self.grounded:
-            for name, ground in self._ground_names.items():
-                if ground == action:
-                    return self._predicates[name]()
-            raise ValueError(f"{action} is not a ground action of this problem")
-        predicate = self._predicates.get(action.name)
-        if predicate is None or predicate.name not in self._action_names:
-            raise ValueError(f"unknown action {action.name!r}")
-        return predicate(*(self._names[a] for a in action.args))
-
-    def applicable(self, state: SymbolicState) -> list[GroundAction]:
-        """The ground actions whose preconditions hold in `state`, sorted (memoised by state)."""
+    def _applicable_literals(self, state: SymbolicState) -> dict[GroundAction, Literal]:
+        """The applicable ground actions of `state` and their pddlgym literals (memoised). A
+        grounded action with state-dependent conditional effects was compiled into one
+        operator per case, with exclusive preconditions: the literal is the applicable case."""
         found = self._applicable.get(state)
         if found is None:
             literals = self.env.action_space.all_ground_literals(self._to_state(state))
-            found = sorted(self._to_action(lit) for lit in literals)
+            found = {self._to_action(lit): lit for lit in literals}
             self._applicable[state] = found
-        return list(found)
+        return found
+
+    def applicable(self, state: SymbolicState) -> list[GroundAction]:
+        """The ground actions whose preconditions hold in `state`, sorted (memoised by state)."""
+        return sorted(self._applicable_literals(state))
 
     def successor(self, state: SymbolicState, action: GroundAction) -> SymbolicState:
         """The state after applying `action`; ValueError if it is not applicable."""
         # Checked here, not left to pddlgym: for grounded (parameterless) operators its
         # successor function applies the effects even when object preconditions are false.
-        if action not in self.applicable(state):
+        literal = self._applicable_literals(state).get(action)
+        if literal is None:
             raise ValueError(f"{action} is not applicable")
         current = self._to_state(state)
         after = get_successor_state(
             current,
-            self._to_literal(action),
+            literal,
             self.env.domain,
             raise_error_on_invalid_action=False,
             inference_mode="csp",

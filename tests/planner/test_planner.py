@@ -92,7 +92,7 @@ def test_unknown_method_and_duplicate_registration() -> None:
     ("kwargs", "message"),
     [
         ({"method": "llm"}, "unknown method 'llm'"),
-        ({"proposers": ("pddl", "llm")}, "unknown proposer 'llm'; known: "),
+        ({"proposers": ("pddl", "nope")}, "unknown proposer 'nope'; known: "),
         ({"skeletons": 0}, "skeletons: must be at least 1"),
         ({"timeout": 0.0}, "timeout: must be positive"),
     ],

@@ -98,9 +98,9 @@ def test_registry_knows_pddl_and_enumerate() -> None:
 
 
 def test_unknown_proposer_lists_the_known_ones() -> None:
-    with pytest.raises(ValueError, match="unknown proposer 'llm'; known: ") as error:
-        build_proposer("llm", ProposerConfig())
-    assert "pddl" in str(error.value) and "enumerate" in str(error.value)
+    with pytest.raises(ValueError, match="unknown proposer 'nope'; known: ") as error:
+        build_proposer("nope", ProposerConfig())
+    assert all(name in str(error.value) for name in ("pddl", "enumerate", "llm"))
 
 
 def test_duplicate_registration_raises(registry: dict[str, type[Proposer]]) -> None:

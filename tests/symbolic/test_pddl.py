@@ -211,7 +211,9 @@ def test_domain_names_compare_as_pddl_does(tmp_path: Path) -> None:
     assert load_task(KITCHEN, path).goal() == load_task(KITCHEN, shipped).goal()
 
 
-KNOWN = "known predicates: on, inside, blocking, opened, closed, container, holding, hand-empty"
+KNOWN = (
+    "known predicates: on, inside, blocking, opened, closed, container, holding, hidden, hand-empty"
+)
 
 
 @pytest.mark.parametrize(

@@ -3,7 +3,7 @@
 ; objects: 1
 ; seed: 1
 ; index: 12
-; redraws: 0
+; redraws: 1
 ; scene: drawer-1-12.scene.json
 (define (problem drawer-1-12)
   (:domain kitchen)

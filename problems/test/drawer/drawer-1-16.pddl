@@ -3,12 +3,12 @@
 ; objects: 1
 ; seed: 1
 ; index: 16
-; redraws: 0
+; redraws: 2
 ; scene: drawer-1-16.scene.json
 (define (problem drawer-1-16)
   (:domain kitchen)
   (:objects
-    box_1 - movable
+    cylinder_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,11 +17,11 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
+    (inside cylinder_1 drawer_1)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on cylinder_1 table)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 1
 ; seed: 1
 ; index: 3
-; redraws: 0
+; redraws: 1
 ; scene: drawer-1-3.scene.json
 (define (problem drawer-1-3)
   (:domain kitchen)
   (:objects
-    mesh_1 - movable
+    cup_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,11 +17,11 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside mesh_1 drawer_1)
+    (inside cup_1 drawer_1)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

@@ -3,25 +3,25 @@
 ; objects: 1
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 1
 ; scene: drawer-1-7.scene.json
 (define (problem drawer-1-7)
   (:domain kitchen)
   (:objects
-    cylinder_1 - movable
+    mesh_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cylinder_1 drawer_1)
-    (opened drawer_1)
+    (inside mesh_1 drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on cylinder_1 table)
+    (on mesh_1 table)
   ))
 )

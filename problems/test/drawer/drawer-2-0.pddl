@@ -3,12 +3,12 @@
 ; objects: 2
 ; seed: 1
 ; index: 0
-; redraws: 0
+; redraws: 3
 ; scene: drawer-2-0.scene.json
 (define (problem drawer-2-0)
   (:domain kitchen)
   (:objects
-    box_1 mesh_1 - movable
+    box_1 cup_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,7 +18,7 @@
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside mesh_1 drawer_1)
+    (on cup_1 table)
     (opened drawer_1)
   )
   (:goal (and

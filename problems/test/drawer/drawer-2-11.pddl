@@ -3,12 +3,12 @@
 ; objects: 2
 ; seed: 1
 ; index: 11
-; redraws: 0
+; redraws: 3
 ; scene: drawer-2-11.scene.json
 (define (problem drawer-2-11)
   (:domain kitchen)
   (:objects
-    mesh_1 cylinder_1 - movable
+    box_1 box_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,12 +17,12 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside mesh_1 drawer_1)
-    (on cylinder_1 table)
+    (inside box_1 drawer_1)
+    (on box_2 table)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on box_1 table)
   ))
 )

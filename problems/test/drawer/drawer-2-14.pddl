@@ -3,26 +3,26 @@
 ; objects: 2
 ; seed: 1
 ; index: 14
-; redraws: 0
+; redraws: 1
 ; scene: drawer-2-14.scene.json
 (define (problem drawer-2-14)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 - movable
+    mesh_1 box_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cup_1 drawer_1)
     (inside mesh_1 drawer_1)
-    (opened drawer_1)
+    (on box_1 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on cup_1 table)
+    (on mesh_1 table)
   ))
 )

@@ -3,26 +3,26 @@
 ; objects: 2
 ; seed: 1
 ; index: 15
-; redraws: 0
+; redraws: 2
 ; scene: drawer-2-15.scene.json
 (define (problem drawer-2-15)
   (:domain kitchen)
   (:objects
-    mesh_1 cylinder_1 - movable
+    box_1 mesh_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cylinder_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (opened drawer_1)
+    (inside box_1 drawer_1)
+    (on mesh_1 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,27 +3,27 @@
 ; objects: 3
 ; seed: 1
 ; index: 1
-; redraws: 0
+; redraws: 2
 ; scene: drawer-3-1.scene.json
 (define (problem drawer-3-1)
   (:domain kitchen)
   (:objects
-    mesh_1 mesh_2 mesh_3 - movable
+    cylinder_1 cup_1 cup_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
-    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside mesh_1 drawer_1)
-    (inside mesh_2 drawer_1)
-    (on mesh_3 table)
+    (inside cup_1 drawer_1)
+    (inside cylinder_1 drawer_1)
+    (on cup_2 table)
+    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   ))
 )

@@ -3,24 +3,24 @@
 ; objects: 3
 ; seed: 1
 ; index: 10
-; redraws: 0
+; redraws: 3
 ; scene: drawer-3-10.scene.json
 (define (problem drawer-3-10)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 cup_1 - movable
+    mesh_1 mesh_2 mesh_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
     (inside mesh_1 drawer_1)
-    (on cup_1 table)
-    (opened drawer_1)
+    (on mesh_2 table)
+    (on mesh_3 table)
   )
   (:goal (and
     (closed drawer_1)

@@ -3,27 +3,27 @@
 ; objects: 3
 ; seed: 1
 ; index: 13
-; redraws: 0
+; redraws: 1
 ; scene: drawer-3-13.scene.json
 (define (problem drawer-3-13)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 box_2 - movable
+    cylinder_1 mesh_1 box_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
+    (inside cylinder_1 drawer_1)
     (inside mesh_1 drawer_1)
     (on box_1 table)
-    (on box_2 table)
-    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   ))
 )

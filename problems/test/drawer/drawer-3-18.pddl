@@ -3,12 +3,12 @@
 ; objects: 3
 ; seed: 1
 ; index: 18
-; redraws: 0
+; redraws: 1
 ; scene: drawer-3-18.scene.json
 (define (problem drawer-3-18)
   (:domain kitchen)
   (:objects
-    cylinder_1 cylinder_2 cup_1 - movable
+    box_1 cylinder_1 cylinder_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,13 +17,13 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cylinder_1 drawer_1)
-    (on cup_1 table)
+    (inside box_1 drawer_1)
+    (on cylinder_1 table)
     (on cylinder_2 table)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on cylinder_1 table)
+    (on box_1 table)
   ))
 )

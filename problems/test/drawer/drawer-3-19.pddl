@@ -3,12 +3,12 @@
 ; objects: 3
 ; seed: 1
 ; index: 19
-; redraws: 0
+; redraws: 1
 ; scene: drawer-3-19.scene.json
 (define (problem drawer-3-19)
   (:domain kitchen)
   (:objects
-    box_1 cup_1 mesh_1 - movable
+    cylinder_1 box_1 cup_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,12 +18,12 @@
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside cup_1 drawer_1)
-    (inside mesh_1 drawer_1)
+    (inside cylinder_1 drawer_1)
+    (on cup_1 table)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on cylinder_1 table)
   ))
 )

@@ -3,24 +3,24 @@
 ; objects: 3
 ; seed: 1
 ; index: 2
-; redraws: 0
+; redraws: 1
 ; scene: drawer-3-2.scene.json
 (define (problem drawer-3-2)
   (:domain kitchen)
   (:objects
-    cup_1 cup_2 cylinder_1 - movable
+    cup_1 cup_2 cup_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
     (inside cup_1 drawer_1)
     (on cup_2 table)
-    (on cylinder_1 table)
-    (opened drawer_1)
+    (on cup_3 table)
   )
   (:goal (and
     (closed drawer_1)

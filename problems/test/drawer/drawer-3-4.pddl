@@ -3,27 +3,27 @@
 ; objects: 3
 ; seed: 1
 ; index: 4
-; redraws: 0
+; redraws: 1
 ; scene: drawer-3-4.scene.json
 (define (problem drawer-3-4)
   (:domain kitchen)
   (:objects
-    cylinder_1 cylinder_2 cup_1 - movable
+    box_1 cup_1 box_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
+    (inside box_1 drawer_1)
+    (inside box_2 drawer_1)
     (inside cup_1 drawer_1)
-    (inside cylinder_1 drawer_1)
-    (inside cylinder_2 drawer_1)
-    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on cylinder_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 3
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 2
 ; scene: drawer-3-7.scene.json
 (define (problem drawer-3-7)
   (:domain kitchen)
   (:objects
-    cylinder_1 box_1 cylinder_2 - movable
+    cylinder_1 box_1 cup_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -19,7 +19,7 @@
     (hand-empty)
     (inside box_1 drawer_1)
     (inside cylinder_1 drawer_1)
-    (inside cylinder_2 drawer_1)
+    (on cup_1 table)
     (opened drawer_1)
   )
   (:goal (and

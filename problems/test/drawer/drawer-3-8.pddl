@@ -3,12 +3,12 @@
 ; objects: 3
 ; seed: 1
 ; index: 8
-; redraws: 0
+; redraws: 1
 ; scene: drawer-3-8.scene.json
 (define (problem drawer-3-8)
   (:domain kitchen)
   (:objects
-    box_1 mesh_1 mesh_2 - movable
+    box_1 cylinder_1 box_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,8 +18,8 @@
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (on mesh_2 table)
+    (inside box_2 drawer_1)
+    (inside cylinder_1 drawer_1)
     (opened drawer_1)
   )
   (:goal (and

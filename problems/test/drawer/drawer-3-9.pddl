@@ -3,12 +3,12 @@
 ; objects: 3
 ; seed: 1
 ; index: 9
-; redraws: 0
+; redraws: 1
 ; scene: drawer-3-9.scene.json
 (define (problem drawer-3-9)
   (:domain kitchen)
   (:objects
-    mesh_1 cup_1 cup_2 - movable
+    cup_1 box_1 cup_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,13 +17,13 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
+    (inside box_1 drawer_1)
     (inside cup_1 drawer_1)
     (inside cup_2 drawer_1)
-    (inside mesh_1 drawer_1)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

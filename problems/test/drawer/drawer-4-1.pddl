@@ -3,12 +3,12 @@
 ; objects: 4
 ; seed: 1
 ; index: 1
-; redraws: 0
+; redraws: 1
 ; scene: drawer-4-1.scene.json
 (define (problem drawer-4-1)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 mesh_2 cylinder_1 - movable
+    cup_1 cylinder_1 cup_2 box_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -19,9 +19,9 @@
     (container drawer_1)
     (hand-empty)
     (inside cup_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (inside mesh_2 drawer_1)
-    (on cylinder_1 table)
+    (inside cylinder_1 drawer_1)
+    (on box_1 table)
+    (on cup_2 table)
   )
   (:goal (and
     (closed drawer_1)

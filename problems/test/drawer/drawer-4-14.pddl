@@ -3,12 +3,12 @@
 ; objects: 4
 ; seed: 1
 ; index: 14
-; redraws: 0
+; redraws: 1
 ; scene: drawer-4-14.scene.json
 (define (problem drawer-4-14)
   (:domain kitchen)
   (:objects
-    mesh_1 mesh_2 mesh_3 box_1 - movable
+    cylinder_1 cup_1 cylinder_2 cylinder_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,13 +18,13 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside mesh_1 drawer_1)
-    (inside mesh_2 drawer_1)
-    (on box_1 table)
-    (on mesh_3 table)
+    (inside cup_1 drawer_1)
+    (inside cylinder_1 drawer_1)
+    (on cylinder_2 table)
+    (on cylinder_3 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   ))
 )

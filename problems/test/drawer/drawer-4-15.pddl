@@ -3,28 +3,28 @@
 ; objects: 4
 ; seed: 1
 ; index: 15
-; redraws: 0
+; redraws: 1
 ; scene: drawer-4-15.scene.json
 (define (problem drawer-4-15)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 mesh_2 cup_1 - movable
+    cup_1 mesh_1 cylinder_1 cup_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
+    (inside cup_1 drawer_1)
+    (inside cylinder_1 drawer_1)
     (inside mesh_1 drawer_1)
-    (on cup_1 table)
-    (on mesh_2 table)
-    (opened drawer_1)
+    (on cup_2 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 4
 ; seed: 1
 ; index: 18
-; redraws: 0
+; redraws: 1
 ; scene: drawer-4-18.scene.json
 (define (problem drawer-4-18)
   (:domain kitchen)
   (:objects
-    box_1 cylinder_1 mesh_1 mesh_2 - movable
+    cylinder_1 box_1 cylinder_2 cylinder_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -20,11 +20,11 @@
     (hand-empty)
     (inside box_1 drawer_1)
     (inside cylinder_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (on mesh_2 table)
+    (on cylinder_2 table)
+    (on cylinder_3 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on cylinder_1 table)
   ))
 )

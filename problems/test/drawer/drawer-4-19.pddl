@@ -3,12 +3,12 @@
 ; objects: 4
 ; seed: 1
 ; index: 19
-; redraws: 0
+; redraws: 4
 ; scene: drawer-4-19.scene.json
 (define (problem drawer-4-19)
   (:domain kitchen)
   (:objects
-    box_1 cup_1 mesh_1 box_2 - movable
+    cylinder_1 cylinder_2 mesh_1 box_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,13 +18,13 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
-    (inside cup_1 drawer_1)
-    (on box_2 table)
-    (on mesh_1 table)
+    (inside cylinder_1 drawer_1)
+    (inside cylinder_2 drawer_1)
+    (inside mesh_1 drawer_1)
+    (on box_1 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on cylinder_1 table)
   ))
 )

@@ -3,28 +3,28 @@
 ; objects: 4
 ; seed: 1
 ; index: 4
-; redraws: 0
+; redraws: 2
 ; scene: drawer-4-4.scene.json
 (define (problem drawer-4-4)
   (:domain kitchen)
   (:objects
-    box_1 box_2 box_3 mesh_1 - movable
+    cup_1 mesh_1 box_1 mesh_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
-    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
-    (on box_2 table)
-    (on box_3 table)
-    (on mesh_1 table)
+    (inside cup_1 drawer_1)
+    (inside mesh_1 drawer_1)
+    (on box_1 table)
+    (on mesh_2 table)
+    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on cup_1 table)
   ))
 )

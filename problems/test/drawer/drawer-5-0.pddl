@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 0
-; redraws: 0
+; redraws: 2
 ; scene: drawer-5-0.scene.json
 (define (problem drawer-5-0)
   (:domain kitchen)
   (:objects
-    cylinder_1 cylinder_2 mesh_1 mesh_2 cylinder_3 - movable
+    box_1 cup_1 cylinder_1 cup_2 mesh_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,15 +17,15 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
+    (inside box_1 drawer_1)
+    (inside cup_1 drawer_1)
     (inside cylinder_1 drawer_1)
-    (on cylinder_2 table)
-    (on cylinder_3 table)
+    (on cup_2 table)
     (on mesh_1 table)
-    (on mesh_2 table)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on cylinder_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,29 +3,29 @@
 ; objects: 5
 ; seed: 1
 ; index: 10
-; redraws: 0
+; redraws: 2
 ; scene: drawer-5-10.scene.json
 (define (problem drawer-5-10)
   (:domain kitchen)
   (:objects
-    cylinder_1 mesh_1 mesh_2 mesh_3 cylinder_2 - movable
+    box_1 cup_1 mesh_1 cylinder_1 cylinder_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
-    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cylinder_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (inside mesh_2 drawer_1)
+    (inside box_1 drawer_1)
+    (on cup_1 table)
+    (on cylinder_1 table)
     (on cylinder_2 table)
-    (on mesh_3 table)
+    (on mesh_1 table)
+    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on cylinder_1 table)
+    (on box_1 table)
   ))
 )

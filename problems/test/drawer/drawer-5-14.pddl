@@ -3,29 +3,29 @@
 ; objects: 5
 ; seed: 1
 ; index: 14
-; redraws: 0
+; redraws: 1
 ; scene: drawer-5-14.scene.json
 (define (problem drawer-5-14)
   (:domain kitchen)
   (:objects
-    cup_1 cylinder_1 box_1 cup_2 cylinder_2 - movable
+    box_1 mesh_1 cylinder_1 cylinder_2 cylinder_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside cup_1 drawer_1)
     (inside cylinder_1 drawer_1)
-    (on cup_2 table)
+    (inside mesh_1 drawer_1)
     (on cylinder_2 table)
-    (opened drawer_1)
+    (on cylinder_3 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on cup_1 table)
+    (on box_1 table)
   ))
 )

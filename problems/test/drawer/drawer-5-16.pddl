@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 16
-; redraws: 0
+; redraws: 2
 ; scene: drawer-5-16.scene.json
 (define (problem drawer-5-16)
   (:domain kitchen)
   (:objects
-    mesh_1 mesh_2 mesh_3 mesh_4 cup_1 - movable
+    cylinder_1 cylinder_2 cylinder_3 box_1 box_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,15 +17,15 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside mesh_1 drawer_1)
-    (on cup_1 table)
-    (on mesh_2 table)
-    (on mesh_3 table)
-    (on mesh_4 table)
+    (inside cylinder_1 drawer_1)
+    (inside cylinder_2 drawer_1)
+    (on box_1 table)
+    (on box_2 table)
+    (on cylinder_3 table)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   ))
 )

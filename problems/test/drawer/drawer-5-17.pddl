@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 17
-; redraws: 0
+; redraws: 1
 ; scene: drawer-5-17.scene.json
 (define (problem drawer-5-17)
   (:domain kitchen)
   (:objects
-    cup_1 cup_2 box_1 box_2 cup_3 - movable
+    box_1 cup_1 cup_2 box_2 mesh_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,15 +17,15 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
+    (inside box_1 drawer_1)
     (inside cup_1 drawer_1)
-    (on box_1 table)
+    (inside cup_2 drawer_1)
     (on box_2 table)
-    (on cup_2 table)
-    (on cup_3 table)
+    (on mesh_1 table)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on cup_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,29 +3,29 @@
 ; objects: 5
 ; seed: 1
 ; index: 19
-; redraws: 0
+; redraws: 1
 ; scene: drawer-5-19.scene.json
 (define (problem drawer-5-19)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 cylinder_1 cylinder_2 cylinder_3 - movable
+    box_1 cup_1 cylinder_1 box_2 cup_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside mesh_1 drawer_1)
+    (on box_2 table)
+    (on cup_1 table)
+    (on cup_2 table)
     (on cylinder_1 table)
-    (on cylinder_2 table)
-    (on cylinder_3 table)
-    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,26 +3,26 @@
 ; objects: 5
 ; seed: 1
 ; index: 2
-; redraws: 0
+; redraws: 3
 ; scene: drawer-5-2.scene.json
 (define (problem drawer-5-2)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 box_1 cylinder_1 cup_2 - movable
+    cup_1 box_1 box_2 cup_2 cylinder_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
     (inside cup_1 drawer_1)
-    (inside mesh_1 drawer_1)
     (on box_1 table)
+    (on box_2 table)
     (on cup_2 table)
     (on cylinder_1 table)
-    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)

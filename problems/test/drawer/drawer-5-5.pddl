@@ -3,29 +3,29 @@
 ; objects: 5
 ; seed: 1
 ; index: 5
-; redraws: 0
+; redraws: 1
 ; scene: drawer-5-5.scene.json
 (define (problem drawer-5-5)
   (:domain kitchen)
   (:objects
-    cylinder_1 mesh_1 cylinder_2 mesh_2 box_1 - movable
+    cup_1 box_1 cup_2 mesh_1 cup_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
-    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cylinder_1 drawer_1)
+    (inside cup_1 drawer_1)
     (on box_1 table)
-    (on cylinder_2 table)
+    (on cup_2 table)
+    (on cup_3 table)
     (on mesh_1 table)
-    (on mesh_2 table)
+    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on cylinder_1 table)
+    (on cup_1 table)
   ))
 )

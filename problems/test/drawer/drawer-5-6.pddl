@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 6
-; redraws: 0
+; redraws: 1
 ; scene: drawer-5-6.scene.json
 (define (problem drawer-5-6)
   (:domain kitchen)
   (:objects
-    box_1 cylinder_1 cylinder_2 cylinder_3 cup_1 - movable
+    box_1 box_2 mesh_1 cup_1 cup_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,10 +18,10 @@
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside cylinder_1 drawer_1)
-    (inside cylinder_2 drawer_1)
+    (inside box_2 drawer_1)
     (on cup_1 table)
-    (on cylinder_3 table)
+    (on cup_2 table)
+    (on mesh_1 table)
     (opened drawer_1)
   )
   (:goal (and

@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 2
 ; scene: drawer-5-7.scene.json
 (define (problem drawer-5-7)
   (:domain kitchen)
   (:objects
-    cylinder_1 mesh_1 box_1 cylinder_2 box_2 - movable
+    box_1 cylinder_1 box_2 mesh_1 mesh_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,14 +18,14 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cylinder_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (on box_1 table)
+    (inside box_1 drawer_1)
     (on box_2 table)
-    (on cylinder_2 table)
+    (on cylinder_1 table)
+    (on mesh_1 table)
+    (on mesh_2 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on cylinder_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,29 +3,29 @@
 ; objects: 5
 ; seed: 1
 ; index: 8
-; redraws: 0
+; redraws: 3
 ; scene: drawer-5-8.scene.json
 (define (problem drawer-5-8)
   (:domain kitchen)
   (:objects
-    box_1 cylinder_1 box_2 cylinder_2 box_3 - movable
+    mesh_1 mesh_2 box_1 cup_1 mesh_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside box_2 drawer_1)
-    (inside cylinder_1 drawer_1)
-    (on box_3 table)
-    (on cylinder_2 table)
-    (opened drawer_1)
+    (inside mesh_1 drawer_1)
+    (inside mesh_2 drawer_1)
+    (on cup_1 table)
+    (on mesh_3 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on mesh_1 table)
   ))
 )

@@ -3,27 +3,27 @@
 ; objects: 6
 ; seed: 1
 ; index: 0
-; redraws: 0
+; redraws: 1
 ; scene: drawer-6-0.scene.json
 (define (problem drawer-6-0)
   (:domain kitchen)
   (:objects
-    cylinder_1 cup_1 cylinder_2 cylinder_3 box_1 mesh_1 - movable
+    cylinder_1 cylinder_2 cup_1 box_1 cup_2 box_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
     (inside cylinder_1 drawer_1)
     (on box_1 table)
+    (on box_2 table)
     (on cup_1 table)
+    (on cup_2 table)
     (on cylinder_2 table)
-    (on cylinder_3 table)
-    (on mesh_1 table)
-    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)

@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 1
-; redraws: 0
+; redraws: 1
 ; scene: drawer-6-1.scene.json
 (define (problem drawer-6-1)
   (:domain kitchen)
   (:objects
-    mesh_1 cup_1 mesh_2 mesh_3 cup_2 box_1 - movable
+    cylinder_1 box_1 box_2 mesh_1 cylinder_2 cylinder_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -17,16 +17,16 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cup_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (inside mesh_2 drawer_1)
+    (inside cylinder_1 drawer_1)
     (on box_1 table)
-    (on cup_2 table)
-    (on mesh_3 table)
+    (on box_2 table)
+    (on cylinder_2 table)
+    (on cylinder_3 table)
+    (on mesh_1 table)
     (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   ))
 )

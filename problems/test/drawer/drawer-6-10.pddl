@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 10
-; redraws: 0
+; redraws: 1
 ; scene: drawer-6-10.scene.json
 (define (problem drawer-6-10)
   (:domain kitchen)
   (:objects
-    box_1 box_2 box_3 mesh_1 mesh_2 box_4 - movable
+    mesh_1 mesh_2 box_1 cup_1 mesh_3 cylinder_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,15 +18,15 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
-    (inside box_2 drawer_1)
-    (inside box_3 drawer_1)
-    (on box_4 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
+    (inside mesh_1 drawer_1)
+    (inside mesh_2 drawer_1)
+    (on box_1 table)
+    (on cup_1 table)
+    (on cylinder_1 table)
+    (on mesh_3 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on mesh_1 table)
   ))
 )

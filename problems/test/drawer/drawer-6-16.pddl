@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 16
-; redraws: 0
+; redraws: 2
 ; scene: drawer-6-16.scene.json
 (define (problem drawer-6-16)
   (:domain kitchen)
   (:objects
-    cylinder_1 cylinder_2 cup_1 mesh_1 box_1 cylinder_3 - movable
+    cylinder_1 cup_1 mesh_1 cup_2 cylinder_2 cup_3 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -20,9 +20,9 @@
     (hand-empty)
     (inside cup_1 drawer_1)
     (inside cylinder_1 drawer_1)
-    (inside cylinder_2 drawer_1)
-    (on box_1 table)
-    (on cylinder_3 table)
+    (on cup_2 table)
+    (on cup_3 table)
+    (on cylinder_2 table)
     (on mesh_1 table)
   )
   (:goal (and

@@ -3,30 +3,30 @@
 ; objects: 6
 ; seed: 1
 ; index: 17
-; redraws: 0
+; redraws: 2
 ; scene: drawer-6-17.scene.json
 (define (problem drawer-6-17)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 cylinder_1 box_2 mesh_2 cylinder_2 - movable
+    cup_1 cup_2 box_1 cup_3 cup_4 cup_5 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
-    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
-    (inside cylinder_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (on box_2 table)
-    (on cylinder_2 table)
-    (on mesh_2 table)
+    (inside cup_1 drawer_1)
+    (on box_1 table)
+    (on cup_2 table)
+    (on cup_3 table)
+    (on cup_4 table)
+    (on cup_5 table)
+    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

@@ -3,17 +3,18 @@
 ; objects: 6
 ; seed: 1
 ; index: 2
-; redraws: 0
+; redraws: 3
 ; scene: drawer-6-2.scene.json
 (define (problem drawer-6-2)
   (:domain kitchen)
   (:objects
-    cylinder_1 mesh_1 mesh_2 cylinder_2 cylinder_3 cup_1 - movable
+    cylinder_1 cylinder_2 cup_1 cylinder_3 mesh_1 cylinder_4 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
@@ -21,9 +22,8 @@
     (on cup_1 table)
     (on cylinder_2 table)
     (on cylinder_3 table)
+    (on cylinder_4 table)
     (on mesh_1 table)
-    (on mesh_2 table)
-    (opened drawer_1)
   )
   (:goal (and
     (closed drawer_1)

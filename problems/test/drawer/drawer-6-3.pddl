@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 3
-; redraws: 0
+; redraws: 1
 ; scene: drawer-6-3.scene.json
 (define (problem drawer-6-3)
   (:domain kitchen)
   (:objects
-    mesh_1 cylinder_1 cylinder_2 cylinder_3 cup_1 box_1 - movable
+    cup_1 box_1 box_2 cup_2 box_3 mesh_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,15 +18,15 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside cylinder_1 drawer_1)
-    (inside cylinder_2 drawer_1)
-    (inside mesh_1 drawer_1)
-    (on box_1 table)
-    (on cup_1 table)
-    (on cylinder_3 table)
+    (inside box_1 drawer_1)
+    (inside box_2 drawer_1)
+    (inside cup_1 drawer_1)
+    (on box_3 table)
+    (on cup_2 table)
+    (on mesh_1 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

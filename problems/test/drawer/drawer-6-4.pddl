@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 4
-; redraws: 0
+; redraws: 1
 ; scene: drawer-6-4.scene.json
 (define (problem drawer-6-4)
   (:domain kitchen)
   (:objects
-    box_1 mesh_1 cylinder_1 cup_1 box_2 box_3 - movable
+    cylinder_1 cup_1 box_1 cup_2 box_2 cylinder_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,15 +18,15 @@
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
-    (inside mesh_1 drawer_1)
+    (inside cylinder_1 drawer_1)
+    (on box_1 table)
     (on box_2 table)
-    (on box_3 table)
     (on cup_1 table)
-    (on cylinder_1 table)
+    (on cup_2 table)
+    (on cylinder_2 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on cylinder_1 table)
   ))
 )

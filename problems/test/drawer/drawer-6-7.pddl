@@ -3,30 +3,30 @@
 ; objects: 6
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 1
 ; scene: drawer-6-7.scene.json
 (define (problem drawer-6-7)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 box_2 cylinder_1 cup_1 mesh_2 - movable
+    cylinder_1 cylinder_2 cylinder_3 cylinder_4 cup_1 cup_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
-    (inside mesh_1 drawer_1)
-    (on box_2 table)
+    (inside cylinder_1 drawer_1)
     (on cup_1 table)
-    (on cylinder_1 table)
-    (on mesh_2 table)
-    (opened drawer_1)
+    (on cup_2 table)
+    (on cylinder_2 table)
+    (on cylinder_3 table)
+    (on cylinder_4 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 9
-; redraws: 0
+; redraws: 2
 ; scene: drawer-6-9.scene.json
 (define (problem drawer-6-9)
   (:domain kitchen)
   (:objects
-    cup_1 box_1 cylinder_1 cylinder_2 cup_2 mesh_1 - movable
+    box_1 mesh_1 box_2 cylinder_1 cylinder_2 cup_1 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
@@ -18,8 +18,8 @@
     (container drawer_1)
     (hand-empty)
     (inside box_1 drawer_1)
-    (inside cup_1 drawer_1)
-    (on cup_2 table)
+    (on box_2 table)
+    (on cup_1 table)
     (on cylinder_1 table)
     (on cylinder_2 table)
     (on mesh_1 table)
@@ -27,6 +27,6 @@
   )
   (:goal (and
     (closed drawer_1)
-    (on cup_1 table)
+    (on box_1 table)
   ))
 )

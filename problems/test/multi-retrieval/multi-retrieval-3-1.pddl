@@ -3,24 +3,24 @@
 ; objects: 3
 ; seed: 1
 ; index: 1
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-3-1.scene.json
 (define (problem multi-retrieval-3-1)
   (:domain kitchen)
   (:objects
-    bowl_1 cup_1 mesh_1 - movable
+    bowl_1 cup_1 mug_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (blocking bowl_1 cup_1)
-    (blocking cup_1 mesh_1)
+    (blocking mug_1 cup_1)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
     (inside cup_1 bowl_1)
     (on bowl_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
     (on cup_1 table)

@@ -3,25 +3,26 @@
 ; objects: 3
 ; seed: 1
 ; index: 13
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-3-13.scene.json
 (define (problem multi-retrieval-3-13)
   (:domain kitchen)
   (:objects
-    bowl_1 cup_1 mesh_1 - movable
+    bowl_1 cylinder_1 cylinder_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking bowl_1 cup_1)
+    (blocking bowl_1 cylinder_1)
+    (blocking cylinder_1 cylinder_2)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
-    (inside cup_1 bowl_1)
+    (inside cylinder_1 bowl_1)
     (on bowl_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on cylinder_2 shelf_low)
   )
   (:goal (and
-    (on cup_1 table)
+    (on cylinder_1 table)
   ))
 )

@@ -3,7 +3,7 @@
 ; objects: 3
 ; seed: 1
 ; index: 19
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-3-19.scene.json
 (define (problem multi-retrieval-3-19)
   (:domain kitchen)

@@ -3,29 +3,31 @@
 ; objects: 4
 ; seed: 1
 ; index: 17
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-4-17.scene.json
 (define (problem multi-retrieval-4-17)
   (:domain kitchen)
   (:objects
-    bowl_1 cylinder_1 mug_1 mesh_1 - movable
+    bowl_1 cup_1 box_1 cylinder_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
+    (blocking bowl_1 cup_1)
     (blocking bowl_1 cylinder_1)
-    (blocking bowl_1 mesh_1)
-    (blocking cylinder_1 mesh_1)
-    (blocking mug_1 mesh_1)
+    (blocking box_1 bowl_1)
+    (blocking box_1 cup_1)
+    (blocking box_1 cylinder_1)
+    (blocking cup_1 cylinder_1)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
-    (inside cylinder_1 bowl_1)
+    (inside cup_1 bowl_1)
     (on bowl_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mug_1 shelf_low)
+    (on box_1 shelf_low)
+    (on cylinder_1 shelf_low)
   )
   (:goal (and
-    (on cylinder_1 table)
+    (on cup_1 table)
   ))
 )

@@ -3,29 +3,30 @@
 ; objects: 4
 ; seed: 1
 ; index: 19
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-4-19.scene.json
 (define (problem multi-retrieval-4-19)
   (:domain kitchen)
   (:objects
-    bowl_1 cup_1 mesh_1 mesh_2 - movable
+    bowl_1 box_1 cup_1 mesh_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking bowl_1 cup_1)
-    (blocking mesh_2 bowl_1)
-    (blocking mesh_2 cup_1)
-    (blocking mesh_2 mesh_1)
+    (blocking bowl_1 box_1)
+    (blocking bowl_1 mesh_1)
+    (blocking box_1 cup_1)
+    (blocking box_1 mesh_1)
+    (blocking cup_1 mesh_1)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
-    (inside cup_1 bowl_1)
+    (inside box_1 bowl_1)
     (on bowl_1 shelf_low)
+    (on cup_1 shelf_low)
     (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
   )
   (:goal (and
-    (on cup_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,27 +3,29 @@
 ; objects: 4
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-4-7.scene.json
 (define (problem multi-retrieval-4-7)
   (:domain kitchen)
   (:objects
-    bowl_1 cylinder_1 mesh_1 mesh_2 - movable
+    bowl_1 box_1 cylinder_1 cylinder_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking bowl_1 cylinder_1)
-    (blocking mesh_1 mesh_2)
+    (blocking bowl_1 box_1)
+    (blocking bowl_1 cylinder_2)
+    (blocking box_1 cylinder_2)
+    (blocking cylinder_1 cylinder_2)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
-    (inside cylinder_1 bowl_1)
+    (inside box_1 bowl_1)
     (on bowl_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
   )
   (:goal (and
-    (on cylinder_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,28 +3,29 @@
 ; objects: 5
 ; seed: 1
 ; index: 5
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-5-5.scene.json
 (define (problem multi-retrieval-5-5)
   (:domain kitchen)
   (:objects
-    bowl_1 cup_1 mesh_1 box_1 mesh_2 - movable
+    bowl_1 cup_1 cup_2 mug_1 box_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
+    (blocking bowl_1 box_1)
     (blocking bowl_1 cup_1)
-    (blocking box_1 cup_1)
-    (blocking box_1 mesh_1)
-    (blocking box_1 mesh_2)
+    (blocking cup_1 box_1)
+    (blocking cup_2 box_1)
+    (blocking mug_1 box_1)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
     (inside cup_1 bowl_1)
     (on bowl_1 shelf_low)
     (on box_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cup_2 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
     (on cup_1 table)

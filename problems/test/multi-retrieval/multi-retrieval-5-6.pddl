@@ -3,31 +3,32 @@
 ; objects: 5
 ; seed: 1
 ; index: 6
-; redraws: 0
+; redraws: 4
 ; scene: multi-retrieval-5-6.scene.json
 (define (problem multi-retrieval-5-6)
   (:domain kitchen)
   (:objects
-    bowl_1 box_1 box_2 cup_1 mesh_1 - movable
+    bowl_1 cup_1 mug_1 cylinder_1 cup_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking bowl_1 box_1)
-    (blocking box_2 bowl_1)
-    (blocking box_2 box_1)
-    (blocking box_2 cup_1)
-    (blocking box_2 mesh_1)
+    (blocking bowl_1 cup_1)
+    (blocking bowl_1 cup_2)
+    (blocking cup_1 cup_2)
+    (blocking cylinder_1 cup_1)
+    (blocking cylinder_1 cup_2)
+    (blocking mug_1 cup_2)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
-    (inside box_1 bowl_1)
+    (inside cup_1 bowl_1)
     (on bowl_1 shelf_low)
-    (on box_2 shelf_low)
-    (on cup_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on cup_2 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
-    (on box_1 table)
+    (on cup_1 table)
   ))
 )

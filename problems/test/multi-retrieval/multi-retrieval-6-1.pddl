@@ -3,38 +3,37 @@
 ; objects: 6
 ; seed: 1
 ; index: 1
-; redraws: 0
+; redraws: 2
 ; scene: multi-retrieval-6-1.scene.json
 (define (problem multi-retrieval-6-1)
   (:domain kitchen)
   (:objects
-    bowl_1 box_1 mesh_1 mesh_2 cylinder_1 cylinder_2 - movable
+    bowl_1 cup_1 cylinder_1 box_1 cylinder_2 mug_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking bowl_1 box_1)
-    (blocking bowl_1 mesh_1)
-    (blocking box_1 cylinder_2)
-    (blocking box_1 mesh_1)
-    (blocking cylinder_1 box_1)
-    (blocking cylinder_1 cylinder_2)
-    (blocking cylinder_1 mesh_1)
-    (blocking cylinder_1 mesh_2)
-    (blocking cylinder_2 mesh_1)
-    (blocking mesh_2 cylinder_2)
-    (blocking mesh_2 mesh_1)
+    (blocking bowl_1 cup_1)
+    (blocking box_1 bowl_1)
+    (blocking box_1 cup_1)
+    (blocking box_1 cylinder_1)
+    (blocking box_1 mug_1)
+    (blocking cup_1 mug_1)
+    (blocking cylinder_2 bowl_1)
+    (blocking cylinder_2 cup_1)
+    (blocking cylinder_2 cylinder_1)
+    (blocking cylinder_2 mug_1)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
-    (inside box_1 bowl_1)
+    (inside cup_1 bowl_1)
     (on bowl_1 shelf_low)
+    (on box_1 shelf_low)
     (on cylinder_1 shelf_low)
     (on cylinder_2 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
-    (on box_1 table)
+    (on cup_1 table)
   ))
 )

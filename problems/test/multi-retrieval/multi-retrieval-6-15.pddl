@@ -3,35 +3,36 @@
 ; objects: 6
 ; seed: 1
 ; index: 15
-; redraws: 0
+; redraws: 1
 ; scene: multi-retrieval-6-15.scene.json
 (define (problem multi-retrieval-6-15)
   (:domain kitchen)
   (:objects
-    bowl_1 cup_1 mug_1 mesh_1 mug_2 cylinder_1 - movable
+    bowl_1 cup_1 cylinder_1 cylinder_2 mug_1 cylinder_3 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (blocking bowl_1 cup_1)
-    (blocking bowl_1 mesh_1)
-    (blocking bowl_1 mug_1)
-    (blocking cup_1 mesh_1)
-    (blocking cup_1 mug_1)
-    (blocking cylinder_1 cup_1)
-    (blocking cylinder_1 mesh_1)
-    (blocking cylinder_1 mug_1)
-    (blocking mug_2 mesh_1)
-    (blocking mug_2 mug_1)
+    (blocking bowl_1 cylinder_3)
+    (blocking cup_1 cylinder_3)
+    (blocking cylinder_1 cylinder_3)
+    (blocking cylinder_2 bowl_1)
+    (blocking cylinder_2 cup_1)
+    (blocking cylinder_2 cylinder_1)
+    (blocking cylinder_2 cylinder_3)
+    (blocking cylinder_2 mug_1)
+    (blocking mug_1 cylinder_1)
+    (blocking mug_1 cylinder_3)
     (container bin_1)
     (container bowl_1)
     (hand-empty)
     (inside cup_1 bowl_1)
     (on bowl_1 shelf_low)
     (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on cylinder_2 shelf_low)
+    (on cylinder_3 shelf_low)
     (on mug_1 shelf_low)
-    (on mug_2 shelf_low)
   )
   (:goal (and
     (on cup_1 table)

@@ -3,21 +3,21 @@
 ; objects: 1
 ; seed: 1
 ; index: 1
-; redraws: 0
+; redraws: 1
 ; scene: packing-1-1.scene.json
 (define (problem packing-1-1)
   (:domain kitchen)
   (:objects
-    mesh_1 - movable
+    cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on mesh_1 table)
+    (on cup_1 table)
   )
   (:goal (and
-    (on mesh_1 shelf_low)
+    (on cup_1 shelf_low)
   ))
 )

@@ -3,23 +3,23 @@
 ; objects: 2
 ; seed: 1
 ; index: 13
-; redraws: 0
+; redraws: 1
 ; scene: packing-2-13.scene.json
 (define (problem packing-2-13)
   (:domain kitchen)
   (:objects
-    mesh_1 cylinder_1 - movable
+    box_1 cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on cylinder_1 table)
-    (on mesh_1 table)
+    (on box_1 table)
+    (on cup_1 table)
   )
   (:goal (and
-    (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on box_1 shelf_low)
+    (on cup_1 shelf_low)
   ))
 )

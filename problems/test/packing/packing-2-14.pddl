@@ -3,23 +3,23 @@
 ; objects: 2
 ; seed: 1
 ; index: 14
-; redraws: 0
+; redraws: 1
 ; scene: packing-2-14.scene.json
 (define (problem packing-2-14)
   (:domain kitchen)
   (:objects
-    cylinder_1 mesh_1 - movable
+    cup_1 mug_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on cylinder_1 table)
-    (on mesh_1 table)
+    (on cup_1 table)
+    (on mug_1 table)
   )
   (:goal (and
-    (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on cup_1 shelf_low)
+    (on mug_1 shelf_low)
   ))
 )

@@ -3,23 +3,23 @@
 ; objects: 2
 ; seed: 1
 ; index: 2
-; redraws: 0
+; redraws: 2
 ; scene: packing-2-2.scene.json
 (define (problem packing-2-2)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 - movable
+    box_1 mug_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on cup_1 table)
-    (on mesh_1 table)
+    (on box_1 table)
+    (on mug_1 table)
   )
   (:goal (and
-    (on cup_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on box_1 shelf_low)
+    (on mug_1 shelf_low)
   ))
 )

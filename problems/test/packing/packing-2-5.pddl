@@ -3,12 +3,12 @@
 ; objects: 2
 ; seed: 1
 ; index: 5
-; redraws: 0
+; redraws: 1
 ; scene: packing-2-5.scene.json
 (define (problem packing-2-5)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 - movable
+    box_1 cylinder_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,10 +16,10 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on cylinder_1 shelf_low)
   ))
 )

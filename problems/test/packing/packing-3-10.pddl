@@ -3,25 +3,25 @@
 ; objects: 3
 ; seed: 1
 ; index: 10
-; redraws: 0
+; redraws: 1
 ; scene: packing-3-10.scene.json
 (define (problem packing-3-10)
   (:domain kitchen)
   (:objects
-    cylinder_1 box_1 mesh_1 - movable
+    cup_1 cup_2 mesh_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on box_1 table)
-    (on cylinder_1 table)
+    (on cup_1 table)
+    (on cup_2 table)
     (on mesh_1 table)
   )
   (:goal (and
-    (on box_1 shelf_low)
-    (on cylinder_1 shelf_low)
+    (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
     (on mesh_1 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 3
 ; seed: 1
 ; index: 11
-; redraws: 0
+; redraws: 1
 ; scene: packing-3-11.scene.json
 (define (problem packing-3-11)
   (:domain kitchen)
   (:objects
-    box_1 cup_1 mesh_1 - movable
+    box_1 cylinder_1 cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -17,11 +17,11 @@
     (hand-empty)
     (on box_1 table)
     (on cup_1 table)
-    (on mesh_1 table)
+    (on cylinder_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
     (on cup_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on cylinder_1 shelf_low)
   ))
 )

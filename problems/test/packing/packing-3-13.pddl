@@ -3,25 +3,25 @@
 ; objects: 3
 ; seed: 1
 ; index: 13
-; redraws: 0
+; redraws: 1
 ; scene: packing-3-13.scene.json
 (define (problem packing-3-13)
   (:domain kitchen)
   (:objects
-    mug_1 mesh_1 mesh_2 - movable
+    box_1 mug_1 cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on mesh_1 table)
-    (on mesh_2 table)
+    (on box_1 table)
+    (on cup_1 table)
     (on mug_1 table)
   )
   (:goal (and
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on box_1 shelf_low)
+    (on cup_1 shelf_low)
     (on mug_1 shelf_low)
   ))
 )

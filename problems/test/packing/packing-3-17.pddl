@@ -3,25 +3,25 @@
 ; objects: 3
 ; seed: 1
 ; index: 17
-; redraws: 0
+; redraws: 1
 ; scene: packing-3-17.scene.json
 (define (problem packing-3-17)
   (:domain kitchen)
   (:objects
-    mesh_1 mesh_2 cup_1 - movable
+    cup_1 cylinder_1 box_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
+    (on box_1 table)
     (on cup_1 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
+    (on cylinder_1 table)
   )
   (:goal (and
+    (on box_1 shelf_low)
     (on cup_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cylinder_1 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 3
 ; seed: 1
 ; index: 3
-; redraws: 0
+; redraws: 2
 ; scene: packing-3-3.scene.json
 (define (problem packing-3-3)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 cylinder_1 - movable
+    mug_1 cup_1 mug_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,12 +16,12 @@
     (container bin_1)
     (hand-empty)
     (on cup_1 table)
-    (on cylinder_1 table)
-    (on mesh_1 table)
+    (on mug_1 table)
+    (on mug_2 table)
   )
   (:goal (and
     (on cup_1 shelf_low)
-    (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
   ))
 )

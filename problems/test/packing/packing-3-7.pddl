@@ -3,25 +3,25 @@
 ; objects: 3
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 1
 ; scene: packing-3-7.scene.json
 (define (problem packing-3-7)
   (:domain kitchen)
   (:objects
-    mug_1 cylinder_1 mesh_1 - movable
+    mesh_1 cylinder_1 cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
+    (on cup_1 table)
     (on cylinder_1 table)
     (on mesh_1 table)
-    (on mug_1 table)
   )
   (:goal (and
+    (on cup_1 shelf_low)
     (on cylinder_1 shelf_low)
     (on mesh_1 shelf_low)
-    (on mug_1 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 4
 ; seed: 1
 ; index: 11
-; redraws: 0
+; redraws: 1
 ; scene: packing-4-11.scene.json
 (define (problem packing-4-11)
   (:domain kitchen)
   (:objects
-    mesh_1 mesh_2 box_1 mug_1 - movable
+    mug_1 box_1 cup_1 cup_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,14 +16,14 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
+    (on cup_1 table)
+    (on cup_2 table)
     (on mug_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
     (on mug_1 shelf_low)
   ))
 )

@@ -3,27 +3,27 @@
 ; objects: 4
 ; seed: 1
 ; index: 15
-; redraws: 0
+; redraws: 1
 ; scene: packing-4-15.scene.json
 (define (problem packing-4-15)
   (:domain kitchen)
   (:objects
-    mesh_1 mug_1 cup_1 cup_2 - movable
+    mug_1 cylinder_1 cylinder_2 box_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on cup_1 table)
-    (on cup_2 table)
-    (on mesh_1 table)
+    (on box_1 table)
+    (on cylinder_1 table)
+    (on cylinder_2 table)
     (on mug_1 table)
   )
   (:goal (and
-    (on cup_1 shelf_low)
-    (on cup_2 shelf_low)
-    (on mesh_1 shelf_low)
+    (on box_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
     (on mug_1 shelf_low)
   ))
 )

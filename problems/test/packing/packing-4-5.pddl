@@ -3,27 +3,27 @@
 ; objects: 4
 ; seed: 1
 ; index: 5
-; redraws: 0
+; redraws: 1
 ; scene: packing-4-5.scene.json
 (define (problem packing-4-5)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 cylinder_1 mesh_2 - movable
+    cylinder_1 cup_1 box_1 cup_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
+    (on box_1 table)
     (on cup_1 table)
+    (on cup_2 table)
     (on cylinder_1 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
   )
   (:goal (and
+    (on box_1 shelf_low)
     (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
     (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 4
 ; seed: 1
 ; index: 8
-; redraws: 0
+; redraws: 3
 ; scene: packing-4-8.scene.json
 (define (problem packing-4-8)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 mesh_2 box_2 - movable
+    box_1 mug_1 cylinder_1 box_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -17,13 +17,13 @@
     (hand-empty)
     (on box_1 table)
     (on box_2 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
+    (on cylinder_1 table)
+    (on mug_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
     (on box_2 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on mug_1 shelf_low)
   ))
 )

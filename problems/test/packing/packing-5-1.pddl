@@ -3,29 +3,29 @@
 ; objects: 5
 ; seed: 1
 ; index: 1
-; redraws: 0
+; redraws: 2
 ; scene: packing-5-1.scene.json
 (define (problem packing-5-1)
   (:domain kitchen)
   (:objects
-    mesh_1 cup_1 box_1 cylinder_1 mesh_2 - movable
+    mesh_1 cylinder_1 cup_1 cup_2 cup_3 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on box_1 table)
     (on cup_1 table)
+    (on cup_2 table)
+    (on cup_3 table)
     (on cylinder_1 table)
     (on mesh_1 table)
-    (on mesh_2 table)
   )
   (:goal (and
-    (on box_1 shelf_low)
     (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
+    (on cup_3 shelf_low)
     (on cylinder_1 shelf_low)
     (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
   ))
 )

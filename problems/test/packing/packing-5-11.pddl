@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 11
-; redraws: 0
+; redraws: 1
 ; scene: packing-5-11.scene.json
 (define (problem packing-5-11)
   (:domain kitchen)
   (:objects
-    mesh_1 mesh_2 box_1 box_2 cylinder_1 - movable
+    box_1 mug_1 mug_2 mug_3 cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,16 +16,16 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
-    (on box_2 table)
-    (on cylinder_1 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
+    (on cup_1 table)
+    (on mug_1 table)
+    (on mug_2 table)
+    (on mug_3 table)
   )
   (:goal (and
     (on box_1 shelf_low)
-    (on box_2 shelf_low)
-    (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cup_1 shelf_low)
+    (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
+    (on mug_3 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 18
-; redraws: 0
+; redraws: 1
 ; scene: packing-5-18.scene.json
 (define (problem packing-5-18)
   (:domain kitchen)
   (:objects
-    mesh_1 cup_1 box_1 cup_2 cylinder_1 - movable
+    cylinder_1 box_1 cup_1 cup_2 mug_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -19,13 +19,13 @@
     (on cup_1 table)
     (on cup_2 table)
     (on cylinder_1 table)
-    (on mesh_1 table)
+    (on mug_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
     (on cup_1 shelf_low)
     (on cup_2 shelf_low)
     (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
   ))
 )

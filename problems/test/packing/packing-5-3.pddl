@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 3
-; redraws: 0
+; redraws: 1
 ; scene: packing-5-3.scene.json
 (define (problem packing-5-3)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 mug_1 cup_1 mug_2 - movable
+    mug_1 box_1 mesh_1 mug_2 mug_3 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,16 +16,16 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
-    (on cup_1 table)
     (on mesh_1 table)
     (on mug_1 table)
     (on mug_2 table)
+    (on mug_3 table)
   )
   (:goal (and
     (on box_1 shelf_low)
-    (on cup_1 shelf_low)
     (on mesh_1 shelf_low)
     (on mug_1 shelf_low)
     (on mug_2 shelf_low)
+    (on mug_3 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 4
-; redraws: 0
+; redraws: 2
 ; scene: packing-5-4.scene.json
 (define (problem packing-5-4)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 mesh_2 cylinder_1 mesh_3 - movable
+    cup_1 mug_1 cup_2 box_1 cylinder_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,16 +16,16 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
+    (on cup_1 table)
+    (on cup_2 table)
     (on cylinder_1 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
-    (on mesh_3 table)
+    (on mug_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
+    (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
     (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
-    (on mesh_3 shelf_low)
+    (on mug_1 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 5
 ; seed: 1
 ; index: 8
-; redraws: 0
+; redraws: 1
 ; scene: packing-5-8.scene.json
 (define (problem packing-5-8)
   (:domain kitchen)
   (:objects
-    cylinder_1 mesh_1 box_1 cylinder_2 box_2 - movable
+    cup_1 box_1 mug_1 mug_2 mesh_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,16 +16,16 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
-    (on box_2 table)
-    (on cylinder_1 table)
-    (on cylinder_2 table)
+    (on cup_1 table)
     (on mesh_1 table)
+    (on mug_1 table)
+    (on mug_2 table)
   )
   (:goal (and
     (on box_1 shelf_low)
-    (on box_2 shelf_low)
-    (on cylinder_1 shelf_low)
-    (on cylinder_2 shelf_low)
+    (on cup_1 shelf_low)
     (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
   ))
 )

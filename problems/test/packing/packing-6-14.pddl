@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 14
-; redraws: 0
+; redraws: 1
 ; scene: packing-6-14.scene.json
 (define (problem packing-6-14)
   (:domain kitchen)
   (:objects
-    box_1 mesh_1 box_2 mug_1 cylinder_1 mug_2 - movable
+    cylinder_1 box_1 mug_1 cup_1 mug_2 cup_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,17 +16,17 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
-    (on box_2 table)
+    (on cup_1 table)
+    (on cup_2 table)
     (on cylinder_1 table)
-    (on mesh_1 table)
     (on mug_1 table)
     (on mug_2 table)
   )
   (:goal (and
     (on box_1 shelf_low)
-    (on box_2 shelf_low)
+    (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
     (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
     (on mug_1 shelf_low)
     (on mug_2 shelf_low)
   ))

@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 18
-; redraws: 0
+; redraws: 5
 ; scene: packing-6-18.scene.json
 (define (problem packing-6-18)
   (:domain kitchen)
   (:objects
-    box_1 cylinder_1 mesh_1 cylinder_2 mug_1 mesh_2 - movable
+    box_1 mug_1 box_2 mesh_1 mug_2 mesh_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,18 +16,18 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
-    (on cylinder_1 table)
-    (on cylinder_2 table)
+    (on box_2 table)
     (on mesh_1 table)
     (on mesh_2 table)
     (on mug_1 table)
+    (on mug_2 table)
   )
   (:goal (and
     (on box_1 shelf_low)
-    (on cylinder_1 shelf_low)
-    (on cylinder_2 shelf_low)
+    (on box_2 shelf_low)
     (on mesh_1 shelf_low)
     (on mesh_2 shelf_low)
     (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
   ))
 )

@@ -3,31 +3,31 @@
 ; objects: 6
 ; seed: 1
 ; index: 19
-; redraws: 0
+; redraws: 1
 ; scene: packing-6-19.scene.json
 (define (problem packing-6-19)
   (:domain kitchen)
   (:objects
-    box_1 mesh_1 mesh_2 box_2 box_3 box_4 - movable
+    cup_1 cup_2 mug_1 cup_3 cup_4 cup_5 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on box_1 table)
-    (on box_2 table)
-    (on box_3 table)
-    (on box_4 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
+    (on cup_1 table)
+    (on cup_2 table)
+    (on cup_3 table)
+    (on cup_4 table)
+    (on cup_5 table)
+    (on mug_1 table)
   )
   (:goal (and
-    (on box_1 shelf_low)
-    (on box_2 shelf_low)
-    (on box_3 shelf_low)
-    (on box_4 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
+    (on cup_3 shelf_low)
+    (on cup_4 shelf_low)
+    (on cup_5 shelf_low)
+    (on mug_1 shelf_low)
   ))
 )

@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 8
-; redraws: 0
+; redraws: 7
 ; scene: packing-6-8.scene.json
 (define (problem packing-6-8)
   (:domain kitchen)
   (:objects
-    mug_1 mesh_1 cup_1 cup_2 box_1 mesh_2 - movable
+    box_1 cylinder_1 cup_1 box_2 cylinder_2 mesh_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -16,18 +16,18 @@
     (container bin_1)
     (hand-empty)
     (on box_1 table)
+    (on box_2 table)
     (on cup_1 table)
-    (on cup_2 table)
+    (on cylinder_1 table)
+    (on cylinder_2 table)
     (on mesh_1 table)
-    (on mesh_2 table)
-    (on mug_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
+    (on box_2 shelf_low)
     (on cup_1 shelf_low)
-    (on cup_2 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
     (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
-    (on mug_1 shelf_low)
   ))
 )

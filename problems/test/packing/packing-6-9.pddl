@@ -3,12 +3,12 @@
 ; objects: 6
 ; seed: 1
 ; index: 9
-; redraws: 0
+; redraws: 3
 ; scene: packing-6-9.scene.json
 (define (problem packing-6-9)
   (:domain kitchen)
   (:objects
-    cup_1 box_1 mesh_1 box_2 box_3 cylinder_1 - movable
+    cylinder_1 cylinder_2 mug_1 box_1 box_2 cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
@@ -17,17 +17,17 @@
     (hand-empty)
     (on box_1 table)
     (on box_2 table)
-    (on box_3 table)
     (on cup_1 table)
     (on cylinder_1 table)
-    (on mesh_1 table)
+    (on cylinder_2 table)
+    (on mug_1 table)
   )
   (:goal (and
     (on box_1 shelf_low)
     (on box_2 shelf_low)
-    (on box_3 shelf_low)
     (on cup_1 shelf_low)
     (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on cylinder_2 shelf_low)
+    (on mug_1 shelf_low)
   ))
 )

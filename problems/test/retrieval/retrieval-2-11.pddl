@@ -3,23 +3,23 @@
 ; objects: 2
 ; seed: 1
 ; index: 11
-; redraws: 0
+; redraws: 2
 ; scene: retrieval-2-11.scene.json
 (define (problem retrieval-2-11)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 - movable
+    box_1 cup_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking mesh_1 cup_1)
+    (blocking cup_1 box_1)
     (container bin_1)
     (hand-empty)
+    (on box_1 shelf_low)
     (on cup_1 shelf_low)
-    (on mesh_1 shelf_low)
   )
   (:goal (and
-    (on cup_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,23 +3,23 @@
 ; objects: 2
 ; seed: 1
 ; index: 17
-; redraws: 0
+; redraws: 1
 ; scene: retrieval-2-17.scene.json
 (define (problem retrieval-2-17)
   (:domain kitchen)
   (:objects
-    cylinder_1 box_1 - movable
+    mug_1 box_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking box_1 cylinder_1)
+    (blocking box_1 mug_1)
     (container bin_1)
     (hand-empty)
     (on box_1 shelf_low)
-    (on cylinder_1 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
-    (on cylinder_1 table)
+    (on mug_1 table)
   ))
 )

@@ -3,23 +3,23 @@
 ; objects: 2
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 1
 ; scene: retrieval-2-7.scene.json
 (define (problem retrieval-2-7)
   (:domain kitchen)
   (:objects
-    mesh_1 mesh_2 - movable
+    cup_1 box_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking mesh_2 mesh_1)
+    (blocking box_1 cup_1)
     (container bin_1)
     (hand-empty)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on box_1 shelf_low)
+    (on cup_1 shelf_low)
   )
   (:goal (and
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

@@ -3,21 +3,21 @@
 ; objects: 2
 ; seed: 1
 ; index: 9
-; redraws: 0
+; redraws: 1
 ; scene: retrieval-2-9.scene.json
 (define (problem retrieval-2-9)
   (:domain kitchen)
   (:objects
-    cup_1 mesh_1 - movable
+    cup_1 mug_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking mesh_1 cup_1)
+    (blocking mug_1 cup_1)
     (container bin_1)
     (hand-empty)
     (on cup_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
     (on cup_1 table)

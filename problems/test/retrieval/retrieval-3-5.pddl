@@ -3,25 +3,26 @@
 ; objects: 3
 ; seed: 1
 ; index: 5
-; redraws: 0
+; redraws: 3
 ; scene: retrieval-3-5.scene.json
 (define (problem retrieval-3-5)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 mesh_2 - movable
+    mug_1 cup_1 cylinder_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking box_1 mesh_1)
-    (blocking mesh_2 mesh_1)
+    (blocking cup_1 cylinder_1)
+    (blocking cup_1 mug_1)
+    (blocking cylinder_1 mug_1)
     (container bin_1)
     (hand-empty)
-    (on box_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on cup_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
-    (on mesh_1 table)
+    (on mug_1 table)
   ))
 )

@@ -3,24 +3,23 @@
 ; objects: 3
 ; seed: 1
 ; index: 7
-; redraws: 0
+; redraws: 2
 ; scene: retrieval-3-7.scene.json
 (define (problem retrieval-3-7)
   (:domain kitchen)
   (:objects
-    mesh_1 cup_1 cylinder_1 - movable
+    mesh_1 mesh_2 mug_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking cup_1 cylinder_1)
-    (blocking cup_1 mesh_1)
-    (blocking cylinder_1 mesh_1)
+    (blocking mesh_2 mesh_1)
+    (blocking mug_1 mesh_1)
     (container bin_1)
     (hand-empty)
-    (on cup_1 shelf_low)
-    (on cylinder_1 shelf_low)
     (on mesh_1 shelf_low)
+    (on mesh_2 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
     (on mesh_1 table)

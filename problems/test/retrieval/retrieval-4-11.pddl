@@ -3,28 +3,29 @@
 ; objects: 4
 ; seed: 1
 ; index: 11
-; redraws: 0
+; redraws: 2
 ; scene: retrieval-4-11.scene.json
 (define (problem retrieval-4-11)
   (:domain kitchen)
   (:objects
-    mesh_1 cup_1 box_1 cylinder_1 - movable
+    cup_1 mug_1 cylinder_1 cup_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking box_1 mesh_1)
-    (blocking cup_1 mesh_1)
-    (blocking cylinder_1 box_1)
-    (blocking cylinder_1 mesh_1)
+    (blocking cup_2 cup_1)
+    (blocking cup_2 cylinder_1)
+    (blocking cup_2 mug_1)
+    (blocking cylinder_1 cup_1)
+    (blocking mug_1 cup_1)
     (container bin_1)
     (hand-empty)
-    (on box_1 shelf_low)
     (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
     (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
+    (on mug_1 shelf_low)
   )
   (:goal (and
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

@@ -3,27 +3,29 @@
 ; objects: 4
 ; seed: 1
 ; index: 5
-; redraws: 0
+; redraws: 2
 ; scene: retrieval-4-5.scene.json
 (define (problem retrieval-4-5)
   (:domain kitchen)
   (:objects
-    mug_1 cup_1 cup_2 mesh_1 - movable
+    cylinder_1 cup_1 cylinder_2 mesh_1 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking cup_1 mug_1)
-    (blocking cup_2 mug_1)
-    (blocking mesh_1 mug_1)
+    (blocking cup_1 cylinder_1)
+    (blocking cup_1 cylinder_2)
+    (blocking cup_1 mesh_1)
+    (blocking cylinder_2 cylinder_1)
+    (blocking mesh_1 cylinder_1)
     (container bin_1)
     (hand-empty)
     (on cup_1 shelf_low)
-    (on cup_2 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
     (on mesh_1 shelf_low)
-    (on mug_1 shelf_low)
   )
   (:goal (and
-    (on mug_1 table)
+    (on cylinder_1 table)
   ))
 )

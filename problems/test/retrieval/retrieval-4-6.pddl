@@ -3,29 +3,28 @@
 ; objects: 4
 ; seed: 1
 ; index: 6
-; redraws: 0
+; redraws: 2
 ; scene: retrieval-4-6.scene.json
 (define (problem retrieval-4-6)
   (:domain kitchen)
   (:objects
-    mesh_1 mug_1 mug_2 mesh_2 - movable
+    box_1 mug_1 mug_2 mug_3 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking mesh_2 mesh_1)
-    (blocking mesh_2 mug_1)
-    (blocking mesh_2 mug_2)
-    (blocking mug_1 mesh_1)
-    (blocking mug_2 mesh_1)
+    (blocking mug_1 box_1)
+    (blocking mug_2 box_1)
+    (blocking mug_2 mug_1)
+    (blocking mug_3 box_1)
     (container bin_1)
     (hand-empty)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on box_1 shelf_low)
     (on mug_1 shelf_low)
     (on mug_2 shelf_low)
+    (on mug_3 shelf_low)
   )
   (:goal (and
-    (on mesh_1 table)
+    (on box_1 table)
   ))
 )

@@ -3,34 +3,34 @@
 ; objects: 5
 ; seed: 1
 ; index: 16
-; redraws: 0
+; redraws: 3
 ; scene: retrieval-5-16.scene.json
 (define (problem retrieval-5-16)
   (:domain kitchen)
   (:objects
-    mesh_1 cylinder_1 mesh_2 cylinder_2 box_1 - movable
+    cylinder_1 cylinder_2 mesh_1 mug_1 mug_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking box_1 mesh_1)
-    (blocking box_1 mesh_2)
-    (blocking cylinder_1 mesh_1)
-    (blocking cylinder_1 mesh_2)
-    (blocking cylinder_2 box_1)
     (blocking cylinder_2 cylinder_1)
     (blocking cylinder_2 mesh_1)
-    (blocking cylinder_2 mesh_2)
-    (blocking mesh_2 mesh_1)
+    (blocking cylinder_2 mug_2)
+    (blocking mesh_1 cylinder_1)
+    (blocking mesh_1 mug_2)
+    (blocking mug_1 cylinder_1)
+    (blocking mug_1 mesh_1)
+    (blocking mug_1 mug_2)
+    (blocking mug_2 cylinder_1)
     (container bin_1)
     (hand-empty)
-    (on box_1 shelf_low)
     (on cylinder_1 shelf_low)
     (on cylinder_2 shelf_low)
     (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
+    (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
   )
   (:goal (and
-    (on mesh_1 table)
+    (on cylinder_1 table)
   ))
 )

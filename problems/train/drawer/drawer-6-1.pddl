@@ -3,30 +3,30 @@
 ; objects: 6
 ; seed: 0
 ; index: 1
-; redraws: 0
+; redraws: 1
 ; scene: drawer-6-1.scene.json
 (define (problem drawer-6-1)
   (:domain kitchen)
   (:objects
-    box_1 cup_1 cup_2 box_2 cylinder_1 box_3 - movable
+    cup_1 mesh_1 cylinder_1 box_1 cylinder_2 cup_2 - movable
     drawer_1 - drawer
     table - fixed
     bin_1 - bin
   )
   (:init
+    (closed drawer_1)
     (container bin_1)
     (container drawer_1)
     (hand-empty)
-    (inside box_1 drawer_1)
-    (on box_2 table)
-    (on box_3 table)
-    (on cup_1 table)
+    (inside cup_1 drawer_1)
+    (inside mesh_1 drawer_1)
+    (on box_1 table)
     (on cup_2 table)
     (on cylinder_1 table)
-    (opened drawer_1)
+    (on cylinder_2 table)
   )
   (:goal (and
     (closed drawer_1)
-    (on box_1 table)
+    (on cup_1 table)
   ))
 )

@@ -3,25 +3,25 @@
 ; objects: 3
 ; seed: 0
 ; index: 1
-; redraws: 0
+; redraws: 1
 ; scene: packing-3-1.scene.json
 (define (problem packing-3-1)
   (:domain kitchen)
   (:objects
-    mesh_1 cylinder_1 mug_1 - movable
+    mug_1 mug_2 mug_3 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on cylinder_1 table)
-    (on mesh_1 table)
     (on mug_1 table)
+    (on mug_2 table)
+    (on mug_3 table)
   )
   (:goal (and
-    (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
     (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
+    (on mug_3 shelf_low)
   ))
 )

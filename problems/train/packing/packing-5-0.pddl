@@ -3,29 +3,29 @@
 ; objects: 5
 ; seed: 0
 ; index: 0
-; redraws: 0
+; redraws: 2
 ; scene: packing-5-0.scene.json
 (define (problem packing-5-0)
   (:domain kitchen)
   (:objects
-    cylinder_1 mesh_1 mesh_2 mesh_3 mug_1 - movable
+    mug_1 cup_1 mug_2 mug_3 cup_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
     (container bin_1)
     (hand-empty)
-    (on cylinder_1 table)
-    (on mesh_1 table)
-    (on mesh_2 table)
-    (on mesh_3 table)
+    (on cup_1 table)
+    (on cup_2 table)
     (on mug_1 table)
+    (on mug_2 table)
+    (on mug_3 table)
   )
   (:goal (and
-    (on cylinder_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
-    (on mesh_3 shelf_low)
+    (on cup_1 shelf_low)
+    (on cup_2 shelf_low)
     (on mug_1 shelf_low)
+    (on mug_2 shelf_low)
+    (on mug_3 shelf_low)
   ))
 )

@@ -3,30 +3,27 @@
 ; objects: 4
 ; seed: 0
 ; index: 0
-; redraws: 0
+; redraws: 1
 ; scene: retrieval-4-0.scene.json
 (define (problem retrieval-4-0)
   (:domain kitchen)
   (:objects
-    mesh_1 mug_1 mesh_2 mesh_3 - movable
+    mug_1 cup_1 cylinder_1 cylinder_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking mesh_2 mesh_1)
-    (blocking mesh_2 mesh_3)
-    (blocking mesh_2 mug_1)
-    (blocking mesh_3 mesh_1)
-    (blocking mesh_3 mug_1)
-    (blocking mug_1 mesh_1)
+    (blocking cup_1 mug_1)
+    (blocking cylinder_1 mug_1)
+    (blocking cylinder_2 mug_1)
     (container bin_1)
     (hand-empty)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
-    (on mesh_3 shelf_low)
+    (on cup_1 shelf_low)
+    (on cylinder_1 shelf_low)
+    (on cylinder_2 shelf_low)
     (on mug_1 shelf_low)
   )
   (:goal (and
-    (on mesh_1 table)
+    (on mug_1 table)
   ))
 )

@@ -3,34 +3,35 @@
 ; objects: 5
 ; seed: 0
 ; index: 1
-; redraws: 0
+; redraws: 10
 ; scene: retrieval-5-1.scene.json
 (define (problem retrieval-5-1)
   (:domain kitchen)
   (:objects
-    mesh_1 box_1 cup_1 mesh_2 mesh_3 - movable
+    cup_1 cylinder_1 box_1 cup_2 box_2 - movable
     shelf_low shelf_high table - fixed
     bin_1 - bin
   )
   (:init
-    (blocking box_1 mesh_1)
-    (blocking box_1 mesh_3)
-    (blocking cup_1 mesh_1)
-    (blocking cup_1 mesh_3)
-    (blocking mesh_2 box_1)
-    (blocking mesh_2 cup_1)
-    (blocking mesh_2 mesh_1)
-    (blocking mesh_2 mesh_3)
-    (blocking mesh_3 mesh_1)
+    (blocking box_1 box_2)
+    (blocking box_1 cup_1)
+    (blocking box_2 cup_1)
+    (blocking cup_2 box_1)
+    (blocking cup_2 box_2)
+    (blocking cup_2 cup_1)
+    (blocking cup_2 cylinder_1)
+    (blocking cylinder_1 box_1)
+    (blocking cylinder_1 box_2)
+    (blocking cylinder_1 cup_1)
     (container bin_1)
     (hand-empty)
     (on box_1 shelf_low)
+    (on box_2 shelf_low)
     (on cup_1 shelf_low)
-    (on mesh_1 shelf_low)
-    (on mesh_2 shelf_low)
-    (on mesh_3 shelf_low)
+    (on cup_2 shelf_low)
+    (on cylinder_1 shelf_low)
   )
   (:goal (and
-    (on mesh_1 table)
+    (on cup_1 table)
   ))
 )

@@ -1,0 +1,89 @@
+"""The whole path with the llm proposer first: point clouds → detected facts → the prompts (to a
+real HTTP endpoint on 127.0.0.1 with scripted answers) → validation → CEM over the shipped
+model → a plan; and the planner's fallback to pddl when the endpoint keeps failing."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+import torch
+
+import p2p_tamp.proposers.llm  # noqa: F401  (registers "llm")
+from p2p_tamp.language.endpoint import LlmSettings
+from p2p_tamp.optimise.cem import CemConfig
+from p2p_tamp.planner.plan import Planner, PlannerConfig
+from p2p_tamp.planner.problem import load_planning_problem
+from p2p_tamp.planner.records import PlanResult, PlanStatus
+from p2p_tamp.proposers.base import ProposerConfig
+from p2p_tamp.sim.world import World
+from tests.conftest import PROBLEMS
+from tests.language.loopback import Loopback, Reply
+
+PACKING = PROBLEMS / "test" / "packing" / "packing-1-0.pddl"  # mug_1: table -> shelf_low
+MODELS = PROBLEMS.parent / "learned_models"
+
+pytestmark = [pytest.mark.slow, pytest.mark.sim]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_thread() -> Iterator[None]:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # the machine's cores are shared
+    yield
+    torch.set_num_threads(threads)
+
+
+def plan_with(settings: LlmSettings) -> PlanResult:
+    config = PlannerConfig(
+        proposers=("llm", "pddl", "enumerate"),
+        proposer=ProposerConfig(llm=settings),
+        skeletons=2,
+        cem=CemConfig(samples=64, iterations=2, elites=8),
+    )
+    problem = load_planning_problem(PACKING)
+    with World(problem.scene) as world:
+        return Planner(config, MODELS).plan(problem, world)
+
+
+def test_the_llm_plan_is_optimised_and_returned() -> None:
+    with Loopback(
+        [
+            Reply("Goals: [['On(mug_1, shelf_low)']]"),
+            Reply("Plans: [['Pick(mug_1, table)', 'Place(mug_1, shelf_low)']]"),
+        ]
+    ) as server:
+        result = plan_with(LlmSettings(server.url, "scripted", retries=0, timeout=10.0))
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.proposer == "llm"
+    assert [(s.primitive, s.object, s.target) for s in result.plan] == [
+        ("pick_and_place", "mug_1", "shelf_low")
+    ]
+    assert result.attempts[0].proposer == "llm" and result.attempts[0].note == "candidate 1"
+    # the prompts saw the detected state: the mug on the table
+    first = server.requests[0]["messages"][-1]["content"]
+    assert "'On(mug_1, table)'" in first and "Instructions: Put mug_1 on shelf_low." in first
+    log = result.proposer_log
+    assert log.warnings == () and log.dropped == ()
+    roles = [m.role for m in log.transcript]
+    assert roles.count("assistant") >= 2 and roles[0] == "system" and "error" not in roles
+    assert log.transcript[-1].content.startswith("Plans: ")
+
+
+def test_a_failing_endpoint_falls_back_to_pddl() -> None:
+    with Loopback(default=Reply(status=500)) as server:
+        result = plan_with(LlmSettings(server.url, "scripted", retries=1, backoff=0.0))
+    assert len(server.requests) == 2  # one try and one retry, then the planner moved on
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert result.proposer == "pddl"
+    assert [(s.primitive, s.object, s.target) for s in result.plan] == [
+        ("pick_and_place", "mug_1", "shelf_low")
+    ]
+    assert result.proposer_log.warnings == (
+        "llm proposer failed: goal prediction: http 500 after 2 tries",
+    )
+    errors = [m.content for m in result.proposer_log.transcript if m.role == "error"]
+    assert errors == [
+        "try 1/2: http 500: scripted http 500",
+        "try 2/2: http 500: scripted http 500",
+    ]
