@@ -13,6 +13,7 @@ import enum
 import time
 from dataclasses import dataclass
 from functools import partial
+from typing import Final
 
 import numpy as np
 import torch
@@ -23,6 +24,9 @@ from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.symbolic.facts import RelationArrays, ScoredFact, fact_value, facts_from_relations
 from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import MAX_PARAMETERS
+
+#: Shortfall (m) at which an infeasible candidate's closeness is one half.
+SHORTFALL_SCALE: Final = 0.01
 
 
 @dataclass(frozen=True)
@@ -119,11 +123,14 @@ def optimise(
         for c, name in enumerate(CONSTRAINTS):
             rejections[c] += result.violations[name].sum(0)
         # Feasible candidates rank above infeasible ones, which rank by how many steps they
-        # get through before the first violation, then by score: elites of a hard problem
-        # first fix the early placements, then the later ones (STAP's per-step success).
+        # get through before the first violation, then by how far their placements miss the
+        # clearance and the surfaces (a measure CEM can follow; a count is flat): elites of a
+        # hard problem first fix the early placements, then the later ones.
         violated = torch.stack(list(result.violations.values())).any(0)  # (K, H)
         clean = torch.cumprod((~violated).long(), -1).sum(-1)  # leading steps without one
-        key = torch.where(result.feasible, result.score, clean.float() - h - 1 + result.score)
+        closeness = 1.0 / (1.0 + result.shortfall / SHORTFALL_SCALE)  # (0, 1]
+        rank = clean.float() - h - 1 + 0.9 * closeness + 0.1 * result.score
+        key = torch.where(result.feasible, result.score, rank)
         order = torch.argsort(key, descending=True)
         elites = params[order[:e]]
         top = int(order[0])

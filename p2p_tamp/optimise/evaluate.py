@@ -3,12 +3,14 @@
 Constraints, per candidate and step t (the step's action a_t):
 * ``blocked``: a feasibility predicate on the object a_t manipulates exceeds its calibrated
   threshold in z_t, i.e. some other object blocks it (blocking_behind ∨ blocking_inside);
-* ``collision``: after a_t the placed object's predicted cloud box overlaps another movable
-  object's box (xy by more than the tolerance, and in z), objects inside it excepted;
-* ``off-surface``: after a_t the placed object's footprint leaves its target's free region.
-Boxes are the axis-aligned boxes of the clouds, moved by the rollout's predicted xy displacement;
-a placed object's z is set on the target's top (as the hybrid rollout and the robot do), for
-every rollout strategy alike. The score is ∏ of the goal facts' probabilities at z_H+1.
+* ``collision``: after a_t the placed object's predicted footprint comes within CLEARANCE of
+  another movable object's footprint (and their z ranges overlap), objects inside it excepted;
+* ``off-surface``: after a_t the placed object's cloud box leaves its target's free region.
+A footprint is the smaller of the cloud's xy bounding rectangle along its principal axes and
+along the world axes (a box standing diagonally takes the room it takes, not that of its axis-
+aligned box), moved by the rollout's predicted xy displacement; orientations do not change (pick-
+and-place keeps them). A placed object's z is set on the target's top (as the hybrid rollout and
+the robot do), for every rollout strategy alike. The score is ∏ of the goal facts' probabilities at z_H+1.
 """
 
 from __future__ import annotations
@@ -38,12 +40,15 @@ _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
 
 @dataclass(frozen=True, eq=False)
 class Evaluation:
-    """score (K,); violations: constraint → (K, H) bool; feasible (K,) bool; the rollout."""
+    """score (K,); violations: constraint → (K, H) bool; feasible (K,) bool; the rollout;
+    shortfall (K,): metres by which the placements miss the clearance and the surfaces, summed
+    (0 when no geometric constraint is violated), for ranking infeasible candidates."""
 
     score: Tensor
     violations: dict[str, Tensor]
     feasible: Tensor
     rollout: RolloutResult
+    shortfall: Tensor
 
 
 def fact_score(relations: Relations, fact: Fact, indices: tuple[int, ...]) -> Tensor:
@@ -92,8 +97,10 @@ def evaluate(
     points = detection.scene.points[0]
     low0 = torch.where(present[:, None], points.amin(1), torch.inf)  # (M, 3)
     high0 = torch.where(present[:, None], points.amax(1), -torch.inf)
+    centre0, axes0, half0 = footprints(points[..., :2])
     z_shift = torch.zeros(k, len(names))
     violations = {c: torch.zeros(k, h, dtype=torch.bool) for c in CONSTRAINTS}
+    shortfall = torch.zeros(k)
     for t, step in enumerate(problem.steps):
         rel = result.relations[t]
         m = names.index(step.obj)
@@ -111,24 +118,74 @@ def evaluate(
         low = torch.cat([low0[:, :2] + xy, (low0[:, 2] + z_shift)[..., None]], -1)
         high = torch.cat([high0[:, :2] + xy, (high0[:, 2] + z_shift)[..., None]], -1)
         placed_lo, placed_hi = low[:, m], high[:, m]  # (K, 3)
-        overlap_xy = (
-            torch.minimum(placed_hi[:, None, :2], high[..., :2])
-            - torch.maximum(placed_lo[:, None, :2], low[..., :2])
-        ).amin(-1)  # (K, M) > 0 when the footprints overlap
+        centre = centre0 + xy  # (K, M, 2)
+        gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)  # (K, M)
         overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
             placed_lo[:, None, 2], low[..., 2]
         )
         carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m): travels with m
-        hits = (overlap_xy > -CLEARANCE) & overlap_z & others & ~carried
+        near = overlap_z & others & ~carried
+        hits = (gap < CLEARANCE) & near
         violations["collision"][:, t] = hits.any(-1)
+        shortfall += ((CLEARANCE - gap).clamp(min=0) * near).sum(-1)
         r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
         r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE
         outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)
         violations["off-surface"][:, t] = outside
+        shortfall += (r_lo - placed_lo[:, :2]).clamp(min=0).sum(-1)
+        shortfall += (placed_hi[:, :2] - r_hi).clamp(min=0).sum(-1)
     scored, _ = scored_goal(problem)
     final = result.relations[-1]
     score = torch.ones(k)
     for fact, indices in scored:
         score = score * fact_score(final, fact, indices)
     feasible = ~torch.stack([v.any(-1) for v in violations.values()]).any(0)
-    return Evaluation(score, violations, feasible, result)
+    return Evaluation(score, violations, feasible, result, shortfall)
+
+
+def footprints(xy: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Rectangles around clouds `xy` (M, P, 2): centres (M, 2), axes (M, 2, 2) (columns, unit)
+    and half-extents (M, 2); of the principal-axes and the world-axes rectangle, the smaller."""
+    mean = xy.mean(1, keepdim=True)
+    centred = xy - mean
+    covariance = centred.transpose(1, 2) @ centred / xy.shape[1]
+    _, principal = torch.linalg.eigh(covariance)  # (M, 2, 2), columns
+    world = torch.eye(2, dtype=xy.dtype).expand_as(principal)
+    best: tuple[Tensor, Tensor, Tensor] | None = None
+    for axes in (principal, world):
+        along = centred @ axes  # (M, P, 2) coordinates along the axes
+        lo, hi = along.amin(1), along.amax(1)
+        centre = mean[:, 0] + (axes @ ((lo + hi) / 2)[..., None])[..., 0]
+        half = (hi - lo) / 2
+        if best is None:
+            best = (centre, axes, half)
+            continue
+        smaller = (half.prod(-1) < best[2].prod(-1))[:, None]
+        best = (
+            torch.where(smaller, centre, best[0]),
+            torch.where(smaller[..., None], axes, best[1]),
+            torch.where(smaller, half, best[2]),
+        )
+    assert best is not None
+    return best
+
+
+def separation(
+    centre_a: Tensor,
+    axes_a: Tensor,
+    half_a: Tensor,
+    centre_b: Tensor,
+    axes_b: Tensor,
+    half_b: Tensor,
+) -> Tensor:
+    """Separating-axis gap (m) between rectangle a (K, 2), (2, 2), (2,) and rectangles b
+    (K, M, 2), (M, 2, 2), (M, 2): the largest gap along one of the four edge normals, negative
+    when they overlap. Returns (K, M)."""
+    normals = torch.cat(
+        [axes_a.T.expand(len(axes_b), 2, 2), axes_b.transpose(1, 2)], 1
+    )  # (M, 4, 2)
+    reach_a = ((normals @ axes_a).abs() * half_a).sum(-1)  # (M, 4)
+    reach_b = ((normals @ axes_b).abs() * half_b[:, None, :]).sum(-1)  # (M, 4)
+    offset = centre_b - centre_a[:, None]  # (K, M, 2)
+    distance = (offset[:, :, None, :] * normals).sum(-1).abs()  # (K, M, 4)
+    return (distance - reach_a - reach_b).amax(-1)

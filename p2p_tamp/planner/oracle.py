@@ -12,6 +12,7 @@ uniform samples within the step's bounds, back-first (largest y, the far side of
 from __future__ import annotations
 
 import time
+from typing import Final
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from p2p_tamp.sim.scene import Scene
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import MAX_PARAMETERS
+
+#: How far (m) a joint packing's position may lie outside a step's cloud-derived bounds.
+BOUNDS_SLACK: Final = 0.01
 
 
 def oracle(
@@ -112,6 +116,11 @@ def _joint_packing(
             params = np.zeros(MAX_PARAMETERS, np.float32)
             params[:2] = placement.position[:2]
             step = steps[t]
-            if np.all(params >= step.low) and np.all(params <= step.high):
+            # The bounds come from the observed clouds, a few mm inside what the true shapes
+            # allow: a packing that far outside is kept (executing it on the sandbox checks
+            # it), one farther out is not this step's.
+            if np.all(params >= step.low - BOUNDS_SLACK) and np.all(
+                params <= step.high + BOUNDS_SLACK
+            ):
                 out[t] = params
     return out

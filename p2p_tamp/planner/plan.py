@@ -111,12 +111,13 @@ class Planner:
         unsegmented surfaces and hidden objects, and the problem's static facts. The oracle
         reads the true facts off the simulator instead."""
         if self.method.optimiser == "oracle":
-            return SymbolicState(frozenset(world.pddl_facts()) | problem.static_facts())
-        points = detection.scene.points[0].numpy()
-        present = detection.scene.mask[0].numpy()
-        facts = {f.fact for f in detection.facts}
-        facts |= problem.map_support_facts(detection.names, points, present, facts)
-        facts |= problem.hidden_object_facts(detection.names, present, facts)
+            facts = set(world.pddl_facts())
+        else:
+            points = detection.scene.points[0].numpy()
+            present = detection.scene.mask[0].numpy()
+            facts = {f.fact for f in detection.facts}
+            facts |= problem.map_support_facts(detection.names, points, present, facts)
+            facts |= problem.hidden_object_facts(detection.names, present, facts)
         if not self.config.feasibility_facts:
             facts = {f for f in facts if f.predicate != "blocking"}
         return SymbolicState(frozenset(facts) | problem.static_facts())
