@@ -17,6 +17,7 @@ from p2p_tamp.cli import (
     check_domain,
     detect,
     eval_model,
+    evaluate,
     generate,
     goal,
     make_problems,
@@ -44,6 +45,7 @@ COMMANDS = (
     propose,
     plan,
     sweep,
+    evaluate,
     bench,
 )
 

@@ -256,8 +256,14 @@ def generate_problems(
     out_dir: str | Path,
     *,
     domain: str | Path = KITCHEN_DOMAIN,
+    start: int = 0,
 ) -> list[BenchmarkProblem]:
-    """Write ``count`` solvable problems ``<task>-<n_objects>-<k>`` (k = 0…count−1) to ``out_dir``.
+    """Write ``count`` solvable problems ``<task>-<n_objects>-<k>`` (k = start…start+count−1) to
+    ``out_dir``.
+
+    ``start`` continues a seed sequence past the problems already drawn from it: with the test
+    split's seed (``SPLIT_SEEDS["test"]``) and ``start=20``, the held-out problems after the
+    shipped 20 (the experiment suites draw their extra scenes so, never from the training seed).
 
     Each scene is written, read back (so the facts come from exactly what is on disk), observed
     and settled in the simulator, turned into PDDL and solved with Fast Downward; one with an
@@ -271,10 +277,12 @@ def generate_problems(
         raise ValueError(f"{task}: n_objects must be in [{sizes[0]}, {sizes[-1]}], got {n_objects}")
     if count < 1:
         raise ValueError(f"count must be positive, got {count}")
+    if start < 0:
+        raise ValueError(f"start must be at least 0, got {start}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for index in range(count):
+    for index in range(start, start + count):
         name = f"{task}-{n_objects}-{index}"
         pddl_path = out / f"{name}.pddl"
         for attempt in range(MAX_REDRAWS + 1):

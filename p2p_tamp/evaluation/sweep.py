@@ -3,7 +3,8 @@ proposer, in worker processes (one PyBullet client and one model each), and coun
 
 Failure reasons are counted as the planner and execution report them: no skeleton, infeasible
 (every candidate violated a constraint), timeout, below threshold (executed anyway), execution
-failed (goal not met, fell, interpenetrated).
+failed (goal not met, fell, interpenetrated). `run_trial` is the one trial (plan, execute,
+classify) that `p2p evaluate` (`evaluation/runner.py`) runs too.
 """
 
 from __future__ import annotations
@@ -16,10 +17,15 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, Final, TextIO
 
 from p2p_tamp.planner.plan import PlannerConfig
+from p2p_tamp.planner.records import PlanResult, PlanStatus
 from p2p_tamp.progress import ProgressBar
+
+if TYPE_CHECKING:
+    from p2p_tamp.planner.episode import Episode
+    from p2p_tamp.planner.plan import Planner
 
 
 @dataclass(frozen=True)
@@ -70,28 +76,78 @@ def _init(config: PlannerConfig, model_dir: str, threads: int) -> None:
     _WORKER["planner"] = Planner(config, model_dir)
 
 
-def _trial(path: str) -> Trial:
+#: Failure categories of a trial (the issue's counting): no skeleton from any proposer; the
+#: optimiser found no acceptable candidate (infeasible, or the planner's timeout); the plan was
+#: executed cleanly but the goal does not hold (the model's prediction was wrong); execution
+#: slipped (an object fell or interpenetrated); the planner reported an error.
+FAILURES: Final = ("proposer", "optimiser", "prediction", "execution", "error")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One planned and executed episode with how it is counted. reason: the detailed outcome
+    (as `p2p sweep` prints it); failure: its category in FAILURES ("" on success)."""
+
+    episode: Episode
+    success: bool
+    reason: str
+    failure: str
+
+    @property
+    def plan(self) -> PlanResult:
+        return self.episode.plan
+
+
+def classify(episode: Episode) -> tuple[bool, str, str]:
+    """(success, reason, failure category) of an episode executed after planning: the one
+    reading of planner status and execution shared by `p2p sweep` and `p2p evaluate`."""
+    plan, execution = episode.plan, episode.execution
+    if execution is None:
+        failure = {
+            PlanStatus.NO_SKELETON: "proposer",
+            PlanStatus.INFEASIBLE: "optimiser",
+            PlanStatus.TIMEOUT: "optimiser",
+        }.get(plan.status, "error")
+        return False, plan.status.value, failure
+    if execution.success:
+        return episode.success, "success" if not plan.message else "success, below threshold", ""
+    first = execution.reason.split("; ")[0]
+    reason = "execution: " + ("goal not met" if first.startswith("goal not met") else first)
+    slipped = any(
+        part.startswith("step ") for part in execution.reason.split("; ")
+    )  # "step t interpenetrated by …" / "step t: x fell"
+    return False, reason, "execution" if slipped else "prediction"
+
+
+def run_trial(
+    planner: Planner,
+    path: str | Path,
+    *,
+    closed_loop: bool = False,
+    domain: str | Path | None = None,
+) -> Outcome:
+    """Load the problem at `path` (its domain found beside or above it unless given), plan in a
+    fresh world from its scene, execute (open loop, or closed loop re-observing after each
+    primitive) and classify the outcome."""
     from p2p_tamp.planner.episode import run_episode
     from p2p_tamp.planner.problem import load_planning_problem
     from p2p_tamp.sim.world import World
 
-    planner = _WORKER["planner"]
-    problem = load_planning_problem(path)
+    problem = load_planning_problem(path, domain)
     with World(problem.scene) as world:
-        episode = run_episode(planner, problem, world, execute_plan=True)
-    plan, execution = episode.plan, episode.execution
-    if execution is None:
-        reason = plan.status.value
-    elif execution.success:
-        reason = "success" if not plan.message else "success, below threshold"
-    else:
-        first = execution.reason.split("; ")[0]
-        reason = "execution: " + ("goal not met" if first.startswith("goal not met") else first)
+        episode = run_episode(planner, problem, world, execute_plan=True, closed_loop=closed_loop)
+    success, reason, failure = classify(episode)
+    return Outcome(episode, success, reason, failure)
+
+
+def _trial(path: str) -> Trial:
+    outcome = run_trial(_WORKER["planner"], path)
+    plan = outcome.plan
     return Trial(
-        problem.name,
+        plan.problem,
         plan.status.value,
-        episode.success and execution is not None,
-        reason,
+        outcome.success,
+        outcome.reason,
         round(plan.score, 4),
         round(plan.seconds.total, 3),
         len(plan.plan),

@@ -1,0 +1,352 @@
+"""`p2p evaluate`: the paper's experiments, one suite per command, executed in simulation, with
+results.json, report.md and plots under --out (see `evaluation/suites.py` for the suites,
+`evaluation/runner.py` for workers and resuming, `evaluation/report.py` for the outputs).
+
+    p2p evaluate --suite packing --trials 100 --workers 2 --seed 0 --out runs/packing
+    p2p evaluate --suite packing --trials 1 --objects 1 --limit-methods greedy oracle --out tiny
+    p2p evaluate --suite horizon --trials 20 --out runs/horizon
+    p2p evaluate --suite packing --out runs/packing --report-only   # redraw from results.json
+
+A killed run continues when the same command is given again (same --out): finished trials are
+read from `<out>/trials.jsonl` and not run again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any, Final
+
+from p2p_tamp.cli.common import (
+    EXIT_OK,
+    add_llm_arguments,
+    emit,
+    llm_settings,
+    positive,
+    positive_int,
+)
+from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
+from p2p_tamp.planner.methods import method_names
+
+#: Seed of the horizon suite's trajectories for suite seed 0: that of the shipped evaluation's
+#: 8-step trajectories (`p2p generate --horizon 8 --seed 2`; training used 0, validation 1).
+HORIZON_DATA_SEED: Final = 2
+HORIZON_STEPS: Final = 8
+
+
+def _non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {text}")
+    return value
+
+
+def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    ev = sub.add_parser(
+        "evaluate", help="run an experiment suite (plan + execute), write results, report, plots"
+    )
+    ev.add_argument(
+        "--suite",
+        required=True,
+        metavar="NAME",
+        help="one of: " + ", ".join(suite_names()) + " (the last ones are not yet implemented)",
+    )
+    ev.add_argument(
+        "--trials",
+        type=positive_int,
+        default=DEFAULT_TRIALS,
+        help="trials (scenes) per cell; horizon: trajectories to generate",
+    )
+    ev.add_argument(
+        "--workers", type=_non_negative_int, default=2, help="worker processes (0: in this one)"
+    )
+    ev.add_argument(
+        "--threads", type=_non_negative_int, default=0, help="torch threads per worker (0: auto)"
+    )
+    ev.add_argument("--seed", type=int, default=0, help="suite seed (planner seeds per trial)")
+    ev.add_argument("--out", required=True, help="run folder (results, report, plots, resume)")
+    ev.add_argument(
+        "--limit-methods", nargs="+", choices=method_names(), metavar="METHOD", help="only these"
+    )
+    ev.add_argument(
+        "--objects", nargs="+", type=positive_int, metavar="N", help="only these object counts"
+    )
+    ev.add_argument(
+        "--limit-proposers",
+        nargs="+",
+        choices=("pddl", "enumerate", "llm"),
+        metavar="PROPOSER",
+        help="only these proposers (suites that compare them)",
+    )
+    ev.add_argument("--problems", default="problems/test", help="shipped test catalogue")
+    ev.add_argument("--model-dir", default="learned_models")
+    ev.add_argument("--samples", type=positive_int, default=256, help="CEM samples K")
+    ev.add_argument("--iterations", type=positive_int, default=4, help="CEM iterations I")
+    ev.add_argument("--timeout", type=positive, default=120.0, help="seconds per plan")
+    ev.add_argument(
+        "--skeletons",
+        type=positive_int,
+        default=4,
+        help="skeletons each proposer may offer the optimiser (the planner's default: 4)",
+    )
+    ev.add_argument(
+        "--report-only", action="store_true", help="redraw report.md and plots from results.json"
+    )
+    add_llm_arguments(ev)
+    ev.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    ev.set_defaults(func=run)
+
+
+def _command(args: argparse.Namespace) -> str:
+    argv = getattr(args, "argv", None)
+    return "p2p " + " ".join(argv if argv is not None else sys.argv[1:])
+
+
+def _machine() -> dict[str, Any]:
+    info: dict[str, Any] = {
+        "cpu_count": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+    }
+    try:  # read-only: which commit the code came from (uncommitted changes not shown)
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            cwd=Path(__file__).resolve().parent,
+            check=False,
+        )
+        if head.returncode == 0:
+            info["commit"] = head.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return info
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def _threads(args: argparse.Namespace) -> int:
+    if args.threads:
+        return int(args.threads)
+    return max(1, (os.cpu_count() or 2) // max(1, args.workers))
+
+
+def _llm(args: argparse.Namespace) -> tuple[Any, str]:
+    """(settings or None, note): the llm proposer runs only when an endpoint is configured."""
+    from p2p_tamp.language.endpoint import EndpointNotConfigured
+
+    try:
+        return llm_settings(args), ""
+    except EndpointNotConfigured as error:
+        return None, f"llm proposer skipped, no endpoint configured: {error}"
+
+
+def run(args: argparse.Namespace) -> int:
+    from p2p_tamp.evaluation.report import read_results, write_report
+    from p2p_tamp.evaluation.suites import check_suite
+
+    check_suite(args.suite)
+    out = Path(args.out)
+    if args.report_only:
+        results = read_results(out)
+        if results["suite"] != args.suite:
+            raise ValueError(f"{out}: holds suite {results['suite']!r}, not {args.suite!r}")
+        report, plots = write_report(results, out)
+        emit(
+            args,
+            {"status": "ok", "report": str(report), "plots": [str(p) for p in plots]},
+            f"wrote {report}" + "".join(f", {p}" for p in plots),
+        )
+        return EXIT_OK
+    if args.suite == "horizon":
+        return _run_horizon(args, out)
+    return _run_trials(args, out)
+
+
+def _run_trials(args: argparse.Namespace, out: Path) -> int:
+    from p2p_tamp.evaluation.report import build_results, write_report, write_results
+    from p2p_tamp.evaluation.runner import PlannerSettings, check_run_settings, run_trials
+    from p2p_tamp.evaluation.suites import SuiteOptions, scenes_used, trial_specs
+
+    start = time.perf_counter()
+    notes = []
+    llm, note = (None, "")
+    if args.suite in ("proposers", "feasibility", "retrieval"):
+        llm, note = _llm(args)
+        if note:
+            notes.append(note)
+    options = SuiteOptions(
+        trials=args.trials,
+        seed=args.seed,
+        methods=tuple(args.limit_methods) if args.limit_methods else None,
+        objects=tuple(args.objects) if args.objects else None,
+        proposers=tuple(args.limit_proposers) if args.limit_proposers else None,
+        llm=llm is not None,
+    )
+    specs = trial_specs(args.suite, options, args.problems, out)
+    settings = PlannerSettings(
+        args.model_dir, args.samples, args.iterations, args.timeout, llm, args.skeletons
+    )
+    fingerprint = {
+        "suite": args.suite,
+        "seed": args.seed,
+        "problems": str(args.problems),
+        **settings.fingerprint(),
+    }
+    check_run_settings(out, fingerprint)
+    stream = None if args.json else sys.stderr
+    progress = run_trials(
+        specs, out, settings, workers=args.workers, threads=_threads(args), stream=stream
+    )
+    results = build_results(
+        args.suite,
+        progress.records,
+        settings={**fingerprint, "trials_per_cell": args.trials},
+        run={
+            "command": _command(args),
+            "created": _now(),
+            "machine": _machine(),
+            "elapsed_seconds": round(time.perf_counter() - start, 1),
+            "reused": progress.reused,
+            "ran": progress.ran,
+            "scenes_generated": progress.scenes_made,
+            "workers": args.workers,
+            "threads": _threads(args),
+        },
+        scenes=scenes_used(specs),
+        notes=notes,
+    )
+    path = write_results(results, out)
+    report, plots = write_report(results, out)
+    lines = [
+        f"{c['key']}: {c['successes']}/{c['trials']} "
+        f"({100 * (c['success_rate'] or 0):.0f} %, 95 % {100 * c['wilson95'][0]:.0f}–"
+        f"{100 * c['wilson95'][1]:.0f} %)"
+        for c in results["cells"]
+    ]
+    lines += notes
+    lines.append(
+        f"ran {progress.ran} trials, reused {progress.reused}; wrote {path}, {report}"
+        + "".join(f", {p}" for p in plots)
+    )
+    payload = {
+        "status": "ok",
+        "suite": args.suite,
+        "results": str(path),
+        "report": str(report),
+        "plots": [str(p) for p in plots],
+        "ran": progress.ran,
+        "reused": progress.reused,
+        "cells": [
+            {k: c[k] for k in ("key", "trials", "successes", "success_rate", "wilson95")}
+            for c in results["cells"]
+        ],
+    }
+    emit(args, payload, "\n".join(lines))
+    return EXIT_OK
+
+
+def _run_horizon(args: argparse.Namespace, out: Path) -> int:
+    """Panels c–d: generate `--trials` 8-step trajectories (test-side seed, cached in `out`),
+    evaluate each rollout variant on them with the existing model evaluation, and put the
+    shipped checkpoints' own eval.json figures (300 trajectories) beside them."""
+
+    import torch
+
+    from p2p_tamp.data.generate import GenerateConfig, generate
+    from p2p_tamp.data.shards import read_dataset
+    from p2p_tamp.evaluation.horizon_plot import plot_horizons, read_report
+    from p2p_tamp.evaluation.model_eval import evaluate_horizons
+    from p2p_tamp.evaluation.report import write_report, write_results
+    from p2p_tamp.model.checkpoint import load_checkpoint
+    from p2p_tamp.planner.methods import get_method
+
+    start = time.perf_counter()
+    methods = args.limit_methods or [m for m in method_names() if get_method(m).optimiser == "cem"]
+    checkpoints = list(dict.fromkeys(get_method(m).checkpoint for m in methods))
+    if not checkpoints:
+        raise ValueError("horizon: no method with a learned rollout among --limit-methods")
+    seed = HORIZON_DATA_SEED + 1000 * args.seed
+    data = out / "horizon-data" / f"traj{HORIZON_STEPS}-n{args.trials}-seed{seed}"
+    config = GenerateConfig(
+        task="mixed",
+        transitions=args.trials,
+        workers=max(1, args.workers),
+        seed=seed,
+        horizon=HORIZON_STEPS,
+    )
+    stream = None if args.json else sys.stderr
+    generate(config, data, resume=(data / "manifest.json").exists(), stream=stream)
+    _, arrays = read_dataset(data)
+    torch.set_num_threads(_threads(args))
+    reports: dict[str, Any] = {}
+    shipped: dict[str, Any] = {}
+    for name in checkpoints:
+        directory = Path(args.model_dir) / name
+        loaded = load_checkpoint(directory)
+        horizons = evaluate_horizons(loaded.model, arrays)
+        reports[name] = {**horizons, "source": str(data)}
+        try:
+            _, theirs = read_report(directory)
+            shipped[name] = {**theirs, "source": str(directory / "eval.json")}
+        except (ValueError, OSError):
+            pass
+    plots = [plot_horizons(reports, out / "horizons.png").name]
+    if shipped:
+        plots.append(plot_horizons(shipped, out / "horizons-shipped.png").name)
+    command = (
+        f"p2p generate --task mixed --transitions {args.trials} --horizon {HORIZON_STEPS} "
+        f"--seed {seed} --out {data}; then per checkpoint: p2p eval-model --model "
+        f"{args.model_dir}/NAME --data {data}"
+    )
+    results = {
+        "schema": 1,
+        "suite": "horizon",
+        "run": {
+            "command": _command(args),
+            "created": _now(),
+            "machine": _machine(),
+            "elapsed_seconds": round(time.perf_counter() - start, 1),
+        },
+        "settings": {"trajectories": args.trials, "seed": seed, "model_dir": args.model_dir},
+        "notes": [
+            f"equivalent commands: {command}",
+            "rollouts: hybrid (solid) and latent (dashed) for every checkpoint; the methods use "
+            "points2plans = delta hybrid, points2plans-geo = delta latent, points2plans-delta = "
+            "absolute hybrid, erdtransformer = erd latent, pairwise-rd = pairwise latent",
+        ],
+        "reports": reports,
+        "shipped": shipped,
+        "plots": plots,
+    }
+    path = write_results(results, out)
+    report, pictures = write_report(results, out)
+    lines = [
+        f"{name}: h={rows[-1]['h']} hybrid error {rows[-1]['position_error_cm_median']:.2f} cm, "
+        f"F1 {rows[-1]['f1_spatial_feasibility']:.3f}"
+        for name, rep in reports.items()
+        for rows in [rep["hybrid"]]
+    ]
+    lines.append(f"wrote {path}, {report}" + "".join(f", {p}" for p in pictures))
+    emit(
+        args,
+        {
+            "status": "ok",
+            "suite": "horizon",
+            "results": str(path),
+            "report": str(report),
+            "plots": [str(p) for p in pictures],
+            "summary": {n: r["hybrid"][-1] for n, r in reports.items()},
+        },
+        "\n".join(lines),
+    )
+    return EXIT_OK

@@ -1,0 +1,454 @@
+"""The trial runner of `p2p evaluate`: trials in worker processes, one JSON line per finished
+trial, resumable.
+
+* Workers: a `ProcessPoolExecutor` with the spawn context (each worker its own PyBullet clients
+  and torch threads; not a `multiprocessing.Pool`, whose daemonic workers may not start the
+  symbolic planner's killable child process, see `evaluation/sweep.py`). A worker holds one
+  `Planner` per method, made on its first trial of that method (the checkpoint is what costs);
+  each trial sets the planner's config to its cell's, with the trial's seed. `workers=0` runs the
+  trials in this process (debugging, tests).
+* One trial is `evaluation.sweep.run_trial` (plan with `Planner`, execute with
+  `planner.episode.run_episode`, classify): the one planner and the one success check.
+* Resume: every finished trial is appended to `<out>/trials.jsonl` as one line and flushed. On
+  start the lines are read back (a line cut short by a kill is ignored) and their trials are not
+  run again, except trials that ended in an exception (`status == "exception"`), which are
+  retried; when a key appears twice the later line wins.
+* What a resumed run must share with the run it continues (`<out>/run.json`): the suite, the
+  seed and everything that changes how a trial is computed (planner budgets, checkpoints).
+  Trials per cell, workers and restrictions of methods / sizes may change between runs; the
+  results hold the trials this run asked for.
+* Determinism: a trial depends only on its scene, seed and settings, so a resumed run ends with
+  the same results as an uninterrupted one, except the wall-clock fields (`seconds`,
+  `wall_seconds`, the medians of them, `created`, `elapsed_seconds`; see `report.comparable`) and,
+  for a trial that ran close to the planner's wall-clock timeout, its outcome (a slower or
+  faster machine may time out one trial and not another). Torch results can change in the last
+  bits with the number of threads, so compare runs with the same `--threads`.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import sys
+import time
+import traceback
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Final, TextIO
+
+from p2p_tamp.evaluation.suites import SHIPPED, Cell, TrialSpec
+from p2p_tamp.progress import ProgressBar
+
+if TYPE_CHECKING:
+    from p2p_tamp.language.endpoint import LlmSettings
+    from p2p_tamp.planner.plan import Planner
+
+TRIALS_FILE: Final = "trials.jsonl"
+RUN_FILE: Final = "run.json"
+SCENES_DIR: Final = "scenes"
+#: Status of a trial that raised (retried on resume).
+EXCEPTION: Final = "exception"
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """What every trial's planner shares (the suite seed and cell add the rest)."""
+
+    model_dir: str = "learned_models"
+    samples: int = 256
+    iterations: int = 4
+    timeout: float = 120.0
+    llm: LlmSettings | None = None
+    skeletons: int = 4  # per proposer (PlannerConfig.skeletons)
+
+    def fingerprint(self) -> dict[str, Any]:
+        """The settings a resumed run must share (the llm endpoint by URL and model only)."""
+        llm = None if self.llm is None else {"base_url": self.llm.base_url, "model": self.llm.model}
+        return {
+            "model_dir": self.model_dir,
+            "samples": self.samples,
+            "iterations": self.iterations,
+            "timeout": self.timeout,
+            "skeletons": self.skeletons,
+            "llm": llm,
+        }
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """One finished trial. failure: "" on success, else a category of `sweep.FAILURES` (or
+    "exception"); reason: the detailed outcome; seconds: `PlanResult.seconds` per stage of the
+    first plan; wall_seconds: the whole trial (load, plan, execute, replans); skeleton: the task
+    plan judged by `skeleton_correct` (the accepted one, else the first tried; only where the
+    suite checks it: None otherwise, or when no skeleton was proposed)."""
+
+    suite: str
+    cell: Cell
+    scene: str
+    index: int
+    seed: int
+    status: str
+    success: bool
+    failure: str
+    reason: str
+    score: float
+    steps: int
+    replans: int
+    proposer_used: str
+    seconds: dict[str, float]
+    wall_seconds: float
+    skeleton: str | None = None
+    skeleton_correct: bool | None = None
+    error: str = ""
+    attempts: int = 0
+
+    @property
+    def key(self) -> str:
+        return f"{self.suite}|{self.cell.key}|{self.index}"
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["cell"] = self.cell.to_dict()
+        data["key"] = self.key
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrialRecord:
+        values = {k: v for k, v in data.items() if k != "key"}
+        values["cell"] = Cell.from_dict(values["cell"])
+        return cls(**values)
+
+
+# --- the trial, in a worker -------------------------------------------------------------------
+
+_STATE: dict[str, Any] = {"planners": {}, "settings": PlannerSettings()}
+
+
+def _init(settings: PlannerSettings, threads: int) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+    _STATE["planners"] = {}
+    _STATE["settings"] = settings
+
+
+def _planner(spec: TrialSpec, settings: PlannerSettings) -> Planner:
+    from p2p_tamp.optimise.cem import CemConfig
+    from p2p_tamp.planner.plan import Planner, PlannerConfig
+    from p2p_tamp.proposers import ProposerConfig
+
+    cell = spec.cell
+    config = PlannerConfig(
+        method=cell.method,
+        proposers=cell.proposers,
+        proposer=ProposerConfig(
+            timeout=min(30.0, settings.timeout),
+            llm=settings.llm if "llm" in cell.proposers else None,
+        ),
+        cem=CemConfig(
+            samples=settings.samples,
+            iterations=settings.iterations,
+            elites=min(CemConfig().elites, settings.samples),
+        ),
+        skeletons=settings.skeletons,
+        timeout=settings.timeout,
+        seed=spec.seed,
+        feasibility_facts=cell.feasibility_facts,
+    )
+    planners: dict[tuple[str, str], Planner] = _STATE["planners"]
+    key = (settings.model_dir, cell.method)
+    planner = planners.get(key)
+    if planner is None:
+        planner = planners[key] = Planner(config, settings.model_dir)
+    planner.config = config  # the checkpoint is the method's; the config is the trial's
+    return planner
+
+
+def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRecord:
+    """Run one trial here (in a worker or this process); an exception becomes the record's
+    error (status "exception"), never the caller's."""
+    from p2p_tamp.evaluation.sweep import run_trial
+
+    settings = settings if settings is not None else _STATE["settings"]
+    start = time.perf_counter()
+    base: dict[str, Any] = {
+        "suite": spec.suite,
+        "cell": spec.cell,
+        "scene": spec.scene,
+        "index": spec.index,
+        "seed": spec.seed,
+    }
+    try:
+        planner = _planner(spec, settings)
+        domain = scene_domain(spec)
+        outcome = run_trial(planner, spec.scene, closed_loop=spec.cell.closed_loop, domain=domain)
+        plan = outcome.plan
+        skeleton, correct = None, None
+        if spec.check_skeleton:
+            skeleton, correct = judge_skeleton(spec.scene, plan, domain)
+        return TrialRecord(
+            **base,
+            status=plan.status.value,
+            success=outcome.success,
+            failure=outcome.failure,
+            reason=outcome.reason,
+            score=round(float(plan.score), 4),
+            steps=len(plan.plan),
+            replans=len(outcome.episode.replans),
+            proposer_used=plan.proposer,
+            seconds={k: round(float(v), 3) for k, v in asdict(plan.seconds).items()},
+            wall_seconds=round(time.perf_counter() - start, 3),
+            skeleton=skeleton,
+            skeleton_correct=correct,
+            attempts=len(plan.attempts),
+        )
+    except Exception as error:  # one trial's failure must not end the run
+        last = traceback.format_exception_only(type(error), error)[-1].strip()
+        return TrialRecord(
+            **base,
+            status=EXCEPTION,
+            success=False,
+            failure=EXCEPTION,
+            reason=EXCEPTION,
+            score=0.0,
+            steps=0,
+            replans=0,
+            proposer_used="",
+            seconds={},
+            wall_seconds=round(time.perf_counter() - start, 3),
+            error=last,
+        )
+
+
+def scene_domain(spec: TrialSpec) -> Path | None:
+    """The kitchen domain for a generated scene (written for it, outside the catalogue's
+    tree); None for a shipped one (found beside or above it, as `p2p plan` finds it)."""
+    from p2p_tamp.data.problems import KITCHEN_DOMAIN
+
+    return KITCHEN_DOMAIN if spec.index >= SHIPPED else None
+
+
+def judge_skeleton(
+    scene: str, plan: Any, domain: Path | None = None
+) -> tuple[str | None, bool | None]:
+    """(skeleton text, correct): the accepted skeleton (else the first one tried) replayed from
+    the problem's TRUE :init with its own task: correct iff every action is applicable in turn
+    and the goal holds at the end. (None, False) when no skeleton was proposed."""
+    from p2p_tamp.planner.problem import load_planning_problem
+    from p2p_tamp.symbolic.records import GroundAction, PlanStatus
+    from p2p_tamp.symbolic.successors import TransitionModel
+
+    attempts = plan.attempts
+    if not attempts:
+        return None, False
+    chosen = attempts[0]
+    if plan.status is PlanStatus.SOLVED:
+        for attempt in attempts:  # the planner keeps the first best-scoring acceptable one
+            if attempt.proposer == plan.proposer and attempt.score == plan.score:
+                chosen = attempt
+                break
+    text = chosen.skeleton
+    actions = [GroundAction.parse(a.strip()) for a in text.split("→") if a.strip()]
+    task = load_planning_problem(scene, domain).task
+    with TransitionModel(task) as transitions:
+        state = transitions.initial_state()
+        for action in actions:
+            if action not in transitions.applicable(state):
+                return text, False
+            state = transitions.successor(state, action)
+    return text, task.goal().satisfied_by(state)
+
+
+# --- scenes ----------------------------------------------------------------------------------
+
+
+def missing_scenes(specs: Iterable[TrialSpec]) -> list[tuple[str, int, int, str]]:
+    """(family, objects, index, folder) of every generated scene the specs need and that is not
+    written yet (the .pddl is moved into place last, so its presence means complete)."""
+    seen: set[str] = set()
+    out = []
+    for spec in specs:
+        if spec.index < SHIPPED or spec.scene in seen:
+            continue
+        seen.add(spec.scene)
+        if not Path(spec.scene).exists():
+            folder = str(Path(spec.scene).parent)
+            out.append((spec.cell.family, spec.cell.objects, spec.index, folder))
+    return sorted(out)
+
+
+def make_scene(job: tuple[str, int, int, str]) -> str:
+    """Draw held-out scene `<family>-<objects>-<index>` from the test split's seed sequence into
+    `folder` (written in a temporary folder first, then moved: scene file, then the .pddl)."""
+    import os
+    import shutil
+
+    from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems
+
+    family, objects, index, folder = job
+    tmp = Path(folder) / f".tmp-{family}-{objects}-{index}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        (written,) = generate_problems(family, objects, SPLIT_SEEDS["test"], 1, tmp, start=index)
+        os.replace(written.scene_path, Path(folder) / written.scene_path.name)
+        os.replace(written.pddl_path, Path(folder) / written.pddl_path.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return written.name
+
+
+# --- the run ---------------------------------------------------------------------------------
+
+
+@dataclass
+class Progress:
+    """What a run did: trials found finished, run now, and the records for the specs."""
+
+    reused: int = 0
+    ran: int = 0
+    scenes_made: int = 0
+    records: list[TrialRecord] = field(default_factory=list)
+    stopped: bool = False  # stop_after reached: not every spec has a record
+
+
+def read_trials(path: Path) -> dict[str, TrialRecord]:
+    """The finished trials of a trials.jsonl by key (later lines win; a cut line is skipped)."""
+    found: dict[str, TrialRecord] = {}
+    if not path.exists():
+        return found
+    for line in path.read_text().splitlines():
+        if not line.strip():
+            continue
+        try:
+            record = TrialRecord.from_dict(json.loads(line))
+        except (json.JSONDecodeError, TypeError, KeyError):
+            continue  # the line a killed run was writing
+        found[record.key] = record
+    return found
+
+
+def check_run_settings(out: Path, settings: dict[str, Any]) -> None:
+    """Write `out/run.json`, or check that a run already there was made with `settings`."""
+    path = out / RUN_FILE
+    if path.exists():
+        previous = json.loads(path.read_text())
+        if previous != settings:
+            diff = ", ".join(
+                f"{k}: {previous.get(k)!r} → {v!r}"
+                for k, v in settings.items()
+                if previous.get(k) != v
+            )
+            raise ValueError(f"{out}: holds a run with other settings ({diff}); use another --out")
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(settings, indent=1, sort_keys=True) + "\n")
+
+
+def run_trials(
+    specs: Sequence[TrialSpec],
+    out: Path | str,
+    settings: PlannerSettings,
+    *,
+    workers: int = 1,
+    threads: int = 1,
+    stream: TextIO | None = sys.stderr,
+    stop_after: int | None = None,
+) -> Progress:
+    """Run every spec without a finished record in `out/trials.jsonl`, appending each as it
+    finishes; return the records of all specs (sorted by key). stop_after: stop once that many
+    trials were run now (what an interrupted run leaves; for tests)."""
+    if workers < 0:
+        raise ValueError(f"workers: must be at least 0, got {workers}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    trials_path = out / TRIALS_FILE
+    finished = {k: r for k, r in read_trials(trials_path).items() if r.status != EXCEPTION}
+    wanted = {s.key: s for s in specs}
+    pending = [s for s in specs if s.key not in finished]
+    progress = Progress(reused=len(wanted) - len(pending))
+    scenes = missing_scenes(pending)
+    for _, _, _, folder in scenes:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+    new: list[TrialRecord] = []
+    if trials_path.exists() and trials_path.stat().st_size:
+        with trials_path.open("rb+") as raw:
+            raw.seek(-1, 2)
+            if raw.read(1) != b"\n":
+                raw.write(b"\n")  # end the line a killed run was writing: it stays unread
+    with trials_path.open("a") as sink:
+
+        def record(trial: TrialRecord) -> None:
+            sink.write(json.dumps(trial.to_dict(), sort_keys=True) + "\n")
+            sink.flush()
+            new.append(trial)
+
+        if pending:
+            _execute(pending, scenes, settings, workers, threads, stream, stop_after, record)
+    progress.ran = len(new)
+    progress.scenes_made = len(scenes)
+    finished.update({r.key: r for r in new})
+    progress.records = sorted((finished[k] for k in wanted if k in finished), key=lambda r: r.key)
+    progress.stopped = len(progress.records) < len(wanted)
+    return progress
+
+
+def _describe(trial: TrialRecord) -> str:
+    outcome = "success" if trial.success else trial.failure
+    return f"{trial.cell.method} {trial.cell.family}-{trial.cell.objects}-{trial.index}: {outcome}"
+
+
+def _execute(
+    pending: list[TrialSpec],
+    scenes: list[tuple[str, int, int, str]],
+    settings: PlannerSettings,
+    workers: int,
+    threads: int,
+    stream: TextIO | None,
+    stop_after: int | None,
+    record: Any,
+) -> None:
+    limit = len(pending) if stop_after is None else min(stop_after, len(pending))
+    if workers == 0:
+        import torch
+
+        before = torch.get_num_threads()
+        torch.set_num_threads(threads)
+        _STATE["settings"] = settings
+        try:
+            if scenes:
+                bar = ProgressBar(len(scenes), "scenes", stream)
+                for i, job in enumerate(scenes):
+                    bar.update(i + 1, make_scene(job))
+            bar = ProgressBar(limit, "trials", stream)
+            for i, spec in enumerate(pending[:limit]):
+                trial = run_one(spec, settings)
+                record(trial)
+                bar.update(i + 1, _describe(trial))
+        finally:
+            torch.set_num_threads(before)
+        return
+    context = multiprocessing.get_context("spawn")
+    # Not a multiprocessing.Pool: its daemonic workers may not start the symbolic planner's
+    # killable child process.
+    size = min(workers, max(len(pending), len(scenes)))
+    pool = ProcessPoolExecutor(size, context, _init, (settings, threads))
+    try:
+        if scenes:
+            bar = ProgressBar(len(scenes), "scenes", stream)
+            jobs = [pool.submit(make_scene, job) for job in scenes]
+            for i, made in enumerate(as_completed(jobs)):
+                bar.update(i + 1, made.result())
+        bar = ProgressBar(limit, "trials", stream)
+        futures = [pool.submit(run_one, spec) for spec in pending]
+        for done, future in enumerate(as_completed(futures), 1):
+            trial = future.result()
+            record(trial)
+            bar.update(done, _describe(trial))
+            if done >= limit:
+                break
+    finally:
+        # On a stop or Ctrl-C: drop what has not started; what runs is lost (and redone on
+        # resume), what finished is already in trials.jsonl.
+        pool.shutdown(wait=True, cancel_futures=True)

@@ -1,0 +1,322 @@
+"""The experiment suites of `p2p evaluate` (issue 17): which cells each runs, on which scenes.
+
+A suite is a list of cells (method, proposers, family, objects, options) times N trials per
+cell. Trial k of a cell with `objects = n` of `family` plans scene `<family>-<n>-<k>`: the shipped
+test problem `problems/test/<family>/<family>-<n>-<k>.pddl` for k < 20, and for k ≥ 20 one drawn
+from the test split's seed sequence after them (`generate_problems(family, n,
+SPLIT_SEEDS["test"], 1, …, start=k)`, cached under `<out>/scenes/<family>/`), never from the
+training split's. Every cell of a suite with the same family and size sees the same scenes, and
+trial k the same planner seed (`trial_seed(seed, family, n, k)`), whatever the method or proposer,
+so differences between cells are the methods'.
+
+Suites:
+
+* packing (the paper's results figure, a): success against objects 1..6, seven methods;
+* proposers (e): planning time against task size on retrieval (2..5 objects: 1..4 blockers) and
+  drawer retrieval (1..4 objects), each proposer alone (no fallback), llm only when configured;
+* feasibility (f): the pddl proposer alone with and without Blocking facts on retrieval 2..5:
+  success and whether its task plan reaches the goal from the problem's true initial state;
+* retrieval: retrieval-4, multi-retrieval-4 and drawer-3 with points2plans, each proposer with
+  the planner's usual fallback chain;
+* closed-loop: open against closed loop on packing-4 and retrieval-4 with points2plans;
+* horizon (c–d): not trials but the model evaluation (`p2p eval-model` on a small generated
+  trajectory set, beside the shipped checkpoints' `eval.json`); see `cli/evaluate.py`.
+
+`generalization`, `noise` and `memory` are not implemented yet (NOT_IMPLEMENTED).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+
+from p2p_tamp.data.problems import CATALOGUE_COUNTS, FAMILY_SIZES
+
+#: Shipped test problems per (family, size); scenes k ≥ this are generated.
+SHIPPED: Final = CATALOGUE_COUNTS["test"]
+#: The methods of the packing suite (the paper's figure a), in its order.
+PACKING_METHODS: Final = (
+    "points2plans",
+    "points2plans-geo",
+    "points2plans-delta",
+    "erdtransformer",
+    "pairwise-rd",
+    "greedy",
+    "oracle",
+)
+NOT_IMPLEMENTED: Final[dict[str, str]] = {
+    "generalization": "unseen sizes, views, environments, shapes and poses need scene shifts "
+    "that the generator does not make yet",
+    "noise": "segmentation-mask noise in the planner's observation is not wired yet",
+    "memory": "memory against re-observing needs an occluded-retrieval episode variant",
+}
+#: Trials per cell when --trials is not given (the issue asks for ≥ 100 in the full runs).
+DEFAULT_TRIALS: Final = 20
+#: Entropy tag of trial seeds ("P2PE"), apart from the problem and dataset seed sequences.
+TRIAL_SEED_TAG: Final = 0x50325045
+
+
+@dataclass(frozen=True, order=True)
+class Cell:
+    """One configuration whose trials share a success rate. proposer: the label ("pddl");
+    proposers: the chain the planner tries in order."""
+
+    method: str
+    proposer: str
+    proposers: tuple[str, ...]
+    family: str
+    objects: int
+    closed_loop: bool = False
+    feasibility_facts: bool = True
+
+    @property
+    def key(self) -> str:
+        """A stable, readable identifier (sorting, resume keys, table rows)."""
+        options = self.options
+        return f"{self.method}|{self.proposer}|{self.family}-{self.objects}" + (
+            f"|{options}" if options else ""
+        )
+
+    @property
+    def options(self) -> str:
+        parts = []
+        if self.closed_loop:
+            parts.append("closed-loop")
+        if not self.feasibility_facts:
+            parts.append("no-feasibility-facts")
+        if self.proposers != (self.proposer,):
+            parts.append("chain=" + "+".join(self.proposers))
+        return ",".join(parts)
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["proposers"] = list(self.proposers)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Cell:
+        return cls(**{**data, "proposers": tuple(data["proposers"])})
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial to run: its cell, the scene (problem file) and the planner seed."""
+
+    suite: str
+    cell: Cell
+    scene: str  # the problem's .pddl path (its .scene.json beside it)
+    index: int  # k of <family>-<objects>-<k>
+    seed: int
+    check_skeleton: bool = False  # replay the task plan from the true :init (feasibility)
+
+    @property
+    def key(self) -> str:
+        return f"{self.suite}|{self.cell.key}|{self.index}"
+
+
+@dataclass(frozen=True)
+class SuiteOptions:
+    """What a run restricts: trials per cell, the suite seed, methods / sizes / proposers to
+    keep (None: all), and whether the llm proposer has an endpoint."""
+
+    trials: int = DEFAULT_TRIALS
+    seed: int = 0
+    methods: tuple[str, ...] | None = None
+    objects: tuple[int, ...] | None = None
+    proposers: tuple[str, ...] | None = None
+    llm: bool = False
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    description: str
+    cells: Callable[[SuiteOptions], list[Cell]]
+    check_skeleton: bool = False
+
+
+def _sizes(family: str, default: Sequence[int], options: SuiteOptions) -> list[int]:
+    if options.objects is None:
+        return list(default)
+    return [n for n in options.objects if n in FAMILY_SIZES[family]]
+
+
+def _keep(names: Sequence[str], wanted: tuple[str, ...] | None) -> list[str]:
+    return [n for n in names if wanted is None or n in wanted]
+
+
+def _proposers(options: SuiteOptions) -> list[str]:
+    names = ["pddl", "enumerate"] + (["llm"] if options.llm else [])
+    return _keep(names, options.proposers)
+
+
+def _chain(first: str) -> tuple[str, ...]:
+    from p2p_tamp.proposers.base import fallback_chain
+
+    return fallback_chain(first)
+
+
+def _packing(options: SuiteOptions) -> list[Cell]:
+    return [
+        Cell(method, "pddl", _chain("pddl"), "packing", n)
+        for method in _keep(PACKING_METHODS, options.methods)
+        for n in _sizes("packing", range(1, 7), options)
+    ]
+
+
+def _proposer_cells(options: SuiteOptions) -> list[Cell]:
+    families = {"retrieval": range(2, 6), "drawer": range(1, 5)}
+    return [
+        Cell(method, proposer, (proposer,), family, n)
+        for method in _keep(("points2plans",), options.methods)
+        for proposer in _proposers(options)
+        for family, sizes in families.items()
+        for n in _sizes(family, sizes, options)
+    ]
+
+
+def _feasibility(options: SuiteOptions) -> list[Cell]:
+    proposers = _keep(["pddl"] + (["llm"] if options.llm else []), options.proposers)
+    return [
+        Cell(method, proposer, (proposer,), "retrieval", n, feasibility_facts=facts)
+        for method in _keep(("points2plans",), options.methods)
+        for proposer in proposers
+        for facts in (True, False)
+        for n in _sizes("retrieval", range(2, 6), options)
+    ]
+
+
+def _retrieval(options: SuiteOptions) -> list[Cell]:
+    families = {"retrieval": (4,), "multi-retrieval": (4,), "drawer": (3,)}
+    return [
+        Cell(method, proposer, _chain(proposer), family, n)
+        for method in _keep(("points2plans",), options.methods)
+        for proposer in _proposers(options)
+        for family, sizes in families.items()
+        for n in _sizes(family, sizes, options)
+    ]
+
+
+def _closed_loop(options: SuiteOptions) -> list[Cell]:
+    families = {"packing": (4,), "retrieval": (4,)}
+    return [
+        Cell(method, "pddl", _chain("pddl"), family, n, closed_loop=closed)
+        for method in _keep(("points2plans",), options.methods)
+        for family, sizes in families.items()
+        for n in _sizes(family, sizes, options)
+        for closed in (False, True)
+    ]
+
+
+SUITES: Final[dict[str, Suite]] = {
+    s.name: s
+    for s in (
+        Suite("packing", "constrained packing: success against objects, every method", _packing),
+        Suite("proposers", "planning time against task size, per proposer", _proposer_cells),
+        Suite(
+            "feasibility",
+            "pddl proposer with and without Blocking facts: success, task-plan correctness",
+            _feasibility,
+            check_skeleton=True,
+        ),
+        Suite("retrieval", "retrieval families with each proposer", _retrieval),
+        Suite("closed-loop", "open against closed-loop execution", _closed_loop),
+    )
+}
+#: Suites that are not trial grids (handled by the command itself).
+OTHER_SUITES: Final = ("horizon",)
+
+
+def suite_names() -> tuple[str, ...]:
+    """Every name `--suite` accepts: trial suites, the horizon suite, the ones not yet built."""
+    return (*SUITES, *OTHER_SUITES, *NOT_IMPLEMENTED)
+
+
+def check_suite(name: str) -> None:
+    """ValueError naming the suite when it is unknown or not implemented yet."""
+    if name in NOT_IMPLEMENTED:
+        missing = ", ".join(f"{n} ({why})" for n, why in NOT_IMPLEMENTED.items())
+        raise ValueError(f"suite {name!r} is not yet implemented; not yet: {missing}")
+    if name not in SUITES and name not in OTHER_SUITES:
+        raise ValueError(f"unknown suite {name!r}; known: {', '.join(suite_names())}")
+
+
+def trial_seed(seed: int, family: str, objects: int, index: int) -> int:
+    """The planner seed of trial `index` on `<family>-<objects>-<index>` under suite `seed`: the
+    same for every method and proposer (a 31-bit integer)."""
+    family_id = sorted(FAMILY_SIZES).index(family)
+    entropy = [TRIAL_SEED_TAG, seed, family_id, objects, index]
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0] >> 1)
+
+
+def scene_name(family: str, objects: int, index: int) -> str:
+    return f"{family}-{objects}-{index}"
+
+
+def scene_path(family: str, objects: int, index: int, problems: Path, out: Path) -> Path:
+    """Where trial `index`'s problem is: shipped (k < SHIPPED) or generated under `out`."""
+    name = scene_name(family, objects, index)
+    if index < SHIPPED:
+        return problems / family / f"{name}.pddl"
+    return out / "scenes" / family / f"{name}.pddl"
+
+
+def trial_specs(
+    suite: str, options: SuiteOptions, problems: Path | str, out: Path | str
+) -> list[TrialSpec]:
+    """Every trial of `suite` under `options`, ordered scene index first (an interrupted run
+    has every cell on the same first scenes). Raises ValueError when nothing is left to run."""
+    check_suite(suite)
+    if suite not in SUITES:
+        raise ValueError(f"suite {suite!r} has no trial grid")
+    if options.trials < 1:
+        raise ValueError(f"trials: must be at least 1, got {options.trials}")
+    definition = SUITES[suite]
+    cells = definition.cells(options)
+    if not cells:
+        raise ValueError(
+            f"suite {suite}: no cells left after the restrictions (methods "
+            f"{options.methods}, objects {options.objects}, proposers {options.proposers})"
+        )
+    specs = [
+        TrialSpec(
+            suite,
+            cell,
+            str(scene_path(cell.family, cell.objects, k, Path(problems), Path(out))),
+            k,
+            trial_seed(options.seed, cell.family, cell.objects, k),
+            definition.check_skeleton,
+        )
+        for cell in cells
+        for k in range(options.trials)
+    ]
+    return sorted(specs, key=lambda s: (s.index, s.cell.family, s.cell.objects, s.cell.key))
+
+
+def scenes_used(specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:
+    """Per (family, objects): how many shipped and generated scenes, and where they are."""
+    groups: dict[tuple[str, int], set[int]] = {}
+    folders: dict[tuple[str, int], set[str]] = {}
+    for spec in specs:
+        key = (spec.cell.family, spec.cell.objects)
+        groups.setdefault(key, set()).add(spec.index)
+        folders.setdefault(key, set()).add(str(Path(spec.scene).parent))
+    rows = []
+    for (family, objects), indices in sorted(groups.items()):
+        shipped = sorted(k for k in indices if k < SHIPPED)
+        generated = sorted(k for k in indices if k >= SHIPPED)
+        rows.append(
+            {
+                "family": family,
+                "objects": objects,
+                "shipped": len(shipped),
+                "generated": len(generated),
+                "indices": [min(indices), max(indices)],
+                "folders": sorted(folders[(family, objects)]),
+            }
+        )
+    return rows

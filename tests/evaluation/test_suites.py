@@ -1,0 +1,250 @@
+"""`p2p evaluate`: suite definitions, the shared success reading, and a tiny suite run end to end
+(run, interrupt, resume: the same results.json modulo the documented wall-clock fields)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from p2p_tamp.cli import evaluate
+from p2p_tamp.cli.common import Parser
+from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems
+from p2p_tamp.evaluation.report import comparable, read_results
+from p2p_tamp.evaluation.runner import (
+    RUN_FILE,
+    TRIALS_FILE,
+    PlannerSettings,
+    check_run_settings,
+    read_trials,
+    run_trials,
+)
+from p2p_tamp.evaluation.suites import (
+    NOT_IMPLEMENTED,
+    PACKING_METHODS,
+    SHIPPED,
+    Cell,
+    SuiteOptions,
+    check_suite,
+    scenes_used,
+    trial_specs,
+)
+from p2p_tamp.evaluation.sweep import classify
+from p2p_tamp.planner.episode import Episode
+from p2p_tamp.planner.execute import check
+from p2p_tamp.planner.problem import load_planning_problem
+from p2p_tamp.planner.records import PlanResult, PlanStatus, StageSeconds, StepOutcome
+from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.records import Goal
+from tests.conftest import PROBLEMS, ROOT
+
+TEST_PROBLEMS = PROBLEMS / "test"
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
+    parser = Parser(prog="p2p")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    evaluate.add(sub)
+    args = parser.parse_args(["evaluate", *argv])
+    args.argv = ["evaluate", *argv]
+    return args
+
+
+def test_every_method_sees_the_same_scenes_and_seeds(tmp_path: Path) -> None:
+    options = SuiteOptions(trials=22, objects=(2, 3))
+    specs = trial_specs("packing", options, TEST_PROBLEMS, tmp_path)
+    assert len(specs) == len(PACKING_METHODS) * 2 * 22
+    by_scene: dict[tuple[int, int], set[tuple[str, int]]] = {}
+    for spec in specs:
+        by_scene.setdefault((spec.cell.objects, spec.index), set()).add((spec.scene, spec.seed))
+    assert all(len(v) == 1 for v in by_scene.values())  # one scene, one seed per (size, k)
+    # Shipped for k < 20, generated under the run folder beyond.
+    assert specs[0].scene == str(TEST_PROBLEMS / "packing" / "packing-2-0.pddl")
+    assert [s.index for s in specs] == sorted(s.index for s in specs)
+    late = [s for s in specs if s.index >= SHIPPED]
+    assert late and all(s.scene.startswith(str(tmp_path / "scenes" / "packing")) for s in late)
+    rows = scenes_used(specs)
+    assert [(r["objects"], r["shipped"], r["generated"]) for r in rows] == [(2, 20, 2), (3, 20, 2)]
+    # The seeds depend on the suite seed, not on the method.
+    other = trial_specs(
+        "packing", SuiteOptions(trials=1, objects=(2,), seed=1), TEST_PROBLEMS, tmp_path
+    )
+    assert other[0].seed != specs[0].seed
+
+
+@pytest.mark.sim
+def test_extra_scenes_continue_the_test_split_sequence(tmp_path: Path) -> None:
+    """start=k draws problem k of the test split's sequence: k = 3 is the shipped packing-2-3,
+    so k ≥ 20 are the held-out scenes after the shipped ones; a negative start is refused."""
+    (made,) = generate_problems("packing", 2, SPLIT_SEEDS["test"], 1, tmp_path, start=3)
+    shipped = TEST_PROBLEMS / "packing" / "packing-2-3"
+    assert made.name == "packing-2-3" and made.index == 3
+    assert made.pddl_path.read_text() == shipped.with_suffix(".pddl").read_text()
+    assert made.scene_path.read_text() == Path(f"{shipped}.scene.json").read_text()
+    with pytest.raises(ValueError, match="start"):
+        generate_problems("packing", 2, SPLIT_SEEDS["test"], 1, tmp_path, start=-1)
+
+
+def test_restrictions_and_suite_names(tmp_path: Path) -> None:
+    options = SuiteOptions(trials=1, methods=("greedy", "oracle"), objects=(1,))
+    cells = {s.cell for s in trial_specs("packing", options, TEST_PROBLEMS, tmp_path)}
+    assert {c.method for c in cells} == {"greedy", "oracle"} and {c.objects for c in cells} == {1}
+    feasibility = trial_specs(
+        "feasibility", SuiteOptions(trials=1, objects=(2,)), TEST_PROBLEMS, tmp_path
+    )
+    assert {s.cell.feasibility_facts for s in feasibility} == {True, False}
+    assert all(s.check_skeleton and s.cell.proposers == ("pddl",) for s in feasibility)
+    proposers = trial_specs("proposers", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)
+    assert {s.cell.proposer for s in proposers} == {"pddl", "enumerate"}  # no llm endpoint
+    closed = trial_specs("closed-loop", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)
+    assert {(s.cell.family, s.cell.objects, s.cell.closed_loop) for s in closed} == {
+        (f, 4, c) for f in ("packing", "retrieval") for c in (False, True)
+    }
+    with pytest.raises(ValueError, match="no cells left"):
+        trial_specs("packing", SuiteOptions(objects=(7,)), TEST_PROBLEMS, tmp_path)
+    for name in NOT_IMPLEMENTED:
+        with pytest.raises(ValueError, match=r"not yet implemented.*generalization.*noise"):
+            check_suite(name)
+    with pytest.raises(ValueError, match="unknown suite"):
+        check_suite("packin")
+    cell = Cell("points2plans", "pddl", ("pddl",), "retrieval", 3, feasibility_facts=False)
+    assert Cell.from_dict(json.loads(json.dumps(cell.to_dict()))) == cell
+    assert cell.key == "points2plans|pddl|retrieval-3|no-feasibility-facts"
+
+
+def test_not_implemented_suite_exits_with_their_names(tmp_path: Path) -> None:
+    args = _parse(["--suite", "noise", "--out", str(tmp_path)])
+    with pytest.raises(ValueError, match="noise") as error:
+        evaluate.run(args)
+    assert "generalization" in str(error.value)
+
+
+@pytest.mark.sim
+def test_success_reading_of_hand_made_final_states() -> None:
+    """One reading of an episode (sweep.classify over execute.check), as both commands count."""
+    problem = load_planning_problem(TEST_PROBLEMS / "packing" / "packing-1-0.pddl")
+    name = problem.scene.objects[0].name
+    met = problem.with_goal(Goal.of(sorted(problem.true_geometric_facts())[:1]))
+    solved = PlanResult(
+        PlanStatus.SOLVED, problem.name, "greedy", (), (), 1.0, "pddl", (), (), (), StageSeconds()
+    )
+
+    def step(penetration: float = 0.0, fell: tuple[str, ...] = ()) -> StepOutcome:
+        return StepOutcome("s", name, None, (0.0, 0.0, 0.0), None, penetration, fell, True)
+
+    cases = {
+        "goal met": (met, (step(),), (True, "")),
+        "goal missed": (problem, (step(),), (False, "prediction")),
+        "interpenetration": (met, (step(0.02),), (False, "execution")),
+        "fallen": (met, (step(fell=(name,)),), (False, "execution")),
+        "fallen, then placed again": (met, (step(fell=(name,)), step()), (True, "")),
+    }
+    with World(problem.scene) as world:  # the true final state is the scene as it stands
+        for case, (goal_problem, steps, (success, failure)) in cases.items():
+            execution = check(world, goal_problem, steps)
+            got = classify(Episode(solved, (), execution))
+            assert (got[0], got[2]) == (success, failure), case
+    for status, failure in (
+        (PlanStatus.NO_SKELETON, "proposer"),
+        (PlanStatus.INFEASIBLE, "optimiser"),
+        (PlanStatus.TIMEOUT, "optimiser"),
+    ):
+        unplanned = Episode(replace(solved, status=status), (), None)
+        assert classify(unplanned) == (False, status.value, failure)
+
+
+def test_run_settings_must_match(tmp_path: Path) -> None:
+    check_run_settings(tmp_path, {"suite": "packing", "seed": 0})
+    check_run_settings(tmp_path, {"suite": "packing", "seed": 0})  # the same: resumes
+    with pytest.raises(ValueError, match="seed: 0 → 1"):
+        check_run_settings(tmp_path, {"suite": "packing", "seed": 1})
+
+
+def test_a_line_cut_by_a_kill_is_ignored(tmp_path: Path) -> None:
+    path = tmp_path / TRIALS_FILE
+    path.write_text('{"suite": "packing", "cell": {"method"')
+    assert read_trials(path) == {}
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The tiny packing suite run uninterrupted through the command, one spawned worker."""
+    out = tmp_path_factory.mktemp("evaluate") / "tiny"
+    args = _parse([*_TINY, "--workers", "1", "--out", str(out)])
+    assert evaluate.run(args) == 0
+    return out
+
+
+_TINY = [
+    "--suite", "packing", "--trials", "1", "--objects", "1",
+    "--limit-methods", "greedy", "oracle", "--threads", "1",
+    "--problems", str(TEST_PROBLEMS), "--model-dir", str(ROOT / "learned_models"),
+]  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_tiny_suite_end_to_end(tiny_run: Path) -> None:
+    results = read_results(tiny_run)
+    assert results["suite"] == "packing"
+    assert [c["method"] for c in results["cells"]] == ["greedy", "oracle"]
+    trials = results["trials"]
+    assert len(trials) == 2 and len({(t["scene"], t["seed"]) for t in trials}) == 1
+    for trial in trials:
+        assert trial["status"] in {"solved", "infeasible", "timeout", "no-skeleton"}
+        assert trial["success"] == (trial["failure"] == "")
+        assert set(trial["seconds"]) == {"perception", "proposing", "optimising", "total"}
+    for cell in results["cells"]:
+        low, high = cell["wilson95"]
+        assert 0 <= low <= cell["success_rate"] <= high <= 1
+    report = (tiny_run / "report.md").read_text()
+    assert "p2p evaluate --suite packing" in report and "CPUs" in report
+    assert (tiny_run / "packing.png").read_bytes()[:4] == b"\x89PNG"
+    assert len((tiny_run / TRIALS_FILE).read_text().splitlines()) == 2
+    assert json.loads((tiny_run / RUN_FILE).read_text())["suite"] == "packing"
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_interrupted_run_resumes_to_the_same_results(tiny_run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "resumed"
+    specs = trial_specs(
+        "packing", SuiteOptions(1, 0, ("greedy", "oracle"), (1,)), TEST_PROBLEMS, out
+    )
+    settings = PlannerSettings(str(ROOT / "learned_models"))
+    # A run stopped after one trial (in this process), with the line a kill was writing.
+    first = run_trials(specs, out, settings, workers=0, threads=1, stream=None, stop_after=1)
+    assert first.ran == 1 and first.stopped
+    with (out / TRIALS_FILE).open("a") as sink:
+        sink.write('{"suite": "packing", "cell": ')
+    # Let the command write run.json as the uninterrupted run did, then resume through it.
+    (out / RUN_FILE).write_text((tiny_run / RUN_FILE).read_text())
+    assert evaluate.run(_parse([*_TINY, "--workers", "0", "--out", str(out)])) == 0
+    resumed = read_results(out)
+    assert (resumed["run"]["ran"], resumed["run"]["reused"]) == (1, 1)
+    assert comparable(resumed) == comparable(read_results(tiny_run))
+    # Finished: a third invocation runs nothing and writes the same results.
+    assert evaluate.run(_parse([*_TINY, "--workers", "0", "--out", str(out)])) == 0
+    again = read_results(out)
+    assert again["run"]["ran"] == 0 and comparable(again) == comparable(resumed)
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_a_trial_past_the_shipped_scenes_draws_its_scene(tmp_path: Path) -> None:
+    """Trial k = 20 needs a scene the catalogue does not ship: it is drawn into the run folder
+    (once: a second run finds it) and planned with the kitchen domain."""
+    options = SuiteOptions(trials=SHIPPED + 1, methods=("greedy",), objects=(1,))
+    spec = trial_specs("packing", options, TEST_PROBLEMS, tmp_path)[-1]
+    assert spec.index == SHIPPED
+    settings = PlannerSettings(str(ROOT / "learned_models"))
+    done = run_trials([spec], tmp_path, settings, workers=0, threads=1, stream=None)
+    (record,) = done.records
+    assert done.scenes_made == 1 and record.scene == spec.scene and Path(spec.scene).exists()
+    assert record.status != "exception", record.error
+    assert "index: 20" in Path(spec.scene).read_text() and "seed: 1" in Path(spec.scene).read_text()
+    again = run_trials([spec], tmp_path, settings, workers=0, threads=1, stream=None)
+    assert (again.ran, again.reused, again.scenes_made) == (0, 1, 0)
