@@ -21,12 +21,15 @@ import torch
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.evaluate import CONSTRAINTS, Evaluation, evaluate, scored_goal
 from p2p_tamp.optimise.problem import OptimisationProblem
+from p2p_tamp.optimise.seed import packing_seed
 from p2p_tamp.symbolic.facts import RelationArrays, ScoredFact, fact_value, facts_from_relations
 from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 #: Shortfall (m) at which an infeasible candidate's closeness is one half.
 SHORTFALL_SCALE: Final = 0.01
+#: Spread (m) of the first population's samples around the packing seed.
+SEED_STD: Final = 0.005
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,9 @@ class CemConfig:
     #: placements onto one region centred at the k-th of n slots along y, far side first).
     #: Off by default: on the 20 four-object packing problems it did worse (see the README).
     back_first: bool = False
+    #: Share of the first population drawn around the packing seed (`optimise.seed`), where
+    #: a skeleton places several objects on one surface; 0 samples uniformly only.
+    seeded: float = 0.25
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -57,6 +63,8 @@ class CemConfig:
             raise ValueError(f"elites: must be in 1..samples ({self.samples}), got {self.elites}")
         if not 0.0 < self.success <= 1.0:
             raise ValueError(f"success: must be in (0, 1], got {self.success}")
+        if not 0.0 <= self.seeded <= 1.0:
+            raise ValueError(f"seeded: must be in [0, 1], got {self.seeded}")
 
 
 class OptimiseStatus(enum.Enum):
@@ -110,6 +118,7 @@ def optimise(
     for t, s in enumerate(problem.steps):
         used[t, : s.dims] = True
     mean, std = _initial(problem, low, high, config.back_first)
+    seed = packing_seed(problem) if config.seeded > 0 else None
     rejections = torch.zeros(len(CONSTRAINTS), h, dtype=torch.long)
     elites: torch.Tensor | None = None
     best: tuple[float, torch.Tensor, Evaluation, int] | None = None
@@ -119,6 +128,11 @@ def optimise(
         params = torch.clamp(mean + std * noise, low, high) * used
         if elites is not None:
             params[: len(elites)] = elites
+        elif seed is not None:
+            n = int(config.seeded * k)
+            around = torch.as_tensor(seed[0]) + SEED_STD * noise[:n]
+            has = torch.as_tensor(seed[1])[None, :, None]
+            params[:n] = torch.where(has, torch.clamp(around, low, high) * used, params[:n])
         result = evaluate(model, strategy, problem, params)
         for c, name in enumerate(CONSTRAINTS):
             rejections[c] += result.violations[name].sum(0)

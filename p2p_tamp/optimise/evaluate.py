@@ -6,9 +6,8 @@ Constraints, per candidate and step t (the step's action a_t):
 * ``collision``: after a_t the placed object's predicted footprint comes within CLEARANCE of
   another movable object's footprint (and their z ranges overlap), objects inside it excepted;
 * ``off-surface``: after a_t the placed object's cloud box leaves its target's free region.
-A footprint is the smaller of the cloud's xy bounding rectangle along its principal axes and
-along the world axes (a box standing diagonally takes the room it takes, not that of its axis-
-aligned box), moved by the rollout's predicted xy displacement; orientations do not change (pick-
+A footprint is the cloud's minimum-area xy rectangle (orientation searched in 5° steps: a box
+standing diagonally takes the room it takes, not that of its axis-aligned box), moved by the rollout's predicted xy displacement; orientations do not change (pick-
 and-place keeps them). A placed object's z is set on the target's top (as the hybrid rollout and
 the robot do), for every rollout strategy alike. The score is ∏ of the goal facts' probabilities at z_H+1.
 """
@@ -33,6 +32,8 @@ CONSTRAINTS: Final = ("blocked", "collision", "off-surface")
 #: Gap required between two predicted cloud boxes in xy (m): partial-view clouds are smaller
 #: than the objects by a few millimetres, and execution tolerates 5 mm of interpenetration.
 CLEARANCE: Final = 0.004
+#: Angle step (degrees) of the footprint rectangles' orientation search.
+FOOTPRINT_STEP: Final = 5.0
 #: How far a placed footprint may stick out of its region (m).
 SURFACE_TOLERANCE: Final = 0.01
 _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
@@ -144,30 +145,22 @@ def evaluate(
 
 
 def footprints(xy: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-    """Rectangles around clouds `xy` (M, P, 2): centres (M, 2), axes (M, 2, 2) (columns, unit)
-    and half-extents (M, 2); of the principal-axes and the world-axes rectangle, the smaller."""
+    """Minimum-area rectangles around clouds `xy` (M, P, 2): centres (M, 2), axes (M, 2, 2)
+    (columns, unit) and half-extents (M, 2). The rectangle's orientation is searched every
+    FOOTPRINT_STEP degrees over a quarter turn (a partial cloud's principal axes are not its
+    object's: two visible faces of a box form an L)."""
     mean = xy.mean(1, keepdim=True)
-    centred = xy - mean
-    covariance = centred.transpose(1, 2) @ centred / xy.shape[1]
-    _, principal = torch.linalg.eigh(covariance)  # (M, 2, 2), columns
-    world = torch.eye(2, dtype=xy.dtype).expand_as(principal)
-    best: tuple[Tensor, Tensor, Tensor] | None = None
-    for axes in (principal, world):
-        along = centred @ axes  # (M, P, 2) coordinates along the axes
-        lo, hi = along.amin(1), along.amax(1)
-        centre = mean[:, 0] + (axes @ ((lo + hi) / 2)[..., None])[..., 0]
-        half = (hi - lo) / 2
-        if best is None:
-            best = (centre, axes, half)
-            continue
-        smaller = (half.prod(-1) < best[2].prod(-1))[:, None]
-        best = (
-            torch.where(smaller, centre, best[0]),
-            torch.where(smaller[..., None], axes, best[1]),
-            torch.where(smaller, half, best[2]),
-        )
-    assert best is not None
-    return best
+    centred = xy - mean  # (M, P, 2)
+    angles = torch.deg2rad(torch.arange(0.0, 90.0, FOOTPRINT_STEP, dtype=xy.dtype))  # (A,)
+    cos, sin = torch.cos(angles), torch.sin(angles)
+    axes = torch.stack([torch.stack([cos, sin], -1), torch.stack([-sin, cos], -1)], -1)  # (A, 2, 2)
+    along = torch.einsum("mpi,aij->mapj", centred, axes)  # (M, A, P, 2)
+    lo, hi = along.amin(2), along.amax(2)  # (M, A, 2)
+    best = (hi - lo).prod(-1).argmin(-1)  # (M,)
+    rows = torch.arange(len(xy))
+    lo, hi, chosen = lo[rows, best], hi[rows, best], axes[best]  # (M, 2), (M, 2), (M, 2, 2)
+    centre = mean[:, 0] + (chosen @ ((lo + hi) / 2)[..., None])[..., 0]
+    return centre, chosen, (hi - lo) / 2
 
 
 def separation(
