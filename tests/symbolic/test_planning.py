@@ -95,7 +95,8 @@ def test_timeout_is_respected_and_leaves_no_planner_running() -> None:
     assert result.status is PlanStatus.TIMEOUT
     assert elapsed < 2.0
     time.sleep(0.2)
-    assert _planner_processes() == before
+    # New ones only: planners of other jobs on the machine may start and end meanwhile.
+    assert set(_planner_processes()) - set(before) == set()
 
 
 def test_bad_arguments() -> None:
