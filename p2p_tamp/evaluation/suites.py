@@ -35,19 +35,13 @@ from typing import Any, Final
 import numpy as np
 
 from p2p_tamp.data.problems import CATALOGUE_COUNTS, FAMILY_SIZES
+from p2p_tamp.planner.methods import method_names
 
 #: Shipped test problems per (family, size); scenes k ≥ this are generated.
 SHIPPED: Final = CATALOGUE_COUNTS["test"]
-#: The methods of the packing suite (the paper's figure a), in its order.
-PACKING_METHODS: Final = (
-    "points2plans",
-    "points2plans-geo",
-    "points2plans-delta",
-    "erdtransformer",
-    "pairwise-rd",
-    "greedy",
-    "oracle",
-)
+#: The methods of the packing suite (the paper's figure a): every registered one, in the
+#: registry's order, which is the paper's.
+PACKING_METHODS: Final = method_names()
 NOT_IMPLEMENTED: Final[dict[str, str]] = {
     "generalization": "unseen sizes, views, environments, shapes and poses need scene shifts "
     "that the generator does not make yet",
