@@ -98,3 +98,30 @@ def test_bad_bindings_exit_2(tmp_path: Path) -> None:
     out = p2p("check-domain", str(domain))
     assert out.returncode == 2
     assert "kitchen.bindings.toml:1: actions.fly: unknown action" in out.stderr
+
+
+def test_every_command_module_registers_the_command_it_is_listed_under() -> None:
+    from p2p_tamp.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    registered = next(a for a in parser._actions if a.dest == "command").choices
+    assert registered is not None and list(registered) == list(COMMANDS)
+    for name in COMMANDS:
+        alone = next(a for a in build_parser(name)._actions if a.dest == "command").choices
+        assert alone is not None and list(alone) == [name]
+
+
+def test_a_light_command_starts_without_torch_or_the_planners() -> None:
+    script = (
+        "import sys; from p2p_tamp.cli import build_parser; build_parser('goal'); "
+        "print(' '.join(m for m in ('torch', 'pybullet', 'pddlgym', 'openai') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == ""
+
+
+def test_unknown_command_lists_every_command() -> None:
+    out = p2p("fly")
+    assert out.returncode == 2
+    assert "invalid choice: 'fly'" in out.stderr and "evaluate" in out.stderr

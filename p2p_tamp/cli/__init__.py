@@ -7,60 +7,52 @@ scene, checkpoint, flags). `--json` prints exactly one JSON object on stdout.
 
 from __future__ import annotations
 
+import importlib
 import json
 import sys
 from collections.abc import Sequence
+from typing import Final
 
 from p2p_tamp.allocator import keep_freed_memory
-from p2p_tamp.cli import (
-    bench,
-    check_domain,
-    detect,
-    eval_model,
-    evaluate,
-    generate,
-    goal,
-    make_problems,
-    plan,
-    plot_horizons,
-    propose,
-    render_scene,
-    solve_symbolic,
-    sweep,
-    train,
-)
 from p2p_tamp.cli.common import EXIT_BAD_INPUT, Parser
 
-COMMANDS = (
-    check_domain,
-    solve_symbolic,
-    make_problems,
-    render_scene,
-    generate,
-    train,
-    eval_model,
-    plot_horizons,
-    detect,
-    goal,
-    propose,
-    plan,
-    sweep,
-    evaluate,
-    bench,
-)
+#: command → its module in p2p_tamp.cli, in the order `p2p --help` lists them. Only the module of
+#: the command being run is imported: the others' dependencies (torch, PyBullet, the planners,
+#: openai) would cost seconds of start-up that the command does not need.
+COMMANDS: Final = {
+    "check-domain": "check_domain",
+    "solve-symbolic": "solve_symbolic",
+    "make-problems": "make_problems",
+    "render-scene": "render_scene",
+    "generate": "generate",
+    "train": "train",
+    "eval-model": "eval_model",
+    "plot-horizons": "plot_horizons",
+    "detect": "detect",
+    "goal": "goal",
+    "propose": "propose",
+    "plan": "plan",
+    "sweep": "sweep",
+    "evaluate": "evaluate",
+    "bench": "bench",
+}
 
 
-def build_parser() -> Parser:
+def build_parser(command: str | None = None) -> Parser:
+    """The parser of every command, or of `command` alone."""
     parser = Parser(prog="p2p", description="Points2Plans planner: symbolic–geometric TAMP.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for command in COMMANDS:
-        command.add(sub)
+    for name, module in COMMANDS.items():
+        if command in (None, name):
+            importlib.import_module(f"p2p_tamp.cli.{module}").add(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    args.argv = list(sys.argv[1:] if argv is None else argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    command = next((w for w in words if not w.startswith("-")), None)
+    args = build_parser(command if command in COMMANDS else None).parse_args(words)
+    args.argv = words
     # Tensors freed between encoder chunks are reused instead of page-faulted back in.
     keep_freed_memory()
     try:

@@ -7,6 +7,7 @@ import sys
 
 from p2p_tamp.cli.common import EXIT_OK, emit
 from p2p_tamp.data.generate import TASK_CHOICES
+from p2p_tamp.data.policy import PRIMITIVE_WEIGHTS
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -31,6 +32,16 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--mask-kernel", type=int, default=0, choices=(0, 5, 10), help="segmentation noise (px)"
     )
     gen.add_argument("--depth-noise", type=float, default=0.0, help="depth noise std (m)")
+    gen.add_argument(
+        "--weight",
+        action="append",
+        default=[],
+        metavar="PRIMITIVE=W",
+        help="override a primitive's weight in the random policy, e.g. --weight open=0.4 "
+        "(repeatable; defaults: "
+        + ", ".join(f"{k}={v}" for k, v in PRIMITIVE_WEIGHTS.items())
+        + ")",
+    )
     gen.add_argument("--json", action="store_true", help="one JSON object on stdout")
     gen.set_defaults(func=run)
 
@@ -47,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         horizon=args.horizon,
         mask_kernel=args.mask_kernel,
         depth_noise_std=args.depth_noise,
+        primitive_weights=tuple(_weight(text) for text in args.weight),
     )
     manifest = generate(
         config, args.out, resume=args.resume, stream=None if args.json else sys.stderr
@@ -70,3 +82,13 @@ def run(args: argparse.Namespace) -> int:
     )
     emit(args, payload, human)
     return EXIT_OK
+
+
+def _weight(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        if not sep:
+            raise ValueError
+        return name.strip(), float(value)
+    except ValueError:
+        raise ValueError(f"--weight: expected PRIMITIVE=W, got {text!r}") from None

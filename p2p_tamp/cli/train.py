@@ -11,7 +11,12 @@ from p2p_tamp.model.dynamics import dynamics_variants
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     tr = sub.add_parser("train", help="train a relational dynamics model on generated transitions")
-    tr.add_argument("--data", required=True, help="dataset directory from p2p generate")
+    tr.add_argument(
+        "--data",
+        required=True,
+        action="append",
+        help="dataset directory from p2p generate; repeat to train on several at once",
+    )
     tr.add_argument("--val", help="held-out dataset directory, evaluated every epoch")
     tr.add_argument("--variant", default="delta", choices=dynamics_variants())
     tr.add_argument("--out", required=True, help="checkpoint directory, e.g. learned_models/delta")
@@ -73,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
 
     from p2p_tamp.model.checkpoint import TRAINING_STATE_FILE, read_config
     from p2p_tamp.model.config import ModelConfig
+    from p2p_tamp.training.batch import TransitionBatch
     from p2p_tamp.training.dataset import load_transitions
     from p2p_tamp.training.losses import LossConfig
     from p2p_tamp.training.trainer import TrainConfig, train
@@ -107,11 +113,13 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         device=args.device,
         progress=not args.json,
-        data=str(args.data),
+        data=", ".join(args.data),
         init=str(args.init or ""),
         freeze_encoder=args.freeze_encoder,
     )
-    data = load_transitions(args.data, skip_corrupt=args.skip_corrupt)
+    data = TransitionBatch.concatenate(
+        [load_transitions(d, skip_corrupt=args.skip_corrupt) for d in args.data]
+    )
     validation = load_transitions(args.val, skip_corrupt=args.skip_corrupt) if args.val else None
     result = train(config, data, args.out, validation=validation, resume=args.resume)
     final = result.history[-1] if result.history else {}

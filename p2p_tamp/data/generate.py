@@ -12,6 +12,7 @@ visible points (nothing to encode, e.g. inside a closed drawer); the manifest co
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import sys
 from collections.abc import Iterator
@@ -21,7 +22,7 @@ from typing import Final, TextIO
 
 import numpy as np
 
-from p2p_tamp.data.policy import random_action
+from p2p_tamp.data.policy import PRIMITIVE_WEIGHTS, random_action
 from p2p_tamp.data.shards import (
     SCHEMA_VERSION,
     Manifest,
@@ -68,6 +69,9 @@ class GenerateConfig:
     horizon: int = 0
     mask_kernel: int = 0  # segmentation noise by erosion/dilation: 0 (none), 5 or 10 pixels
     depth_noise_std: float = 0.0  # metres
+    #: Overrides of the random policy's primitive weights (data.policy.PRIMITIVE_WEIGHTS), e.g.
+    #: (("open", 0.4), ("close", 0.4)) for a dataset rich in drawer motions.
+    primitive_weights: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.task not in TASK_CHOICES:
@@ -81,6 +85,21 @@ class GenerateConfig:
             raise ValueError(f"mask_kernel: must be 0, 5 or 10, got {self.mask_kernel}")
         if self.depth_noise_std < 0:
             raise ValueError(f"depth_noise_std: must be ≥ 0, got {self.depth_noise_std}")
+        for name, weight in self.primitive_weights:
+            if name not in PRIMITIVE_WEIGHTS:
+                known = ", ".join(PRIMITIVE_WEIGHTS)
+                raise ValueError(f"primitive_weights: unknown primitive {name!r}; known: {known}")
+            if not (math.isfinite(weight) and weight >= 0):
+                raise ValueError(f"primitive_weights: {name} must be finite and ≥ 0, got {weight}")
+        if self.weights["pick_and_place"] <= 0:
+            raise ValueError(
+                "primitive_weights: pick_and_place must be positive (every scene has it)"
+            )
+
+    @property
+    def weights(self) -> dict[str, float]:
+        """Every primitive's weight in the random policy, overrides applied."""
+        return {**PRIMITIVE_WEIGHTS, **dict(self.primitive_weights)}
 
     @property
     def kind(self) -> str:
@@ -90,7 +109,10 @@ class GenerateConfig:
         """The settings that a resumed run must share with the run it continues."""
         keys = ("kind", "task", "seed", "shard_size", "horizon", "mask_kernel", "depth_noise_std")
         values = {**asdict(self), "kind": self.kind}
-        return {k: values[k] for k in keys}
+        settings = {k: values[k] for k in keys}
+        if self.primitive_weights:  # absent by default, so older manifests still resume
+            settings["primitive_weights"] = self.weights
+        return settings
 
     def shard_counts(self) -> list[int]:
         full, rest = divmod(self.transitions, self.shard_size)
@@ -161,6 +183,7 @@ def _chains(
 ) -> Iterator[_Chain]:
     """Yield `count` chains of max(horizon, 1) consecutive kept steps."""
     length = max(config.horizon, 1)
+    weights = config.weights
     produced = 0
     world: World | None = None
     try:
@@ -180,7 +203,7 @@ def _chains(
                 if state is None:
                     stats["hidden"] += 1
                     break
-                action = random_action(world, rng)
+                action = random_action(world, rng, weights)
                 result = world.apply_action(action)
                 stats["attempted"] += 1
                 slip = float(np.hypot(*np.subtract(result.achieved[:2], result.commanded[:2])))

@@ -9,6 +9,7 @@ of the choices or the order of the draws changes every dataset generated from a 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Final
 
 import numpy as np
@@ -47,18 +48,21 @@ def _draw(rng: np.random.Generator, choices: list[tuple[str, float]]) -> str:
     return choices[int(rng.choice(len(choices), p=weights / weights.sum()))][0]
 
 
-def random_action(world: World, rng: np.random.Generator) -> Action:
+def random_action(
+    world: World, rng: np.random.Generator, weights: Mapping[str, float] = PRIMITIVE_WEIGHTS
+) -> Action:
     """A random primitive with sensible continuous parameters for ``world``'s current state.
 
-    Positions are uniform over the target's free footprint.
+    weights: every primitive's weight (default PRIMITIVE_WEIGHTS); pick_and_place's must be
+    positive, since every scene has it. Positions are uniform over the target's free footprint.
     """
     scene = world.scene
     cabinet = scene.environment.cabinet
-    choices = [("pick_and_place", PRIMITIVE_WEIGHTS["pick_and_place"])]
+    choices = [("pick_and_place", weights["pick_and_place"])]
     if world.has_part(BIN):
-        choices.append(("pick_and_toss", PRIMITIVE_WEIGHTS["pick_and_toss"]))
+        choices.append(("pick_and_toss", weights["pick_and_toss"]))
     if cabinet is not None:
-        choices += [(name, PRIMITIVE_WEIGHTS[name]) for name in ("open", "close")]
+        choices += [(name, weights[name]) for name in ("open", "close")]
     primitive = _draw(rng, choices)
     if primitive in ("open", "close"):
         assert cabinet is not None

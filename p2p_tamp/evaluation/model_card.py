@@ -111,11 +111,14 @@ def _data_line(directory: str) -> str:
     m = read_manifest(directory)
     settings = m.settings
     horizon = f" --horizon {settings['horizon']}" if settings.get("horizon") else ""
+    weights = "".join(
+        f" --weight {name}={value}" for name, value in settings.get("primitive_weights", {}).items()
+    )
     shown = shown_path(directory)
     return (
         f"`{shown}`: {m.written} {m.kind} (task {m.task}, seed {m.seed}), made by "
         f"`p2p generate --task {m.task} --transitions {m.transitions} --seed {m.seed} "
-        f"--shard-size {m.shard_size}{horizon} --out {shown}`"
+        f"--shard-size {m.shard_size}{horizon}{weights} --out {shown}`"
     )
 
 
@@ -129,9 +132,11 @@ def _run_lines(
 ) -> list[str]:
     """Data, schedule and wall time of one training run."""
     lines = []
-    if data_dir:
-        # A run's data may be gone (an earlier run's): name it without its manifest then.
-        described = _data_line(data_dir) if Path(data_dir).is_dir() else f"`{shown_path(data_dir)}`"
+    # A run's data may be gone (an earlier run's): name it without its manifest then.
+    for directory in data_dir.split(", ") if data_dir else ():
+        described = (
+            _data_line(directory) if Path(directory).is_dir() else f"`{shown_path(directory)}`"
+        )
         lines.append(f"- data: {described}")
     lines.append(
         f"- {len(history)} epoch(s), {history[-1]['step'] if history else 0} steps of batch "

@@ -14,8 +14,6 @@ import re
 import time
 from collections.abc import Callable, Sequence
 
-import openai
-
 from p2p_tamp.language.endpoint import LlmSettings
 from p2p_tamp.proposers.base import Message
 
@@ -59,6 +57,8 @@ def chat(
     """Send `messages` and return the reply's text. Appends the messages, each failed try (role
     "error") and the reply (role "assistant") to `transcript`; raises LlmCallError with a
     one-line reason once no try is left (or at once, for an error that is not transient)."""
+    import openai  # seconds to import: only the llm proposer pays for it
+
     transcript.extend(messages)
     payload: list[dict[str, str]] = [{"role": m.role, "content": m.content} for m in messages]
     tries = settings.retries + 1

@@ -82,8 +82,23 @@ def test_trajectories_have_a_step_axis() -> None:
         ("task", "kitchen", "task: unknown"),
         ("transitions", 0, "transitions: must be"),
         ("mask_kernel", 3, "mask_kernel"),
+        ("primitive_weights", (("push", 1.0),), "unknown primitive 'push'"),
+        ("primitive_weights", (("open", -1.0),), "open must be finite"),
+        ("primitive_weights", (("pick_and_place", 0.0),), "pick_and_place must be positive"),
     ],
 )
 def test_bad_config_names_the_key(key: str, value: object, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         GenerateConfig(**{key: value})  # type: ignore[arg-type]
+
+
+def test_primitive_weights_are_settings_only_when_given() -> None:
+    assert "primitive_weights" not in GenerateConfig().settings()  # older manifests still resume
+    drawer = GenerateConfig(primitive_weights=(("open", 0.4), ("close", 0.4)))
+    assert drawer.settings()["primitive_weights"]["close"] == 0.4
+    assert drawer.weights["pick_and_place"] == GenerateConfig().weights["pick_and_place"]
+    arrays, _ = generate_shard(
+        GenerateConfig(task="drawer", seed=1, primitive_weights=drawer.primitive_weights), 0, 6
+    )
+    drawer_moves = np.isin(arrays["primitive"], [PRIMITIVES.index(p) for p in ("open", "close")])
+    assert drawer_moves.sum() >= 2

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from p2p_tamp.data.policy import random_action
+from p2p_tamp.data.policy import PRIMITIVE_WEIGHTS, random_action
 from p2p_tamp.sim.catalogue import bowl_scene, drawer_scene, shelf_scene
 from p2p_tamp.sim.scene import Scene
 from p2p_tamp.sim.world import World
@@ -98,3 +98,12 @@ def test_random_actions_are_valid_and_mostly_pick_and_place() -> None:
     kinds = [a.primitive for a in actions]
     assert kinds.count("pick_and_place") > len(kinds) / 2
     assert {"open", "close"} & set(kinds)
+
+
+def test_primitive_weights_shift_the_draws_to_the_drawer() -> None:
+    rng = np.random.default_rng(0)
+    weights = {**PRIMITIVE_WEIGHTS, "open": 1.0, "close": 1.0, "pick_and_toss": 0.0}
+    with World(drawer_scene(0.1)) as world:
+        kinds = [random_action(world, rng, weights).primitive for _ in range(60)]
+    assert "pick_and_toss" not in kinds
+    assert kinds.count("open") + kinds.count("close") > len(kinds) / 2
