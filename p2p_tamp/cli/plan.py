@@ -45,6 +45,13 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         action="store_true",
         help="leave Blocking out of the state the proposers see (Points2Plans−Feasibility)",
     )
+    pl.add_argument(
+        "--mask-kernel",
+        type=int,
+        default=0,
+        help="segmentation noise on every observation: erode or dilate each mask by a square "
+        "kernel of this many pixels (the paper's appendix: 5 small, 10 large; default 0 none)",
+    )
     add_llm_arguments(pl)
     pl.add_argument("--method", choices=method_names(), default="points2plans")
     pl.add_argument("--samples", type=positive_int, default=256, help="CEM samples K")
@@ -107,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         timeout=args.timeout,
         seed=args.seed,
         feasibility_facts=not args.no_feasibility_facts,
+        mask_kernel=args.mask_kernel,
     )
     planner = Planner(config, args.model_dir)
     with World(problem.scene) as world:

@@ -60,6 +60,12 @@ WALL_CLOCK: Final = frozenset(
 PAPER: Final[dict[str, dict[str, float]]] = {
     "packing": {"points2plans": 0.81, "points2plans-delta": 0.69},
 }
+#: The appendix table "Robustness to Noisy Segmentation Masks": success per mask kernel (0 none,
+#: 5 small, 10 large), constrained packing in simulation, 100 trials each.
+PAPER_NOISE: Final[dict[str, dict[int, float]]] = {
+    "points2plans": {0: 0.81, 5: 0.78, 10: 0.73},
+    "points2plans-delta": {0: 0.69, 5: 0.67, 10: 0.39},
+}
 PAPER_NOTE: Final = (
     "paper: appendix table 'Robustness to Noisy Segmentation Masks', row 'No Noise' "
     "(constrained packing in simulation, 100 trials; the object count is not stated, so drawn "
@@ -297,6 +303,34 @@ def _pivot(cells: Sequence[Mapping[str, Any]], title: str, value: Any) -> list[s
     return [*lines, ""]
 
 
+def _noise_table(cells: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Success per method (rows) and mask kernel (columns), ours beside the paper's."""
+    kernels = sorted({c["mask_kernel"] for c in cells})
+    lines = [
+        "## Success by segmentation-mask noise (ours / paper)",
+        "",
+        "| method, task | " + " | ".join(f"kernel {k}" for k in kernels) + " |",
+        "|---|" + "---|" * len(kernels),
+    ]
+    rows: dict[str, dict[int, str]] = {}
+    for c in cells:
+        paper = PAPER_NOISE.get(c["method"], {}).get(c["mask_kernel"])
+        shown = _rate_text(c) + (f" / {_pct(paper)}" if paper is not None else "")
+        rows.setdefault(f"{c['method']}, {c['family']}-{c['objects']}", {})[c["mask_kernel"]] = (
+            shown
+        )
+    for label, by_kernel in rows.items():
+        lines.append(f"| {label} | " + " | ".join(by_kernel.get(k, "–") for k in kernels) + " |")
+    return [
+        *lines,
+        "",
+        "Paper: appendix table 'Robustness to Noisy Segmentation Masks' (constrained packing in "
+        "simulation, 100 trials per cell, object count not stated; its baseline column is drawn "
+        "beside points2plans-delta).",
+        "",
+    ]
+
+
 def _scene_table(scenes: Sequence[Mapping[str, Any]]) -> list[str]:
     if not scenes:
         return []
@@ -365,6 +399,8 @@ def report_markdown(results: Mapping[str, Any], plots: Sequence[str] = ()) -> st
             "Median planning time (s) by number of objects",
             lambda c: _seconds(c["median_plan_seconds"]),
         )
+    if suite == "noise":
+        lines += _noise_table(cells)
     lines += ["## Success per cell", ""]
     lines += _cell_table(cells, skeletons)
     lines.append("")
@@ -619,6 +655,11 @@ def plot_categories(results: Mapping[str, Any], path: Path) -> Path:
             cells, task, lambda c: "closed loop" if c["closed_loop"] else "open loop"
         )
         title = "open against closed loop"
+    elif suite == "noise":
+        groups, table = _grid(
+            cells, lambda c: c["method"], lambda c: f"mask kernel {c['mask_kernel']}"
+        )
+        title = "constrained packing under segmentation-mask noise"
     else:
         groups, table = _grid(cells, task, lambda c: " → ".join(c["proposers"]))
         title = f"{suite}: success per proposer"

@@ -156,6 +156,7 @@ def _planner(spec: TrialSpec, settings: PlannerSettings) -> Planner:
         timeout=settings.timeout,
         seed=spec.seed,
         feasibility_facts=cell.feasibility_facts,
+        mask_kernel=cell.mask_kernel,
     )
     planners: dict[tuple[str, str], Planner] = _STATE["planners"]
     key = (settings.model_dir, cell.method)

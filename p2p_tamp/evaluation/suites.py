@@ -19,10 +19,13 @@ Suites:
 * retrieval: retrieval-4, multi-retrieval-4 and drawer-3 with points2plans, each proposer with
   the planner's usual fallback chain;
 * closed-loop: open against closed loop on packing-4 and retrieval-4 with points2plans;
+* noise (appendix table): packing-4 with every observation's segmentation masks eroded or
+  dilated (each object at random) by a kernel of 0, 5 or 10 pixels, points2plans against
+  points2plans-delta;
 * horizon (c–d): not trials but the model evaluation (`p2p eval-model` on a small generated
   trajectory set, beside the shipped checkpoints' `eval.json`); see `cli/evaluate.py`.
 
-`generalization`, `noise` and `memory` are not implemented yet (NOT_IMPLEMENTED).
+`generalization` and `memory` are not implemented yet (NOT_IMPLEMENTED).
 """
 
 from __future__ import annotations
@@ -45,7 +48,6 @@ PACKING_METHODS: Final = method_names()
 NOT_IMPLEMENTED: Final[dict[str, str]] = {
     "generalization": "unseen sizes, views, environments, shapes and poses need scene shifts "
     "that the generator does not make yet",
-    "noise": "segmentation-mask noise in the planner's observation is not wired yet",
     "memory": "memory against re-observing needs an occluded-retrieval episode variant",
 }
 #: Trials per cell when --trials is not given (the issue asks for ≥ 100 in the full runs).
@@ -66,6 +68,7 @@ class Cell:
     objects: int
     closed_loop: bool = False
     feasibility_facts: bool = True
+    mask_kernel: int = 0  # segmentation noise of the planner's observations (pixels)
 
     @property
     def key(self) -> str:
@@ -82,6 +85,8 @@ class Cell:
             parts.append("closed-loop")
         if not self.feasibility_facts:
             parts.append("no-feasibility-facts")
+        if self.mask_kernel:
+            parts.append(f"mask-kernel={self.mask_kernel}")
         if self.proposers != (self.proposer,):
             parts.append("chain=" + "+".join(self.proposers))
         return ",".join(parts)
@@ -206,6 +211,21 @@ def _closed_loop(options: SuiteOptions) -> list[Cell]:
     ]
 
 
+#: The noise suite's segmentation-mask kernels (pixels): none, the paper's small and large.
+NOISE_KERNELS: Final = (0, 5, 10)
+#: Points2Plans and the baseline the paper's appendix tables compare it with.
+APPENDIX_METHODS: Final = ("points2plans", "points2plans-delta")
+
+
+def _noise(options: SuiteOptions) -> list[Cell]:
+    return [
+        Cell(method, "pddl", _chain("pddl"), "packing", n, mask_kernel=kernel)
+        for method in _keep(APPENDIX_METHODS, options.methods)
+        for n in _sizes("packing", (4,), options)
+        for kernel in NOISE_KERNELS
+    ]
+
+
 SUITES: Final[dict[str, Suite]] = {
     s.name: s
     for s in (
@@ -219,6 +239,7 @@ SUITES: Final[dict[str, Suite]] = {
         ),
         Suite("retrieval", "retrieval families with each proposer", _retrieval),
         Suite("closed-loop", "open against closed-loop execution", _closed_loop),
+        Suite("noise", "constrained packing under segmentation-mask noise", _noise),
     )
 }
 #: Suites that are not trial grids (handled by the command itself).

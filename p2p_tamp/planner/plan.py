@@ -50,7 +50,9 @@ class PlannerConfig:
     """method: a registered method; proposers: tried in this order; skeletons: how many each
     proposer may offer the optimiser; timeout: seconds for the whole call; feasibility_facts:
     False leaves Blocking out of the state the proposers see (the paper's
-    Points2Plans−Feasibility ablation; the optimiser's constraints are unchanged)."""
+    Points2Plans−Feasibility ablation; the optimiser's constraints are unchanged); mask_kernel:
+    segmentation noise on every observation, erosion or dilation of each object's mask with a
+    square kernel of this many pixels (0 none; the paper's appendix uses 5 and 10)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -62,9 +64,12 @@ class PlannerConfig:
     #: Below ε_s, the best feasible goal-reaching skeleton is still returned if it scores this.
     fallback_score: float = 0.5
     feasibility_facts: bool = True
+    mask_kernel: int = 0
 
     def __post_init__(self) -> None:
         get_method(self.method)
+        if self.mask_kernel < 0:
+            raise ValueError(f"mask_kernel: must be ≥ 0 pixels, got {self.mask_kernel}")
         for name in self.proposers:
             if name not in proposer_names():
                 raise ValueError(f"unknown proposer {name!r}; known: {', '.join(proposer_names())}")
@@ -95,7 +100,9 @@ class Planner:
     ) -> Detection:
         """Render the scene's camera, segment, encode once and detect facts. memory: clouds
         (P, 3) of objects seen earlier, used where the observation cannot see them now."""
-        clouds = world.observe(np.random.default_rng(seed), on_empty="flag")
+        clouds = world.observe(
+            np.random.default_rng(seed), mask_kernel=self.config.mask_kernel, on_empty="flag"
+        )
         points, present = clouds.points.copy(), clouds.valid.copy()
         for i, name in enumerate(clouds.names):
             if not present[i] and memory is not None and name in memory:

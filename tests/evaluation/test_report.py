@@ -159,6 +159,11 @@ def test_plots_of_the_other_suites(tmp_path: Path) -> None:
             for f in ("packing", "retrieval")
             for c in (False, True)
         ],
+        "noise": [
+            Cell(m, "pddl", ("pddl", "enumerate"), "packing", 4, mask_kernel=k)
+            for m in ("points2plans", "points2plans-delta")
+            for k in (0, 5, 10)
+        ],
     }
     for suite, suite_cells in cells.items():
         records = [
@@ -179,3 +184,5 @@ def test_plots_of_the_other_suites(tmp_path: Path) -> None:
         text = report.read_text()
         assert f"p2p evaluate: {suite}" in text
         assert ("task plan correct" in text) == (suite == "feasibility")
+        # the noise table puts the paper's figure beside ours: 2 of 3 trials succeed here
+        assert ("| points2plans, packing-4 | 67 % (21–94 %) / 81 % |" in text) == (suite == "noise")

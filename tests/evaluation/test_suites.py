@@ -103,10 +103,17 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
     assert {(s.cell.family, s.cell.objects, s.cell.closed_loop) for s in closed} == {
         (f, 4, c) for f in ("packing", "retrieval") for c in (False, True)
     }
+    noise = {s.cell for s in trial_specs("noise", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)}
+    assert {(c.method, c.family, c.objects, c.mask_kernel) for c in noise} == {
+        (m, "packing", 4, k) for m in ("points2plans", "points2plans-delta") for k in (0, 5, 10)
+    }
+    assert "points2plans|pddl|packing-4|mask-kernel=5,chain=pddl+enumerate" in {
+        c.key for c in noise
+    }
     with pytest.raises(ValueError, match="no cells left"):
         trial_specs("packing", SuiteOptions(objects=(7,)), TEST_PROBLEMS, tmp_path)
     for name in NOT_IMPLEMENTED:
-        with pytest.raises(ValueError, match=r"not yet implemented.*generalization.*noise"):
+        with pytest.raises(ValueError, match=r"not yet implemented.*generalization.*memory"):
             check_suite(name)
     with pytest.raises(ValueError, match="unknown suite"):
         check_suite("packin")
@@ -116,8 +123,8 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
 
 
 def test_not_implemented_suite_exits_with_their_names(tmp_path: Path) -> None:
-    args = _parse(["--suite", "noise", "--out", str(tmp_path)])
-    with pytest.raises(ValueError, match="noise") as error:
+    args = _parse(["--suite", "memory", "--out", str(tmp_path)])
+    with pytest.raises(ValueError, match="memory") as error:
         evaluate.run(args)
     assert "generalization" in str(error.value)
 

@@ -7,7 +7,7 @@ import json
 import shutil
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -291,6 +291,22 @@ def catalogue_drawer_problem(tmp_path: Path, opening: float) -> PlanningProblem:
     task = load_task(KITCHEN, path)
     bindings = load_bindings(bindings_path_for(KITCHEN), task.problem)
     return PlanningProblem(task, bindings, drawer_scene(opening))
+
+
+@pytest.mark.sim
+def test_mask_noise_changes_what_the_planner_observes(planner: Planner, tmp_path: Path) -> None:
+    problem = catalogue_drawer_problem(tmp_path, 0.2)
+    noisy = Planner(replace(planner.config, mask_kernel=10), ROOT / "learned_models")
+    with World(problem.scene) as world:
+        exact = planner.observe(problem, world, seed=0)
+        again = planner.observe(problem, world, seed=0)
+        blurred = noisy.observe(problem, world, seed=0)
+    assert torch.equal(exact.scene.points, again.scene.points)
+    assert bool(exact.scene.mask.equal(blurred.scene.mask))
+    moved = (exact.scene.points[0] - blurred.scene.points[0]).norm(dim=-1).mean(-1)  # (M,)
+    assert float(moved[exact.scene.mask[0]].max()) > 0.002  # some segment gained or lost rim
+    with pytest.raises(ValueError, match="mask_kernel"):
+        PlannerConfig(mask_kernel=-1)
 
 
 @pytest.mark.sim
