@@ -31,7 +31,7 @@ import numpy as np
 
 from p2p_tamp.sim.environment import BIN, DRAWER, SHELF_HIGH, SHELF_LOW, TABLE, environment_parts
 from p2p_tamp.sim.execution import unsettled
-from p2p_tamp.sim.generate import TASKS, random_scene
+from p2p_tamp.sim.generate import TASKS, SceneShift, random_scene
 from p2p_tamp.sim.geometry import CONTAINER_CLASSES
 from p2p_tamp.sim.scene import Scene, load_scene
 from p2p_tamp.sim.world import World
@@ -257,6 +257,7 @@ def generate_problems(
     *,
     domain: str | Path = KITCHEN_DOMAIN,
     start: int = 0,
+    shift: SceneShift | None = None,
 ) -> list[BenchmarkProblem]:
     """Write ``count`` solvable problems ``<task>-<n_objects>-<k>`` (k = start…start+count−1) to
     ``out_dir``.
@@ -264,6 +265,7 @@ def generate_problems(
     ``start`` continues a seed sequence past the problems already drawn from it: with the test
     split's seed (``SPLIT_SEEDS["test"]``) and ``start=20``, the held-out problems after the
     shipped 20 (the experiment suites draw their extra scenes so, never from the training seed).
+    ``shift``: draw each scene away from the training distribution (packing; see SceneShift).
 
     Each scene is written, read back (so the facts come from exactly what is on disk), observed
     and settled in the simulator, turned into PDDL and solved with Fast Downward; one with an
@@ -290,7 +292,7 @@ def generate_problems(
             record = BenchmarkProblem(
                 name, task, n_objects, seed, index, attempt, pddl_path, scene_path_for(pddl_path)
             )
-            scene = random_scene(task, n_objects, rng)
+            scene = random_scene(task, n_objects, rng, shift)
             record.scene_path.write_text(_compact_scene_json(replace(scene, name=name)))
             text = pddl_from_scene(load_scene(record.scene_path), task, name, _header(record))
             pddl_path.write_text(text)

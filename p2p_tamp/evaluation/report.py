@@ -66,6 +66,29 @@ PAPER_NOISE: Final[dict[str, dict[int, float]]] = {
     "points2plans": {0: 0.81, 5: 0.78, 10: 0.73},
     "points2plans-delta": {0: 0.69, 5: 0.67, 10: 0.39},
 }
+#: The appendix table "Generalization to Unseen Scenarios" (constrained packing in simulation,
+#: 100 trials each), by our shift names.
+PAPER_GENERALIZATION: Final[dict[str, dict[str, float]]] = {
+    "points2plans": {
+        "sizes": 0.58,
+        "views": 0.61,
+        "environments": 0.50,
+        "shapes": 0.58,
+        "poses": 0.69,
+    },
+    "points2plans-delta": {
+        "sizes": 0.33,
+        "views": 0.42,
+        "environments": 0.33,
+        "shapes": 0.49,
+        "poses": 0.51,
+    },
+}
+_APPENDIX_NOTE: Final = (
+    "Paper: the appendix tables (constrained packing in simulation, 100 trials per cell, object "
+    "count not stated; their baseline column is drawn beside points2plans-delta). Its shapes "
+    "were YCB objects, ours pybullet_data meshes."
+)
 PAPER_NOTE: Final = (
     "paper: appendix table 'Robustness to Noisy Segmentation Masks', row 'No Noise' "
     "(constrained packing in simulation, 100 trials; the object count is not stated, so drawn "
@@ -303,32 +326,29 @@ def _pivot(cells: Sequence[Mapping[str, Any]], title: str, value: Any) -> list[s
     return [*lines, ""]
 
 
-def _noise_table(cells: Sequence[Mapping[str, Any]]) -> list[str]:
-    """Success per method (rows) and mask kernel (columns), ours beside the paper's."""
-    kernels = sorted({c["mask_kernel"] for c in cells})
+def _appendix_table(
+    cells: Sequence[Mapping[str, Any]],
+    column: str,
+    paper: Mapping[str, Mapping[Any, float]],
+    title: str,
+    note: str,
+) -> list[str]:
+    """Success per method (rows) and the cells' `column` value (columns), ours / the paper's."""
+    values = list(dict.fromkeys(c[column] for c in cells))
     lines = [
-        "## Success by segmentation-mask noise (ours / paper)",
+        f"## {title} (ours / paper)",
         "",
-        "| method, task | " + " | ".join(f"kernel {k}" for k in kernels) + " |",
-        "|---|" + "---|" * len(kernels),
+        "| method, task | " + " | ".join(f"{column.replace('_', ' ')} {v}" for v in values) + " |",
+        "|---|" + "---|" * len(values),
     ]
-    rows: dict[str, dict[int, str]] = {}
+    rows: dict[str, dict[Any, str]] = {}
     for c in cells:
-        paper = PAPER_NOISE.get(c["method"], {}).get(c["mask_kernel"])
-        shown = _rate_text(c) + (f" / {_pct(paper)}" if paper is not None else "")
-        rows.setdefault(f"{c['method']}, {c['family']}-{c['objects']}", {})[c["mask_kernel"]] = (
-            shown
-        )
-    for label, by_kernel in rows.items():
-        lines.append(f"| {label} | " + " | ".join(by_kernel.get(k, "–") for k in kernels) + " |")
-    return [
-        *lines,
-        "",
-        "Paper: appendix table 'Robustness to Noisy Segmentation Masks' (constrained packing in "
-        "simulation, 100 trials per cell, object count not stated; its baseline column is drawn "
-        "beside points2plans-delta).",
-        "",
-    ]
+        theirs = paper.get(c["method"], {}).get(c[column])
+        shown = _rate_text(c) + (f" / {_pct(theirs)}" if theirs is not None else "")
+        rows.setdefault(f"{c['method']}, {c['family']}-{c['objects']}", {})[c[column]] = shown
+    for label, by_value in rows.items():
+        lines.append(f"| {label} | " + " | ".join(by_value.get(v, "–") for v in values) + " |")
+    return [*lines, "", note, ""]
 
 
 def _scene_table(scenes: Sequence[Mapping[str, Any]]) -> list[str]:
@@ -400,7 +420,13 @@ def report_markdown(results: Mapping[str, Any], plots: Sequence[str] = ()) -> st
             lambda c: _seconds(c["median_plan_seconds"]),
         )
     if suite == "noise":
-        lines += _noise_table(cells)
+        lines += _appendix_table(
+            cells, "mask_kernel", PAPER_NOISE, "Success by segmentation-mask noise", _APPENDIX_NOTE
+        )
+    if suite == "generalization":
+        lines += _appendix_table(
+            cells, "shift", PAPER_GENERALIZATION, "Success by scene shift", _APPENDIX_NOTE
+        )
     lines += ["## Success per cell", ""]
     lines += _cell_table(cells, skeletons)
     lines.append("")
@@ -660,6 +686,9 @@ def plot_categories(results: Mapping[str, Any], path: Path) -> Path:
             cells, lambda c: c["method"], lambda c: f"mask kernel {c['mask_kernel']}"
         )
         title = "constrained packing under segmentation-mask noise"
+    elif suite == "generalization":
+        groups, table = _grid(cells, lambda c: c["shift"], lambda c: c["method"])
+        title = "constrained packing in unseen scenarios"
     else:
         groups, table = _grid(cells, task, lambda c: " → ".join(c["proposers"]))
         title = f"{suite}: success per proposer"

@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
 
-from p2p_tamp.evaluation.suites import SHIPPED, Cell, TrialSpec
+from p2p_tamp.evaluation.suites import Cell, TrialSpec
 from p2p_tamp.progress import ProgressBar
 
 if TYPE_CHECKING:
@@ -228,7 +228,7 @@ def scene_domain(spec: TrialSpec) -> Path | None:
     tree); None for a shipped one (found beside or above it, as `p2p plan` finds it)."""
     from p2p_tamp.data.problems import KITCHEN_DOMAIN
 
-    return KITCHEN_DOMAIN if spec.index >= SHIPPED else None
+    return None if spec.shipped else KITCHEN_DOMAIN
 
 
 def judge_skeleton(
@@ -265,34 +265,47 @@ def judge_skeleton(
 # --- scenes ----------------------------------------------------------------------------------
 
 
-def missing_scenes(specs: Iterable[TrialSpec]) -> list[tuple[str, int, int, str]]:
-    """(family, objects, index, folder) of every generated scene the specs need and that is not
-    written yet (the .pddl is moved into place last, so its presence means complete)."""
+SceneJob = tuple[str, int, int, str, str]  # family, objects, index, folder, shift
+
+
+def missing_scenes(specs: Iterable[TrialSpec]) -> list[SceneJob]:
+    """(family, objects, index, folder, shift) of every generated scene the specs need and that
+    is not written yet (the .pddl is moved into place last, so its presence means complete)."""
     seen: set[str] = set()
     out = []
     for spec in specs:
-        if spec.index < SHIPPED or spec.scene in seen:
+        if spec.shipped or spec.scene in seen:
             continue
         seen.add(spec.scene)
         if not Path(spec.scene).exists():
             folder = str(Path(spec.scene).parent)
-            out.append((spec.cell.family, spec.cell.objects, spec.index, folder))
+            out.append((spec.cell.family, spec.cell.objects, spec.index, folder, spec.cell.shift))
     return sorted(out)
 
 
-def make_scene(job: tuple[str, int, int, str]) -> str:
-    """Draw held-out scene `<family>-<objects>-<index>` from the test split's seed sequence into
-    `folder` (written in a temporary folder first, then moved: scene file, then the .pddl)."""
+def make_scene(job: SceneJob) -> str:
+    """Draw held-out scene `<family>-<objects>-<index>` from the test split's seed sequence
+    (under the named shift, if any) into `folder` (written in a temporary folder first, then
+    moved: scene file, then the .pddl)."""
     import os
     import shutil
 
     from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems
+    from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
 
-    family, objects, index, folder = job
+    family, objects, index, folder, shift = job
     tmp = Path(folder) / f".tmp-{family}-{objects}-{index}-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        (written,) = generate_problems(family, objects, SPLIT_SEEDS["test"], 1, tmp, start=index)
+        (written,) = generate_problems(
+            family,
+            objects,
+            SPLIT_SEEDS["test"],
+            1,
+            tmp,
+            start=index,
+            shift=GENERALIZATION_SHIFTS[shift] if shift else None,
+        )
         os.replace(written.scene_path, Path(folder) / written.scene_path.name)
         os.replace(written.pddl_path, Path(folder) / written.pddl_path.name)
     finally:
@@ -370,7 +383,7 @@ def run_trials(
     pending = [s for s in specs if s.key not in finished]
     progress = Progress(reused=len(wanted) - len(pending))
     scenes = missing_scenes(pending)
-    for _, _, _, folder in scenes:
+    for _, _, _, folder, _ in scenes:
         Path(folder).mkdir(parents=True, exist_ok=True)
     new: list[TrialRecord] = []
     if trials_path.exists() and trials_path.stat().st_size:
@@ -402,7 +415,7 @@ def _describe(trial: TrialRecord) -> str:
 
 def _execute(
     pending: list[TrialSpec],
-    scenes: list[tuple[str, int, int, str]],
+    scenes: list[SceneJob],
     settings: PlannerSettings,
     workers: int,
     threads: int,

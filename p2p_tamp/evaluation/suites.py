@@ -19,13 +19,16 @@ Suites:
 * retrieval: retrieval-4, multi-retrieval-4 and drawer-3 with points2plans, each proposer with
   the planner's usual fallback chain;
 * closed-loop: open against closed loop on packing-4 and retrieval-4 with points2plans;
+* generalization (appendix table): packing-4 with every scene drawn under one shift of
+  `sim.generate.GENERALIZATION_SHIFTS` (sizes, views, environments, shapes, poses; scene k is the
+  test split's scene k redrawn with that one change), points2plans against points2plans-delta;
 * noise (appendix table): packing-4 with every observation's segmentation masks eroded or
   dilated (each object at random) by a kernel of 0, 5 or 10 pixels, points2plans against
   points2plans-delta;
 * horizon (c–d): not trials but the model evaluation (`p2p eval-model` on a small generated
   trajectory set, beside the shipped checkpoints' `eval.json`); see `cli/evaluate.py`.
 
-`generalization` and `memory` are not implemented yet (NOT_IMPLEMENTED).
+`memory` is not implemented yet (NOT_IMPLEMENTED).
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ import numpy as np
 
 from p2p_tamp.data.problems import CATALOGUE_COUNTS, FAMILY_SIZES
 from p2p_tamp.planner.methods import method_names
+from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
 
 #: Shipped test problems per (family, size); scenes k ≥ this are generated.
 SHIPPED: Final = CATALOGUE_COUNTS["test"]
@@ -46,8 +50,6 @@ SHIPPED: Final = CATALOGUE_COUNTS["test"]
 #: registry's order, which is the paper's.
 PACKING_METHODS: Final = method_names()
 NOT_IMPLEMENTED: Final[dict[str, str]] = {
-    "generalization": "unseen sizes, views, environments, shapes and poses need scene shifts "
-    "that the generator does not make yet",
     "memory": "memory against re-observing needs an occluded-retrieval episode variant",
 }
 #: Trials per cell when --trials is not given (the issue asks for ≥ 100 in the full runs).
@@ -69,6 +71,7 @@ class Cell:
     closed_loop: bool = False
     feasibility_facts: bool = True
     mask_kernel: int = 0  # segmentation noise of the planner's observations (pixels)
+    shift: str = ""  # a GENERALIZATION_SHIFTS name: every scene is drawn under that shift
 
     @property
     def key(self) -> str:
@@ -87,6 +90,8 @@ class Cell:
             parts.append("no-feasibility-facts")
         if self.mask_kernel:
             parts.append(f"mask-kernel={self.mask_kernel}")
+        if self.shift:
+            parts.append(f"shift={self.shift}")
         if self.proposers != (self.proposer,):
             parts.append("chain=" + "+".join(self.proposers))
         return ",".join(parts)
@@ -115,6 +120,11 @@ class TrialSpec:
     @property
     def key(self) -> str:
         return f"{self.suite}|{self.cell.key}|{self.index}"
+
+    @property
+    def shipped(self) -> bool:
+        """A shipped test problem (else drawn into the run's folder)."""
+        return self.index < SHIPPED and not self.cell.shift
 
 
 @dataclass(frozen=True)
@@ -217,6 +227,15 @@ NOISE_KERNELS: Final = (0, 5, 10)
 APPENDIX_METHODS: Final = ("points2plans", "points2plans-delta")
 
 
+def _generalization(options: SuiteOptions) -> list[Cell]:
+    return [
+        Cell(method, "pddl", _chain("pddl"), "packing", n, shift=shift)
+        for method in _keep(APPENDIX_METHODS, options.methods)
+        for n in _sizes("packing", (4,), options)
+        for shift in GENERALIZATION_SHIFTS
+    ]
+
+
 def _noise(options: SuiteOptions) -> list[Cell]:
     return [
         Cell(method, "pddl", _chain("pddl"), "packing", n, mask_kernel=kernel)
@@ -240,6 +259,9 @@ SUITES: Final[dict[str, Suite]] = {
         Suite("retrieval", "retrieval families with each proposer", _retrieval),
         Suite("closed-loop", "open against closed-loop execution", _closed_loop),
         Suite("noise", "constrained packing under segmentation-mask noise", _noise),
+        Suite(
+            "generalization", "constrained packing in scenes unlike the training's", _generalization
+        ),
     )
 }
 #: Suites that are not trial grids (handled by the command itself).
@@ -272,12 +294,15 @@ def scene_name(family: str, objects: int, index: int) -> str:
     return f"{family}-{objects}-{index}"
 
 
-def scene_path(family: str, objects: int, index: int, problems: Path, out: Path) -> Path:
-    """Where trial `index`'s problem is: shipped (k < SHIPPED) or generated under `out`."""
+def scene_path(
+    family: str, objects: int, index: int, problems: Path, out: Path, shift: str = ""
+) -> Path:
+    """Where trial `index`'s problem is: shipped (k < SHIPPED, no shift) or generated under
+    `out` (a shifted one in `scenes/<family>-<shift>/`)."""
     name = scene_name(family, objects, index)
-    if index < SHIPPED:
+    if index < SHIPPED and not shift:
         return problems / family / f"{name}.pddl"
-    return out / "scenes" / family / f"{name}.pddl"
+    return out / "scenes" / (f"{family}-{shift}" if shift else family) / f"{name}.pddl"
 
 
 def trial_specs(
@@ -301,7 +326,7 @@ def trial_specs(
         TrialSpec(
             suite,
             cell,
-            str(scene_path(cell.family, cell.objects, k, Path(problems), Path(out))),
+            str(scene_path(cell.family, cell.objects, k, Path(problems), Path(out), cell.shift)),
             k,
             trial_seed(options.seed, cell.family, cell.objects, k),
             definition.check_skeleton,
@@ -314,24 +339,24 @@ def trial_specs(
 
 def scenes_used(specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:
     """Per (family, objects): how many shipped and generated scenes, and where they are."""
-    groups: dict[tuple[str, int], set[int]] = {}
-    folders: dict[tuple[str, int], set[str]] = {}
+    groups: dict[tuple[str, int, str], set[int]] = {}
+    folders: dict[tuple[str, int, str], set[str]] = {}
     for spec in specs:
-        key = (spec.cell.family, spec.cell.objects)
+        key = (spec.cell.family, spec.cell.objects, spec.cell.shift)
         groups.setdefault(key, set()).add(spec.index)
         folders.setdefault(key, set()).add(str(Path(spec.scene).parent))
     rows = []
-    for (family, objects), indices in sorted(groups.items()):
-        shipped = sorted(k for k in indices if k < SHIPPED)
-        generated = sorted(k for k in indices if k >= SHIPPED)
+    for (family, objects, shift), indices in sorted(groups.items()):
+        shipped = sorted(k for k in indices if k < SHIPPED and not shift)
+        generated = sorted(set(indices) - set(shipped))
         rows.append(
             {
-                "family": family,
+                "family": family + (f" ({shift})" if shift else ""),
                 "objects": objects,
                 "shipped": len(shipped),
                 "generated": len(generated),
                 "indices": [min(indices), max(indices)],
-                "folders": sorted(folders[(family, objects)]),
+                "folders": sorted(folders[(family, objects, shift)]),
             }
         )
     return rows

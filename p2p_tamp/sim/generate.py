@@ -15,7 +15,8 @@ Retrieval, Occluded Object Retrieval), each from an explicit ``np.random.Generat
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from typing import Final
 
 import numpy as np
@@ -45,14 +46,55 @@ SHELF_CLASSES: Final = ("box", "cylinder", "cup", "mug", "mesh")
 RANDOM_URDF_COUNT: Final = 1000
 _PLACE_EPS: Final = 0.001  # start objects 1 mm above their support
 _MAX_TRIES: Final = 200
+#: The default view's distance (m), azimuth and elevation (degrees) from its target.
+CAMERA_DISTANCE, CAMERA_AZIMUTH, CAMERA_ELEVATION = 1.35, 0.0, 28.0
 
 
-def random_scene(task: str, n_objects: int, rng: np.random.Generator) -> Scene:
+@dataclass(frozen=True)
+class SceneShift:
+    """A packing scene drawn away from the training distribution (the generalization suite).
+
+    Every field's default leaves the scene as the training generator draws it, with the same
+    random draws, so a shifted scene k is the unshifted scene k with only the shift changed.
+    size_scale: every object's size ×; camera_azimuth / camera_elevation: the view (degrees;
+    training: 0 and 28 for every scene); shelf_height / shelf_depth: the cupboard's low shelf
+    height and depth ranges (m; training: 0.25–0.35 and 0.28–0.36); meshes: every object is a
+    mesh drawn from these files (relative to pybullet_data) instead of the training classes;
+    start_offset: the table strip where the objects start is moved this far toward the camera
+    (m; training places nothing nearer than 0.4 m in front of the cupboard).
+    """
+
+    size_scale: float = 1.0
+    camera_azimuth: float = CAMERA_AZIMUTH
+    camera_elevation: float = CAMERA_ELEVATION
+    shelf_height: tuple[float, float] | None = None
+    shelf_depth: tuple[float, float] | None = None
+    meshes: tuple[str, ...] = ()
+    start_offset: float = 0.0
+
+
+#: The generalization suite's shifts of 4-object constrained packing (the paper's appendix table
+#: "Generalization to Unseen Scenarios"), each one change from the training distribution.
+GENERALIZATION_SHIFTS: Final[dict[str, SceneShift]] = {
+    "sizes": SceneShift(size_scale=1.3),
+    "views": SceneShift(camera_azimuth=30.0, camera_elevation=42.0),
+    "environments": SceneShift(shelf_height=(0.42, 0.48), shelf_depth=(0.40, 0.45)),
+    "shapes": SceneShift(meshes=("bunny.obj", "stone.obj")),
+    "poses": SceneShift(start_offset=0.2),
+}
+
+
+def random_scene(
+    task: str, n_objects: int, rng: np.random.Generator, shift: SceneShift | None = None
+) -> Scene:
     """A random, validated scene of ``task`` with ``n_objects`` movable objects.
 
     Valid counts: packing 1–6; retrieval 2–5 (target + 1–4 blockers); multi-retrieval 2–6 (bowl,
     the object in it, others); drawer 1–6. Raises ValueError for an unknown task or count.
+    shift: draw a packing scene away from the training distribution (packing only).
     """
+    if shift is not None and task != "packing":
+        raise ValueError(f"{task}: scene shifts are defined for packing only")
     makers = {
         "packing": (_packing, 1, 6),
         "retrieval": (_retrieval, 2, 5),
@@ -66,7 +108,7 @@ def random_scene(task: str, n_objects: int, rng: np.random.Generator) -> Scene:
         raise ValueError(f"{task}: n_objects must be in [{lo}, {hi}], got {n_objects}")
     for _ in range(20):
         try:
-            scene = maker(n_objects, rng)
+            scene = _packing(n_objects, rng, shift) if shift else maker(n_objects, rng)
             validate_scene(scene, f"random {task} scene")
             return scene
         except (_Retry, SceneError):
@@ -78,8 +120,11 @@ class _Retry(Exception):
     """Sampling got stuck; start the scene again."""
 
 
-def random_object(cls: str, k: int, rng: np.random.Generator) -> SceneObject:
-    """An object of class ``cls`` named ``<cls>_<k>`` with a random size and colour, at the origin."""
+def random_object(
+    cls: str, k: int, rng: np.random.Generator, meshes: Sequence[str] = ()
+) -> SceneObject:
+    """An object of class ``cls`` named ``<cls>_<k>`` with a random size and colour, at the origin.
+    meshes: the files a ``mesh`` is drawn from (default: pybullet_data's random_urdfs)."""
     if cls == "box":
         size = (rng.uniform(0.04, 0.09), rng.uniform(0.04, 0.09), rng.uniform(0.05, 0.14))
     elif cls in ("cylinder", "cup"):
@@ -91,6 +136,11 @@ def random_object(cls: str, k: int, rng: np.random.Generator) -> SceneObject:
     elif cls == "mug":
         s = rng.uniform(0.6, 1.0)
         size = (0.082 * s, 0.121633 * s, 0.1 * s)
+    elif cls == "mesh" and meshes:
+        mesh = meshes[int(rng.integers(len(meshes)))]
+        data = load_obj(mesh)
+        extent = data.upper - data.lower
+        return _mesh_object(mesh, extent, k, rng)
     elif cls == "mesh":
         while True:  # a few shipped meshes are broken (NaN vertices): draw another
             mesh = f"random_urdfs/{int(rng.integers(RANDOM_URDF_COUNT)):03d}"
@@ -102,13 +152,20 @@ def random_object(cls: str, k: int, rng: np.random.Generator) -> SceneObject:
             extent = data.upper - data.lower
             if max(extent[0], extent[1]) > 0:
                 break
-        s = rng.uniform(0.05, 0.09) / max(extent[0], extent[1])
-        size = tuple(float(max(e * s, 0.02)) for e in extent)  # type: ignore[assignment]
-        return SceneObject(f"mesh_{k}", "mesh", size, (0.0, 0.0, 0.0), mesh=mesh, color=_color(rng))
+        return _mesh_object(mesh, extent, k, rng)
     else:
         raise ValueError(f"unknown object class {cls!r}; known: {', '.join(OBJECT_CLASSES)}")
     sx, sy, sz = (float(v) for v in size)
     return SceneObject(f"{cls}_{k}", cls, (sx, sy, sz), (0.0, 0.0, 0.0), color=_color(rng))
+
+
+def _mesh_object(mesh: str, extent: np.ndarray, k: int, rng: np.random.Generator) -> SceneObject:
+    """Mesh ``mesh`` (bounding-box extent (3,) in its file) scaled to 5–9 cm across in xy."""
+    s = rng.uniform(0.05, 0.09) / max(extent[0], extent[1])
+    sx, sy, sz = (float(max(e * s, 0.02)) for e in extent)
+    return SceneObject(
+        f"mesh_{k}", "mesh", (sx, sy, sz), (0.0, 0.0, 0.0), mesh=mesh, color=_color(rng)
+    )
 
 
 def _color(rng: np.random.Generator) -> tuple[float, float, float, float]:
@@ -117,14 +174,14 @@ def _color(rng: np.random.Generator) -> tuple[float, float, float, float]:
 
 
 def _random_objects(
-    n: int, rng: np.random.Generator, classes: tuple[str, ...]
+    n: int, rng: np.random.Generator, classes: tuple[str, ...], meshes: Sequence[str] = ()
 ) -> list[SceneObject]:
     counts: dict[str, int] = {}
     out = []
     for _ in range(n):
         cls = classes[int(rng.integers(len(classes)))]
         counts[cls] = counts.get(cls, 0) + 1
-        out.append(random_object(cls, counts[cls], rng))
+        out.append(random_object(cls, counts[cls], rng, meshes))
     return out
 
 
@@ -207,7 +264,7 @@ def cupboard_camera(cup: CupboardSpec) -> CameraSpec:
     """The default view: 1.35 m in front of and 28° above a point between the cupboard's open
     front and the table strip, so both shelf tops, the gap and the start area are visible."""
     target = (cup.centre[0], cup.front_y - 0.1, cup.low_height * 0.8)
-    return look_at_camera(target, 1.35, 0.0, 28.0)
+    return look_at_camera(target, CAMERA_DISTANCE, CAMERA_AZIMUTH, CAMERA_ELEVATION)
 
 
 def _table_strip(cup: CupboardSpec) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -223,24 +280,47 @@ def _with_table_segment(env: EnvironmentSpec, n_objects: int) -> EnvironmentSpec
     return replace(env, table_segment=segments <= MAX_OBJECTS)
 
 
-def _packing(n: int, rng: np.random.Generator) -> Scene:
-    objs = _random_objects(n, rng, SHELF_CLASSES)
+def _packing(n: int, rng: np.random.Generator, shift: SceneShift | None = None) -> Scene:
+    shift = shift or SceneShift()
+    classes = ("mesh",) if shift.meshes else SHELF_CLASSES
+    k = shift.size_scale
+    objs = [
+        replace(o, size=(o.size[0] * k, o.size[1] * k, o.size[2] * k))
+        for o in _random_objects(n, rng, classes, shift.meshes)
+    ]
     gap = max(o.size[2] for o in objs) + float(rng.uniform(*PACKING_HEADROOM))
     # The objects' bounding-box footprints cover PACKING_FILL of the shelf board.
     area = sum(o.size[0] * o.size[1] for o in objs)
-    probe = _random_cupboard(rng, width=0.5, gap=gap)
+    probe = _shifted_cupboard(_random_cupboard(rng, width=0.5, gap=gap), shift, rng)
     fill = float(rng.uniform(*PACKING_FILL))
     width = max(area / (fill * probe.depth), max(max(o.size[:2]) for o in objs) + 0.04)
     for _ in range(8):
         cup = replace(probe, width=float(width))
         env = _with_table_segment(EnvironmentSpec(cupboard=cup, bin=_bin_beside(cup)), n)
         lo, hi = _table_strip(cup)
+        lo, hi = (lo[0], lo[1] - shift.start_offset), (hi[0], hi[1] - shift.start_offset)
         placed = _scatter(objs, lo, hi, 0.0, rng)
-        scene = Scene(tuple(placed), env, cupboard_camera(cup), name="packing")
+        target = (cup.centre[0], cup.front_y - 0.1, cup.low_height * 0.8)
+        camera = look_at_camera(
+            target, CAMERA_DISTANCE, shift.camera_azimuth, shift.camera_elevation
+        )
+        scene = Scene(tuple(placed), env, camera, name="packing")
         if pack_on_shelf(scene, rng=rng) is not None:
             return scene
         width *= 1.1
     raise _Retry
+
+
+def _shifted_cupboard(
+    cup: CupboardSpec, shift: SceneShift, rng: np.random.Generator
+) -> CupboardSpec:
+    """``cup`` with the shift's shelf height and depth (drawn after the training draws)."""
+    if shift.shelf_height is not None:
+        low = float(rng.uniform(*shift.shelf_height))
+        cup = replace(cup, low_height=low, high_height=cup.high_height - cup.low_height + low)
+    if shift.shelf_depth is not None:
+        cup = replace(cup, depth=float(rng.uniform(*shift.shelf_depth)))
+    return cup
 
 
 def packing_certificate(scene: Scene) -> tuple[Placement, ...] | None:

@@ -164,6 +164,11 @@ def test_plots_of_the_other_suites(tmp_path: Path) -> None:
             for m in ("points2plans", "points2plans-delta")
             for k in (0, 5, 10)
         ],
+        "generalization": [
+            Cell(m, "pddl", ("pddl", "enumerate"), "packing", 4, shift=shift)
+            for m in ("points2plans", "points2plans-delta")
+            for shift in ("sizes", "views")
+        ],
     }
     for suite, suite_cells in cells.items():
         records = [

@@ -37,6 +37,7 @@ from p2p_tamp.planner.episode import Episode
 from p2p_tamp.planner.execute import check
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.planner.records import PlanResult, PlanStatus, StageSeconds, StepOutcome
+from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.records import Goal
 from tests.conftest import PROBLEMS, ROOT
@@ -113,7 +114,7 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="no cells left"):
         trial_specs("packing", SuiteOptions(objects=(7,)), TEST_PROBLEMS, tmp_path)
     for name in NOT_IMPLEMENTED:
-        with pytest.raises(ValueError, match=r"not yet implemented.*generalization.*memory"):
+        with pytest.raises(ValueError, match=r"not yet implemented.*memory"):
             check_suite(name)
     with pytest.raises(ValueError, match="unknown suite"):
         check_suite("packin")
@@ -124,9 +125,9 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
 
 def test_not_implemented_suite_exits_with_their_names(tmp_path: Path) -> None:
     args = _parse(["--suite", "memory", "--out", str(tmp_path)])
-    with pytest.raises(ValueError, match="memory") as error:
+    with pytest.raises(ValueError, match=r"memory.*not yet implemented") as error:
         evaluate.run(args)
-    assert "generalization" in str(error.value)
+    assert "occluded-retrieval" in str(error.value)
 
 
 @pytest.mark.sim
@@ -255,3 +256,27 @@ def test_a_trial_past_the_shipped_scenes_draws_its_scene(tmp_path: Path) -> None
     assert "index: 20" in Path(spec.scene).read_text() and "seed: 1" in Path(spec.scene).read_text()
     again = run_trials([spec], tmp_path, settings, workers=0, threads=1, stream=None)
     assert (again.ran, again.reused, again.scenes_made) == (0, 1, 0)
+
+
+@pytest.mark.sim
+def test_a_shifted_trial_draws_its_own_scene_under_the_shift(tmp_path: Path) -> None:
+    """Generalization cells plan scene k of the test split redrawn under their shift, in their
+    own folder, even for k < 20 (the shipped scene k is the unshifted one)."""
+    specs = trial_specs("generalization", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)
+    assert {s.cell.shift for s in specs} == set(GENERALIZATION_SHIFTS)
+    assert {s.cell.method for s in specs} == {"points2plans", "points2plans-delta"}
+    views = next(s for s in specs if s.cell.shift == "views")
+    assert not views.shipped and views.scene == str(
+        tmp_path / "scenes" / "packing-views" / "packing-4-0.pddl"
+    )
+    settings = PlannerSettings(str(ROOT / "learned_models"), samples=32, iterations=1)
+    done = run_trials([views], tmp_path, settings, workers=0, threads=1, stream=None)
+    (record,) = done.records
+    assert done.scenes_made == 1 and record.status != "exception", record.error
+    shifted = json.loads(Path(views.scene).with_suffix(".scene.json").read_text())
+    shipped = json.loads((TEST_PROBLEMS / "packing" / "packing-4-0.scene.json").read_text())
+    assert shifted["objects"] == shipped["objects"] and shifted["camera"] != shipped["camera"]
+    rows = scenes_used(specs)
+    assert {(r["family"], r["shipped"], r["generated"]) for r in rows} == {
+        (f"packing ({shift})", 0, 1) for shift in GENERALIZATION_SHIFTS
+    }

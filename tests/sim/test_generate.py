@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from p2p_tamp.sim.generate import TASKS, random_scene
+from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS, TASKS, SceneShift, random_scene
 from p2p_tamp.sim.geometry import quat_about_z
 from p2p_tamp.sim.packing import pack_on_shelf
 from p2p_tamp.sim.scene import Scene, validate_scene
@@ -94,3 +94,46 @@ def test_drawer_scenes_hold_objects_in_the_drawer() -> None:
         facts = world.pddl_facts()
     assert any(f.predicate == "inside" and f.args[1] == "drawer_1" for f in facts)
     assert any(f.predicate in ("opened", "closed") for f in facts)
+
+
+def test_each_generalization_shift_changes_only_what_it_names() -> None:
+    def draw(shift: SceneShift | None) -> Scene:
+        return random_scene("packing", 4, np.random.default_rng(0), shift)  # first draws fit
+
+    base = draw(None)
+    assert draw(SceneShift()) == base  # the identity shift makes the training scene, draw for draw
+    cup = base.environment.cupboard
+    assert cup is not None and base.camera is not None
+    for name, shift in GENERALIZATION_SHIFTS.items():
+        scene = draw(shift)
+        validate_scene(scene, name)
+        assert pack_on_shelf(scene) is not None, name  # still a solvable packing
+        shifted = scene.environment.cupboard
+        assert shifted is not None and scene.camera is not None
+        if name == "sizes":
+            assert all(
+                s == pytest.approx(1.3 * b)
+                for o, p in zip(scene.objects, base.objects, strict=True)
+                for s, b in zip(o.size, p.size, strict=True)
+            )
+        if name == "views":
+            assert scene.camera.eye != base.camera.eye and scene.camera.target == base.camera.target
+        else:
+            assert scene.camera.eye[2] - scene.camera.target[2] == pytest.approx(
+                base.camera.eye[2] - base.camera.target[2]
+            )
+        if name == "environments":
+            assert 0.42 <= shifted.low_height <= 0.48 and 0.40 <= shifted.depth <= 0.45
+            assert shifted.high_height - shifted.low_height == pytest.approx(
+                cup.high_height - cup.low_height
+            )
+        elif name != "shapes":  # other meshes take other draws
+            assert (shifted.low_height, shifted.depth) == (cup.low_height, cup.depth)
+        if name == "shapes":
+            assert {o.cls for o in scene.objects} == {"mesh"}
+            assert {o.mesh for o in scene.objects} <= {"bunny.obj", "stone.obj"}
+        if name == "poses":
+            nearest = min(o.position[1] for o in scene.objects)
+            assert nearest < shifted.front_y - 0.4  # nearer the camera than training places
+    with pytest.raises(ValueError, match="packing only"):
+        random_scene("retrieval", 3, np.random.default_rng(0), SceneShift(size_scale=1.3))
