@@ -55,7 +55,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--suite",
         required=True,
         metavar="NAME",
-        help="one of: " + ", ".join(suite_names()) + " (the last ones are not yet implemented)",
+        help="one of: " + ", ".join(suite_names()),
     )
     ev.add_argument(
         "--trials",

@@ -686,6 +686,9 @@ def plot_categories(results: Mapping[str, Any], path: Path) -> Path:
             cells, lambda c: c["method"], lambda c: f"mask kernel {c['mask_kernel']}"
         )
         title = "constrained packing under segmentation-mask noise"
+    elif suite == "memory":
+        groups, table = _grid(cells, task, lambda c: c["occlusion"])
+        title = "occluded drawer retrieval: memory against re-observing"
     elif suite == "generalization":
         groups, table = _grid(cells, lambda c: c["shift"], lambda c: c["method"])
         title = "constrained packing in unseen scenarios"

@@ -184,7 +184,13 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
     try:
         planner = _planner(spec, settings)
         domain = scene_domain(spec)
-        outcome = run_trial(planner, spec.scene, closed_loop=spec.cell.closed_loop, domain=domain)
+        outcome = run_trial(
+            planner,
+            spec.scene,
+            closed_loop=spec.cell.closed_loop,
+            domain=domain,
+            occlusion=spec.cell.occlusion,
+        )
         plan = outcome.plan
         skeleton, correct = None, None
         if spec.check_skeleton:

@@ -22,13 +22,17 @@ Suites:
 * generalization (appendix table): packing-4 with every scene drawn under one shift of
   `sim.generate.GENERALIZATION_SHIFTS` (sizes, views, environments, shapes, poses; scene k is the
   test split's scene k redrawn with that one change), points2plans against points2plans-delta;
+* memory (occluded retrieval): drawer-2 and drawer-3 scenes whose drawer is first opened all
+  the way (unless it is) and shut with the robot watching, so its contents are hidden when
+  planning starts; points2plans plans with the memory of them ("remember": the clouds last
+  seen, moved by the model's predictions of those actions) or from the new observation alone
+  ("re-observe": the hidden-object prior, open, look, replan);
 * noise (appendix table): packing-4 with every observation's segmentation masks eroded or
   dilated (each object at random) by a kernel of 0, 5 or 10 pixels, points2plans against
   points2plans-delta;
 * horizon (c–d): not trials but the model evaluation (`p2p eval-model` on a small generated
   trajectory set, beside the shipped checkpoints' `eval.json`); see `cli/evaluate.py`.
 
-`memory` is not implemented yet (NOT_IMPLEMENTED).
 """
 
 from __future__ import annotations
@@ -49,9 +53,6 @@ SHIPPED: Final = CATALOGUE_COUNTS["test"]
 #: The methods of the packing suite (the paper's figure a): every registered one, in the
 #: registry's order, which is the paper's.
 PACKING_METHODS: Final = method_names()
-NOT_IMPLEMENTED: Final[dict[str, str]] = {
-    "memory": "memory against re-observing needs an occluded-retrieval episode variant",
-}
 #: Trials per cell when --trials is not given (the issue asks for ≥ 100 in the full runs).
 DEFAULT_TRIALS: Final = 20
 #: Entropy tag of trial seeds ("P2PE"), apart from the problem and dataset seed sequences.
@@ -72,6 +73,7 @@ class Cell:
     feasibility_facts: bool = True
     mask_kernel: int = 0  # segmentation noise of the planner's observations (pixels)
     shift: str = ""  # a GENERALIZATION_SHIFTS name: every scene is drawn under that shift
+    occlusion: str = ""  # evaluation.sweep.OCCLUSIONS: shut the drawer first, then remember or not
 
     @property
     def key(self) -> str:
@@ -92,6 +94,8 @@ class Cell:
             parts.append(f"mask-kernel={self.mask_kernel}")
         if self.shift:
             parts.append(f"shift={self.shift}")
+        if self.occlusion:
+            parts.append(f"occlusion={self.occlusion}")
         if self.proposers != (self.proposer,):
             parts.append("chain=" + "+".join(self.proposers))
         return ",".join(parts)
@@ -236,6 +240,15 @@ def _generalization(options: SuiteOptions) -> list[Cell]:
     ]
 
 
+def _memory(options: SuiteOptions) -> list[Cell]:
+    return [
+        Cell(method, "pddl", _chain("pddl"), "drawer", n, occlusion=occlusion)
+        for method in _keep(("points2plans",), options.methods)
+        for n in _sizes("drawer", (2, 3), options)
+        for occlusion in ("remember", "re-observe")
+    ]
+
+
 def _noise(options: SuiteOptions) -> list[Cell]:
     return [
         Cell(method, "pddl", _chain("pddl"), "packing", n, mask_kernel=kernel)
@@ -262,6 +275,7 @@ SUITES: Final[dict[str, Suite]] = {
         Suite(
             "generalization", "constrained packing in scenes unlike the training's", _generalization
         ),
+        Suite("memory", "occluded drawer retrieval: planning from memory or re-observing", _memory),
     )
 }
 #: Suites that are not trial grids (handled by the command itself).
@@ -269,15 +283,12 @@ OTHER_SUITES: Final = ("horizon",)
 
 
 def suite_names() -> tuple[str, ...]:
-    """Every name `--suite` accepts: trial suites, the horizon suite, the ones not yet built."""
-    return (*SUITES, *OTHER_SUITES, *NOT_IMPLEMENTED)
+    """Every name `--suite` accepts: the trial suites and the horizon suite."""
+    return (*SUITES, *OTHER_SUITES)
 
 
 def check_suite(name: str) -> None:
-    """ValueError naming the suite when it is unknown or not implemented yet."""
-    if name in NOT_IMPLEMENTED:
-        missing = ", ".join(f"{n} ({why})" for n, why in NOT_IMPLEMENTED.items())
-        raise ValueError(f"suite {name!r} is not yet implemented; not yet: {missing}")
+    """ValueError naming the suite when it is unknown."""
     if name not in SUITES and name not in OTHER_SUITES:
         raise ValueError(f"unknown suite {name!r}; known: {', '.join(suite_names())}")
 

@@ -22,10 +22,13 @@ from typing import TYPE_CHECKING, Any, Final, TextIO
 from p2p_tamp.planner.plan import PlannerConfig
 from p2p_tamp.planner.records import PlanResult, PlanStatus
 from p2p_tamp.progress import ProgressBar
+from p2p_tamp.symbolic.records import GroundAction, Skeleton
 
 if TYPE_CHECKING:
     from p2p_tamp.planner.episode import Episode
     from p2p_tamp.planner.plan import Planner
+    from p2p_tamp.planner.problem import PlanningProblem
+    from p2p_tamp.symbolic.bindings import PrimitiveStep
 
 
 @dataclass(frozen=True)
@@ -125,19 +128,57 @@ def run_trial(
     *,
     closed_loop: bool = False,
     domain: str | Path | None = None,
+    occlusion: str = "",
 ) -> Outcome:
     """Load the problem at `path` (its domain found beside or above it unless given), plan in a
     fresh world from its scene, execute (open loop, or closed loop re-observing after each
-    primitive) and classify the outcome."""
-    from p2p_tamp.planner.episode import run_episode
+    primitive) and classify the outcome.
+
+    occlusion (the paper's occluded retrieval, drawer scenes): "" none; otherwise the drawer is
+    first opened all the way (when it is not) and shut, with the robot watching, so what is in
+    it is hidden when planning starts; "remember" then plans with the memory of it (the clouds
+    last seen, moved by the model's predictions through those actions), "re-observe" from the
+    new observation alone."""
+    from p2p_tamp.planner.episode import run_episode, witness
     from p2p_tamp.planner.problem import load_planning_problem
     from p2p_tamp.sim.world import World
 
+    if occlusion not in OCCLUSIONS:
+        raise ValueError(f"occlusion: unknown {occlusion!r}; known: {', '.join(OCCLUSIONS)}")
     problem = load_planning_problem(path, domain)
     with World(problem.scene) as world:
-        episode = run_episode(planner, problem, world, execute_plan=True, closed_loop=closed_loop)
+        memory = None
+        if occlusion:
+            history = _shut_drawer(problem, world.drawer_opening)
+            remembered = witness(planner, problem, world, history)
+            memory = remembered if occlusion == "remember" else None
+        episode = run_episode(
+            planner, problem, world, execute_plan=True, closed_loop=closed_loop, memory=memory
+        )
     success, reason, failure = classify(episode)
     return Outcome(episode, success, reason, failure)
+
+
+#: run_trial's occlusion settings.
+OCCLUSIONS: Final = ("", "remember", "re-observe")
+#: A drawer open this far (m) already shows what is in it.
+OPEN_ENOUGH: Final = 0.1
+
+
+def _shut_drawer(
+    problem: PlanningProblem, opening: float
+) -> list[tuple[PrimitiveStep, tuple[float, ...]]]:
+    """The history of an occluded-retrieval trial: open the drawer all the way unless it is
+    (its contents in view), then shut it, each by its parameter's full range."""
+    drawers = [n for n, kind in problem.task.objects().items() if kind == "drawer"]
+    if not drawers:
+        raise ValueError(f"{problem.name}: occluded retrieval needs a drawer scene")
+    name = drawers[0]
+    history = []
+    for action in (("open",) if opening < OPEN_ENOUGH else ()) + ("close",):
+        (step,) = problem.bindings.to_primitives(Skeleton((GroundAction(action, (name,)),)))
+        history.append((step, tuple(p.high for p in step.parameters)))
+    return history
 
 
 def _trial(path: str) -> Trial:

@@ -4,21 +4,33 @@ open loop (the paper) or closed loop (re-observe after each primitive, replan on
 Memory (the paper's occluded retrieval): an object that was seen and is hidden after an action
 (shut in a drawer) keeps the cloud the rollout predicted for it, the initial cloud moved by the
 predicted displacements through the executed actions, so a replan reasons about it instead of
-forgetting it because the new observation cannot see it.
+forgetting it because the new observation cannot see it. `witness` builds such a memory from a
+history of actions executed before planning starts (the lights going out after them).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
+import torch
 
+from p2p_tamp.optimise.evaluate import evaluate
+from p2p_tamp.optimise.problem import build_problem
 from p2p_tamp.planner.execute import check, execute, positions, run_step
 from p2p_tamp.planner.plan import Planner
 from p2p_tamp.planner.problem import PlanningProblem
-from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, StepOutcome
+from p2p_tamp.planner.records import (
+    ExecutionResult,
+    PlanResult,
+    PlanStatus,
+    StepOutcome,
+)
 from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.bindings import PrimitiveStep
+from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 #: Closed loop replans when an object's observed cloud ends farther than this from the
 #: predicted one (m, xy).
@@ -49,15 +61,48 @@ def run_episode(
     *,
     execute_plan: bool = False,
     closed_loop: bool = False,
+    memory: Mapping[str, np.ndarray] | None = None,
 ) -> Episode:
     """Plan in `world` (and execute there, changing it). A plan that stops before an object no
-    cloud shows yet is continued after its last step from a new observation, open loop too."""
-    result = planner.plan(problem, world)
+    cloud shows yet is continued after its last step from a new observation, open loop too.
+    memory: clouds (P, 3) of objects the camera cannot see now (see `witness`)."""
+    result = planner.plan(problem, world, memory=memory)
     if not execute_plan or result.status is not PlanStatus.SOLVED:
         return Episode(result, (), None)
     if not closed_loop and result.complete:
         return Episode(result, (), execute(world, problem, result))
-    return _execute_observing(planner, problem, world, result, closed_loop)
+    return _execute_observing(planner, problem, world, result, closed_loop, dict(memory or {}))
+
+
+def witness(
+    planner: Planner,
+    problem: PlanningProblem,
+    world: World,
+    history: Sequence[tuple[PrimitiveStep, tuple[float, ...]]],
+) -> dict[str, np.ndarray]:
+    """Execute `history` (steps with their world-frame values) in `world`, observing before each,
+    and return the memory of the objects hidden at the end: each one's cloud (P, 3) as last
+    seen, moved by the model's predicted displacement of every step since."""
+    memory: dict[str, np.ndarray] = {}
+    for t, (step, values) in enumerate(history):
+        detection = planner.observe(problem, world, planner.config.seed + t, memory)
+        names, present = detection.names, detection.scene.mask[0].numpy()
+        points = detection.scene.points[0].numpy()
+        memory.update({n: points[i] for i, n in enumerate(names) if present[i]})
+        movable, _ = problem.types_of(names)
+        one = build_problem(
+            detection, [step], [], planner.thresholds, movable, problem.fixed_centres()
+        )
+        params = torch.zeros(1, 1, MAX_PARAMETERS)
+        params[0, 0, : len(values)] = torch.as_tensor(values)
+        method = planner.method
+        rollout = evaluate(planner.checkpoint.model, method.rollout, one, params).rollout
+        moved = rollout.displacements[0, 1].numpy()  # (M, 3)
+        memory = {n: c + moved[names.index(n)] for n, c in memory.items()}
+        world.apply(step.primitive, step.object, step.target or step.object, values)
+    final = planner.observe(problem, world, planner.config.seed + len(history))
+    shown = dict(zip(final.names, final.scene.mask[0].tolist(), strict=True))
+    return {n: c for n, c in memory.items() if not shown.get(n, True)}
 
 
 def predicted_clouds(result: PlanResult, steps_done: int) -> dict[str, np.ndarray]:
@@ -77,6 +122,7 @@ def _execute_observing(
     world: World,
     first: PlanResult,
     closed_loop: bool,
+    memory: dict[str, np.ndarray],
 ) -> Episode:
     """Execute step by step, re-observing after each; replan when the plan ends early (it was
     made before some object could be seen) or, in closed loop, when an observed cloud ends
@@ -85,7 +131,6 @@ def _execute_observing(
     current, index = first, 0
     origin = positions(world)
     outcomes: list[StepOutcome] = []
-    memory: dict[str, np.ndarray] = {}
     while True:
         finished = index >= len(current.plan)
         if finished and current.complete:

@@ -164,6 +164,11 @@ def test_plots_of_the_other_suites(tmp_path: Path) -> None:
             for m in ("points2plans", "points2plans-delta")
             for k in (0, 5, 10)
         ],
+        "memory": [
+            Cell("points2plans", "pddl", ("pddl", "enumerate"), "drawer", n, occlusion=o)
+            for n in (2, 3)
+            for o in ("remember", "re-observe")
+        ],
         "generalization": [
             Cell(m, "pddl", ("pddl", "enumerate"), "packing", 4, shift=shift)
             for m in ("points2plans", "points2plans-delta")

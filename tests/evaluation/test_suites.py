@@ -23,13 +23,13 @@ from p2p_tamp.evaluation.runner import (
     run_trials,
 )
 from p2p_tamp.evaluation.suites import (
-    NOT_IMPLEMENTED,
     PACKING_METHODS,
     SHIPPED,
     Cell,
     SuiteOptions,
     check_suite,
     scenes_used,
+    suite_names,
     trial_specs,
 )
 from p2p_tamp.evaluation.sweep import classify
@@ -104,6 +104,10 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
     assert {(s.cell.family, s.cell.objects, s.cell.closed_loop) for s in closed} == {
         (f, 4, c) for f in ("packing", "retrieval") for c in (False, True)
     }
+    memory = trial_specs("memory", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)
+    assert {(s.cell.family, s.cell.objects, s.cell.occlusion) for s in memory} == {
+        ("drawer", n, o) for n in (2, 3) for o in ("remember", "re-observe")
+    }
     noise = {s.cell for s in trial_specs("noise", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)}
     assert {(c.method, c.family, c.objects, c.mask_kernel) for c in noise} == {
         (m, "packing", 4, k) for m in ("points2plans", "points2plans-delta") for k in (0, 5, 10)
@@ -113,9 +117,6 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
     }
     with pytest.raises(ValueError, match="no cells left"):
         trial_specs("packing", SuiteOptions(objects=(7,)), TEST_PROBLEMS, tmp_path)
-    for name in NOT_IMPLEMENTED:
-        with pytest.raises(ValueError, match=r"not yet implemented.*memory"):
-            check_suite(name)
     with pytest.raises(ValueError, match="unknown suite"):
         check_suite("packin")
     cell = Cell("points2plans", "pddl", ("pddl",), "retrieval", 3, feasibility_facts=False)
@@ -123,11 +124,11 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
     assert cell.key == "points2plans|pddl|retrieval-3|no-feasibility-facts"
 
 
-def test_not_implemented_suite_exits_with_their_names(tmp_path: Path) -> None:
-    args = _parse(["--suite", "memory", "--out", str(tmp_path)])
-    with pytest.raises(ValueError, match=r"memory.*not yet implemented") as error:
-        evaluate.run(args)
-    assert "occluded-retrieval" in str(error.value)
+def test_every_suite_of_the_issue_is_built() -> None:
+    assert set(suite_names()) == {
+        "packing", "horizon", "proposers", "feasibility", "generalization", "noise",
+        "retrieval", "memory", "closed-loop",
+    }  # fmt: skip
 
 
 @pytest.mark.sim

@@ -26,7 +26,7 @@ from p2p_tamp.planner import (
     method_names,
 )
 from p2p_tamp.planner import episode as episode_module
-from p2p_tamp.planner.episode import predicted_clouds, run_episode
+from p2p_tamp.planner.episode import predicted_clouds, run_episode, witness
 from p2p_tamp.planner.execute import positions, run_step
 from p2p_tamp.planner.methods import Method, register_method
 from p2p_tamp.planner.plan import Planner, PlannerConfig
@@ -37,7 +37,7 @@ from p2p_tamp.sim.scene import SceneError
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.bindings import bindings_path_for, load_bindings
 from p2p_tamp.symbolic.pddl import PddlError, load_task
-from p2p_tamp.symbolic.records import Fact
+from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton
 from tests.conftest import KITCHEN, PROBLEMS
 
 ROOT = PROBLEMS.parent
@@ -291,6 +291,24 @@ def catalogue_drawer_problem(tmp_path: Path, opening: float) -> PlanningProblem:
     task = load_task(KITCHEN, path)
     bindings = load_bindings(bindings_path_for(KITCHEN), task.problem)
     return PlanningProblem(task, bindings, drawer_scene(opening))
+
+
+@pytest.mark.sim
+def test_witnessing_the_drawer_shut_remembers_what_is_inside(
+    planner: Planner, tmp_path: Path
+) -> None:
+    opening = 0.2
+    problem = catalogue_drawer_problem(tmp_path, opening)
+    (close,) = problem.bindings.to_primitives(Skeleton((GroundAction("close", ("drawer_1",)),)))
+    with World(problem.scene) as world:
+        seen = planner.observe(problem, world, seed=0)
+        memory = witness(planner, problem, world, [(close, (opening,))])
+        assert world.drawer_opening < 0.01
+    assert set(memory) == {"box_1"}  # the cup stays in view; the box is shut in
+    before = seen.scene.points[0, seen.names.index("box_1")].numpy().mean(0)
+    after = memory["box_1"].mean(0)
+    # the box travels back (+y) with the drawer, as the model predicts it
+    assert after[1] - before[1] > opening / 2 and abs(after[0] - before[0]) < 0.02
 
 
 @pytest.mark.sim
