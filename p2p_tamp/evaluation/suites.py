@@ -37,6 +37,7 @@ Suites:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -231,12 +232,14 @@ NOISE_KERNELS: Final = (0, 5, 10)
 APPENDIX_METHODS: Final = ("points2plans", "points2plans-delta")
 
 
-def _generalization(options: SuiteOptions) -> list[Cell]:
+def _appendix(option: str, values: Sequence[Any], options: SuiteOptions) -> list[Cell]:
+    """The appendix tables' cells: 4-object packing, points2plans against points2plans-delta,
+    one cell per value of the Cell field `option`."""
     return [
-        Cell(method, "pddl", _chain("pddl"), "packing", n, shift=shift)
+        Cell(method, "pddl", _chain("pddl"), "packing", n, **{option: value})
         for method in _keep(APPENDIX_METHODS, options.methods)
         for n in _sizes("packing", (4,), options)
-        for shift in GENERALIZATION_SHIFTS
+        for value in values
     ]
 
 
@@ -246,15 +249,6 @@ def _memory(options: SuiteOptions) -> list[Cell]:
         for method in _keep(("points2plans",), options.methods)
         for n in _sizes("drawer", (2, 3), options)
         for occlusion in ("remember", "re-observe")
-    ]
-
-
-def _noise(options: SuiteOptions) -> list[Cell]:
-    return [
-        Cell(method, "pddl", _chain("pddl"), "packing", n, mask_kernel=kernel)
-        for method in _keep(APPENDIX_METHODS, options.methods)
-        for n in _sizes("packing", (4,), options)
-        for kernel in NOISE_KERNELS
     ]
 
 
@@ -271,9 +265,15 @@ SUITES: Final[dict[str, Suite]] = {
         ),
         Suite("retrieval", "retrieval families with each proposer", _retrieval),
         Suite("closed-loop", "open against closed-loop execution", _closed_loop),
-        Suite("noise", "constrained packing under segmentation-mask noise", _noise),
         Suite(
-            "generalization", "constrained packing in scenes unlike the training's", _generalization
+            "noise",
+            "constrained packing under segmentation-mask noise",
+            functools.partial(_appendix, "mask_kernel", NOISE_KERNELS),
+        ),
+        Suite(
+            "generalization",
+            "constrained packing in scenes unlike the training's",
+            functools.partial(_appendix, "shift", tuple(GENERALIZATION_SHIFTS)),
         ),
         Suite("memory", "occluded drawer retrieval: planning from memory or re-observing", _memory),
     )
