@@ -272,7 +272,11 @@ def _fcl_geometry(piece: Piece) -> fcl.CollisionGeometry:
         return fcl.Cylinder(piece.dims[0], piece.dims[1])
     # PyBullet collides a dynamic body's mesh as its convex hull; fcl does the same here, which
     # also gives true penetration depths (fcl reports mesh–mesh overlaps of triangle soups as 0).
-    vertices, triangles = _mesh_hull(piece)
+    return convex_geometry(*_mesh_hull(piece))
+
+
+def convex_geometry(vertices: np.ndarray, triangles: np.ndarray) -> fcl.Convex:
+    """An fcl convex shape from a hull's vertices (H, 3) and triangles (T, 3) (convex_hull)."""
     faces = np.hstack([np.full((len(triangles), 1), 3), triangles]).ravel()
     return fcl.Convex(vertices, len(triangles), faces)
 

@@ -1,0 +1,80 @@
+"""The greedy baseline's python-fcl collision check on the observed clouds (packing-2-0: mug_1
+and cylinder_1 from the table onto shelf_low)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import torch
+
+from p2p_tamp.optimise.cem import OptimiseStatus
+from p2p_tamp.optimise.greedy import _cloud_hulls, _collides, greedy
+from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
+from p2p_tamp.planner.plan import Planner, PlannerConfig
+from p2p_tamp.planner.problem import load_planning_problem
+from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.records import GroundAction, Skeleton
+from tests.conftest import PROBLEMS
+
+PACKING = PROBLEMS / "test" / "packing" / "packing-2-0.pddl"
+
+
+@pytest.fixture(scope="module")
+def setup() -> Iterator[tuple[Planner, OptimisationProblem]]:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    planner = Planner(PlannerConfig(method="greedy"), PROBLEMS.parent / "learned_models")
+    problem = load_planning_problem(PACKING)
+    with World(problem.scene) as world:
+        detection = planner.observe(problem, world, seed=0)
+    skeleton = Skeleton(
+        tuple(
+            GroundAction(name, (obj, surface))
+            for obj in ("mug_1", "cylinder_1")
+            for name, surface in (("pick", "table"), ("place", "shelf_low"))
+        )
+    )
+    movable, _ = problem.types_of(detection.names)
+    optimisation = build_problem(
+        detection,
+        problem.bindings.to_primitives(skeleton),
+        sorted(problem.task.goal().facts),
+        planner.thresholds,
+        movable,
+        problem.fixed_centres(),
+    )
+    yield planner, optimisation
+    torch.set_num_threads(threads)
+
+
+@pytest.mark.sim
+def test_hulls_collide_where_the_clouds_meet(setup: tuple[Planner, OptimisationProblem]) -> None:
+    _, problem = setup
+    names = problem.detection.names
+    mug, cylinder = names.index("mug_1"), names.index("cylinder_1")
+    hulls = _cloud_hulls(problem)
+    assert set(hulls) == {mug, cylinder}  # movable objects only: no shelves, no table
+    offsets = {i: np.zeros(3) for i in hulls}
+    onto = hulls[mug][1] - hulls[cylinder][1]  # the cylinder moved onto the mug's centre
+    assert _collides(hulls, offsets, cylinder, onto)
+    assert not _collides(hulls, offsets, cylinder, onto + np.array([0.5, 0.0, 0.0]))
+    # where the plan so far has put the mug counts, not where it was observed
+    offsets[mug] = np.array([0.5, 0.0, 0.0])
+    assert not _collides(hulls, offsets, cylinder, onto)
+
+
+@pytest.mark.sim
+def test_greedy_places_both_apart_and_counts_rejections(
+    setup: tuple[Planner, OptimisationProblem],
+) -> None:
+    planner, problem = setup
+    model = planner.checkpoint.model
+    result = greedy(model, problem, 64, torch.Generator().manual_seed(0))
+    assert result.status is OptimiseStatus.SOLVED and result.feasible
+    assert set(result.rejections) == {"blocked", "collision", "off-surface"}
+    (x1, y1), (x2, y2) = result.params[0, :2], result.params[1, :2]
+    assert np.hypot(x1 - x2, y1 - y2) > 0.04  # two objects 4–9 cm across do not share a spot
+    again = greedy(model, problem, 64, torch.Generator().manual_seed(0))
+    np.testing.assert_array_equal(result.params, again.params)
