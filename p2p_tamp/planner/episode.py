@@ -22,12 +22,7 @@ from p2p_tamp.optimise.problem import build_problem
 from p2p_tamp.planner.execute import check, execute, positions, run_step
 from p2p_tamp.planner.plan import Planner
 from p2p_tamp.planner.problem import PlanningProblem
-from p2p_tamp.planner.records import (
-    ExecutionResult,
-    PlanResult,
-    PlanStatus,
-    StepOutcome,
-)
+from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, StepOutcome
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.vocabulary import MAX_PARAMETERS
