@@ -19,7 +19,7 @@ _EXPORTS = {
     "Planner": "plan",
     "PlannerConfig": "plan",
     "PlanningProblem": "problem",
-    "execute": "execute",
+    "execute": "execution",
     "get_method": "methods",
     "load_planning_problem": "problem",
     "method_names": "methods",
@@ -38,7 +38,7 @@ def __getattr__(name: str) -> Any:
 
 
 if TYPE_CHECKING:  # for type checkers; "X as X" marks a re-export
-    from p2p_tamp.planner.execute import execute as execute
+    from p2p_tamp.planner.execution import execute as execute
     from p2p_tamp.planner.methods import Method as Method
     from p2p_tamp.planner.methods import get_method as get_method
     from p2p_tamp.planner.methods import method_names as method_names

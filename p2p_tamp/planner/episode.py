@@ -19,7 +19,7 @@ import torch
 
 from p2p_tamp.optimise.evaluate import evaluate
 from p2p_tamp.optimise.problem import build_problem
-from p2p_tamp.planner.execute import check, execute, positions, run_step
+from p2p_tamp.planner.execution import check, execute, positions, run_step
 from p2p_tamp.planner.plan import Planner
 from p2p_tamp.planner.problem import PlanningProblem
 from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, StepOutcome

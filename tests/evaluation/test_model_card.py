@@ -37,7 +37,7 @@ def test_card_shows_paths_relative(monkeypatch: pytest.MonkeyPatch, tmp_path: Pa
     command = f"p2p eval-model --model {model} --calibrate=/machine/val --card"
     card = model_card(model, {}, command)
     assert "/machine" not in card and str(tmp_path) not in card
-    assert "Run 2 (its weights were then in `models/delta`):" in card
+    assert "Run 3 (its weights were then in `models/delta`):" in card
     assert "- data: `train`" in card
     assert "`p2p eval-model --model models/delta --calibrate=val --card`" in card
 

@@ -34,7 +34,7 @@ from p2p_tamp.evaluation.suites import (
 )
 from p2p_tamp.evaluation.sweep import classify
 from p2p_tamp.planner.episode import Episode
-from p2p_tamp.planner.execute import check
+from p2p_tamp.planner.execution import check
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.planner.records import PlanResult, PlanStatus, StageSeconds, StepOutcome
 from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS

@@ -27,7 +27,7 @@ from p2p_tamp.planner import (
 )
 from p2p_tamp.planner import episode as episode_module
 from p2p_tamp.planner.episode import predicted_clouds, run_episode, witness
-from p2p_tamp.planner.execute import positions, run_step
+from p2p_tamp.planner.execution import positions, run_step
 from p2p_tamp.planner.methods import Method, register_method
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.records import StageSeconds
@@ -503,3 +503,15 @@ def test_run_step_reports_the_drawer_motion_of_close() -> None:
         assert world.drawer_opening == pytest.approx(0.0, abs=1e-6)  # it did close
     assert outcome.actual[1] == pytest.approx(0.2, abs=0.01)
     assert outcome.error is not None and outcome.error < 0.01
+
+
+def test_the_package_exports_the_names_not_their_modules() -> None:
+    """Lazy exports: `execute` is the function even after its module was imported."""
+    import types
+
+    import p2p_tamp.planner as package
+
+    for name in package.__all__:
+        value = getattr(package, name)
+        assert not isinstance(value, types.ModuleType), name
+    assert package.execute is execute and callable(execute)
