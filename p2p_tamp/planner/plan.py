@@ -185,6 +185,8 @@ class Planner:
                         break
                     tick = time.perf_counter()
                     steps = problem.bindings.to_primitives(proposal.skeleton)
+                    if not steps:
+                        continue  # the detected state already holds the goal: the model decides
                     # Steps that move an object no cloud shows wait for a new observation: the
                     # plan is made up to them (without a goal score) and continued later.
                     seen = [s.object in visible for s in steps]

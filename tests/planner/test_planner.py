@@ -37,7 +37,7 @@ from p2p_tamp.sim.scene import SceneError
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.bindings import bindings_path_for, load_bindings
 from p2p_tamp.symbolic.pddl import PddlError, load_task
-from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton
+from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, Skeleton
 from tests.conftest import KITCHEN, PROBLEMS
 
 ROOT = PROBLEMS.parent
@@ -515,3 +515,15 @@ def test_the_package_exports_the_names_not_their_modules() -> None:
         value = getattr(package, name)
         assert not isinstance(value, types.ModuleType), name
     assert package.execute is execute and callable(execute)
+
+
+@pytest.mark.sim
+def test_a_goal_the_detected_state_already_holds_is_planned_not_crashed(planner: Planner) -> None:
+    """The pddl proposer's plan for a goal that holds is empty; it is skipped, and the next
+    proposer's skeletons are optimised and scored by the model (no IndexError)."""
+    problem = load_planning_problem(PACKING).with_goal(Goal.of([Fact("on", ("mug_1", "table"))]))
+    with World(problem.scene) as world:
+        result = planner.plan(problem, world)
+    assert result.status in (PlanStatus.SOLVED, PlanStatus.INFEASIBLE)
+    assert all(a.skeleton for a in result.attempts)  # no empty skeleton was optimised
+    assert {a.proposer for a in result.attempts} <= {"pddl", "enumerate"}
