@@ -32,7 +32,6 @@ Suites:
   points2plans-delta;
 * horizon (c–d): not trials but the model evaluation (`p2p eval-model` on a small generated
   trajectory set, beside the shipped checkpoints' `eval.json`); see `cli/evaluate.py`.
-
 """
 
 from __future__ import annotations
