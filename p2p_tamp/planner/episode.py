@@ -146,6 +146,8 @@ def _execute_observing(
                 continue
             if index == len(current.plan) and current.complete:
                 continue
+            if index == len(current.plan) and _revealed_nothing(current, observed.names, shown):
+                break  # a replan would make the same partial plan again
         if len(replans) >= MAX_REPLANS:
             break
         replanned = planner.plan(problem, world, memory=memory)
@@ -154,6 +156,14 @@ def _execute_observing(
             break
         current, index, origin = replanned, 0, positions(world)
     return Episode(first, tuple(replans), check(world, problem, tuple(outcomes), len(replans)))
+
+
+def _revealed_nothing(plan: PlanResult, names: tuple[str, ...], shown: list[bool]) -> bool:
+    """Whether the observation after a partial plan (one that stopped before an object no
+    cloud showed) shows no object that the plan's own observation did not (e.g. a target
+    hidden by the walls of a drawer that is already open all the way)."""
+    before = {n for n, ok in zip(plan.names, plan.present, strict=True) if ok}
+    return not plan.complete and {n for n, ok in zip(names, shown, strict=True) if ok} <= before
 
 
 def _divergence(

@@ -527,3 +527,20 @@ def test_a_goal_the_detected_state_already_holds_is_planned_not_crashed(planner:
     assert result.status in (PlanStatus.SOLVED, PlanStatus.INFEASIBLE)
     assert all(a.skeleton for a in result.attempts)  # no empty skeleton was optimised
     assert {a.proposer for a in result.attempts} <= {"pddl", "enumerate"}
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_a_partial_plan_that_reveals_nothing_is_not_repeated(planner: Planner) -> None:
+    """drawer-3-13: cylinder_1 and mesh_1 are shut in the drawer; cylinder_1 stays hidden by its
+    walls even with the drawer open all the way. The first `open` shows mesh_1, so the planner
+    replans (again up to an `open`: cylinder_1 is still unseen); that one shows nothing new, so
+    the episode ends there instead of spending its other replans on the same `open`."""
+    problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl")
+    with World(problem.scene) as world:
+        episode = run_episode(planner, problem, world, execute_plan=True)
+    assert not episode.plan.complete and [s.primitive for s in episode.plan.plan] == ["open"]
+    (replan,) = episode.replans
+    assert not replan.complete and [s.primitive for s in replan.plan] == ["open"]
+    assert episode.execution is not None and not episode.execution.success
+    assert [s.step.split("(")[0] for s in episode.execution.steps] == ["open", "open"]
