@@ -18,7 +18,7 @@ import torch
 
 from p2p_tamp.model.rd_model import RDModel, action_input
 from p2p_tamp.optimise.evaluate import evaluate
-from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
+from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.rollout.strategies import MOVE_THRESHOLD
@@ -92,14 +92,11 @@ def bench_rollout(
         detection = planner.observe(problem, world, seed)
     skeleton = solve(problem.task, "pyperplan").skeleton
     assert skeleton is not None
-    movable, _ = problem.types_of(detection.names)
-    opt = build_problem(
+    opt = planner.optimisation_problem(
+        problem,
         detection,
         problem.bindings.to_primitives(skeleton),
         sorted(problem.task.goal().facts),
-        planner.thresholds,
-        movable,
-        problem.fixed_centres(),
     )
     rng = np.random.default_rng(seed)
     params = np.zeros((samples, opt.horizon, MAX_PARAMETERS), np.float32)

@@ -18,7 +18,6 @@ import numpy as np
 import torch
 
 from p2p_tamp.optimise.evaluate import evaluate
-from p2p_tamp.optimise.problem import build_problem
 from p2p_tamp.planner.execution import check, execute, positions, run_step
 from p2p_tamp.planner.plan import Planner
 from p2p_tamp.planner.problem import PlanningProblem
@@ -84,10 +83,7 @@ def witness(
         names, present = detection.names, detection.scene.mask[0].numpy()
         points = detection.scene.points[0].numpy()
         memory.update({n: points[i] for i, n in enumerate(names) if present[i]})
-        movable, _ = problem.types_of(names)
-        one = build_problem(
-            detection, [step], [], planner.thresholds, movable, problem.fixed_centres()
-        )
+        one = planner.optimisation_problem(problem, detection, [step], [])
         params = torch.zeros(1, 1, MAX_PARAMETERS)
         params[0, 0, : len(values)] = torch.as_tensor(values)
         method = planner.method

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -37,8 +37,9 @@ from p2p_tamp.planner.records import (
 from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
 from p2p_tamp.proposers.base import FALLBACK, Proposer, ProposerError
 from p2p_tamp.sim.world import World
+from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
-from p2p_tamp.symbolic.records import Skeleton, SymbolicState
+from p2p_tamp.symbolic.records import Fact, Skeleton, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
 from p2p_tamp.translate import SceneTensors
 
@@ -129,6 +130,19 @@ class Planner:
             facts = {f for f in facts if f.predicate != "blocking"}
         return SymbolicState(frozenset(facts) | problem.static_facts())
 
+    def optimisation_problem(
+        self,
+        problem: PlanningProblem,
+        detection: Detection,
+        steps: Sequence[PrimitiveStep],
+        goal: Sequence[Fact],
+    ) -> OptimisationProblem:
+        """What the optimiser solves for `steps` over `detection`, scored against `goal`."""
+        movable, _ = problem.types_of(detection.names)
+        return build_problem(
+            detection, steps, goal, self.thresholds, movable, problem.fixed_centres()
+        )
+
     def plan(
         self,
         problem: PlanningProblem,
@@ -155,7 +169,6 @@ class Planner:
         state = self.symbolic_state(problem, detection, world)
         task = with_initial_state(problem.task, state, folder)
         perception = time.perf_counter() - start
-        movable, _ = problem.types_of(detection.names)
         generator = torch.Generator().manual_seed(config.seed)
         rng = np.random.default_rng(config.seed)
         attempts: list[Attempt] = []
@@ -198,14 +211,7 @@ class Planner:
                     steps = steps[:reach]
                     target = proposal.goal if proposal.goal is not None else task.goal()
                     goal = sorted(target.facts) if reach == len(seen) else []
-                    opt_problem = build_problem(
-                        detection,
-                        steps,
-                        goal,
-                        self.thresholds,
-                        movable,
-                        problem.fixed_centres(),
-                    )
+                    opt_problem = self.optimisation_problem(problem, detection, steps, goal)
                     result = self._choose(opt_problem, world, generator, rng)
                     optimising += time.perf_counter() - tick
                     attempts.append(

@@ -11,7 +11,7 @@ import torch
 
 from p2p_tamp.optimise.cem import OptimiseStatus
 from p2p_tamp.optimise.greedy import _cloud_hulls, _collides, greedy
-from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
+from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.sim.world import World
@@ -36,14 +36,11 @@ def setup() -> Iterator[tuple[Planner, OptimisationProblem]]:
             for name, surface in (("pick", "table"), ("place", "shelf_low"))
         )
     )
-    movable, _ = problem.types_of(detection.names)
-    optimisation = build_problem(
+    optimisation = planner.optimisation_problem(
+        problem,
         detection,
         problem.bindings.to_primitives(skeleton),
         sorted(problem.task.goal().facts),
-        planner.thresholds,
-        movable,
-        problem.fixed_centres(),
     )
     yield planner, optimisation
     torch.set_num_threads(threads)
