@@ -86,8 +86,7 @@ def witness(
         one = planner.optimisation_problem(problem, detection, [step], [])
         params = torch.zeros(1, 1, MAX_PARAMETERS)
         params[0, 0, : len(values)] = torch.as_tensor(values)
-        method = planner.method
-        rollout = evaluate(planner.checkpoint.model, method.rollout, one, params).rollout
+        rollout = evaluate(planner.checkpoint.model, planner.method.rollout, one, params).rollout
         moved = rollout.displacements[0, 1].numpy()  # (M, 3)
         memory = {n: c + moved[names.index(n)] for n, c in memory.items()}
         world.apply(step.primitive, step.object, step.target or step.object, values)

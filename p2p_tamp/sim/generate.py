@@ -260,11 +260,14 @@ def _bin_beside(cup: CupboardSpec) -> BinSpec:
     )
 
 
-def cupboard_camera(cup: CupboardSpec) -> CameraSpec:
+def cupboard_camera(
+    cup: CupboardSpec, azimuth: float = CAMERA_AZIMUTH, elevation: float = CAMERA_ELEVATION
+) -> CameraSpec:
     """The default view: 1.35 m in front of and 28° above a point between the cupboard's open
-    front and the table strip, so both shelf tops, the gap and the start area are visible."""
+    front and the table strip, so both shelf tops, the gap and the start area are visible
+    (azimuth and elevation in degrees: another view of the same point)."""
     target = (cup.centre[0], cup.front_y - 0.1, cup.low_height * 0.8)
-    return look_at_camera(target, CAMERA_DISTANCE, CAMERA_AZIMUTH, CAMERA_ELEVATION)
+    return look_at_camera(target, CAMERA_DISTANCE, azimuth, elevation)
 
 
 def _table_strip(cup: CupboardSpec) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -300,10 +303,7 @@ def _packing(n: int, rng: np.random.Generator, shift: SceneShift | None = None) 
         lo, hi = _table_strip(cup)
         lo, hi = (lo[0], lo[1] - shift.start_offset), (hi[0], hi[1] - shift.start_offset)
         placed = _scatter(objs, lo, hi, 0.0, rng)
-        target = (cup.centre[0], cup.front_y - 0.1, cup.low_height * 0.8)
-        camera = look_at_camera(
-            target, CAMERA_DISTANCE, shift.camera_azimuth, shift.camera_elevation
-        )
+        camera = cupboard_camera(cup, shift.camera_azimuth, shift.camera_elevation)
         scene = Scene(tuple(placed), env, camera, name="packing")
         if pack_on_shelf(scene, rng=rng) is not None:
             return scene
