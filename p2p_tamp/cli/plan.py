@@ -52,6 +52,12 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="segmentation noise on every observation: erode or dilate each mask by a square "
         "kernel of this many pixels (the paper's appendix: 5 small, 10 large; default 0 none)",
     )
+    pl.add_argument(
+        "--clean-masks",
+        action="store_true",
+        help="clean every observation's masks with depth before making clouds: regrow eroded "
+        "masks, cut dilated ones at depth jumps, drop the table rim around each base",
+    )
     add_llm_arguments(pl)
     pl.add_argument("--method", choices=method_names(), default="points2plans")
     pl.add_argument("--samples", type=positive_int, default=256, help="CEM samples K")
@@ -115,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         feasibility_facts=not args.no_feasibility_facts,
         mask_kernel=args.mask_kernel,
+        clean_masks=args.clean_masks,
     )
     planner = Planner(config, args.model_dir)
     with World(problem.scene) as world:

@@ -345,7 +345,10 @@ def _appendix_table(
     for c in cells:
         theirs = paper.get(c["method"], {}).get(c[column])
         shown = _rate_text(c) + (f" / {_pct(theirs)}" if theirs is not None else "")
-        rows.setdefault(f"{c['method']}, {c['family']}-{c['objects']}", {})[c[column]] = shown
+        label = f"{c['method']}, {c['family']}-{c['objects']}"
+        if c.get("clean_masks"):
+            label += ", masks cleaned"
+        rows.setdefault(label, {})[c[column]] = shown
     for label, by_value in rows.items():
         lines.append(f"| {label} | " + " | ".join(by_value.get(v, "–") for v in values) + " |")
     return [*lines, "", note, ""]

@@ -157,6 +157,7 @@ def _planner(spec: TrialSpec, settings: PlannerSettings) -> Planner:
         seed=spec.seed,
         feasibility_facts=cell.feasibility_facts,
         mask_kernel=cell.mask_kernel,
+        clean_masks=cell.clean_masks,
     )
     planners: dict[tuple[str, str], Planner] = _STATE["planners"]
     key = (settings.model_dir, cell.method)

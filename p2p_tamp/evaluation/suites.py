@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Final
 
@@ -72,6 +72,7 @@ class Cell:
     closed_loop: bool = False
     feasibility_facts: bool = True
     mask_kernel: int = 0  # segmentation noise of the planner's observations (pixels)
+    clean_masks: bool = False  # the planner cleans its masks with depth (perception.cleaning)
     shift: str = ""  # a GENERALIZATION_SHIFTS name: every scene is drawn under that shift
     occlusion: str = ""  # evaluation.sweep.OCCLUSIONS: shut the drawer first, then remember or not
 
@@ -92,6 +93,8 @@ class Cell:
             parts.append("no-feasibility-facts")
         if self.mask_kernel:
             parts.append(f"mask-kernel={self.mask_kernel}")
+        if self.clean_masks:
+            parts.append("clean-masks")
         if self.shift:
             parts.append(f"shift={self.shift}")
         if self.occlusion:
@@ -242,6 +245,12 @@ def _appendix(option: str, values: Sequence[Any], options: SuiteOptions) -> list
     ]
 
 
+def _noise(options: SuiteOptions) -> list[Cell]:
+    """The noise table's cells, each also with the planner cleaning its masks."""
+    cells = _appendix("mask_kernel", NOISE_KERNELS, options)
+    return cells + [replace(c, clean_masks=True) for c in cells]
+
+
 def _memory(options: SuiteOptions) -> list[Cell]:
     return [
         Cell(method, "pddl", _chain("pddl"), "drawer", n, occlusion=occlusion)
@@ -266,8 +275,8 @@ SUITES: Final[dict[str, Suite]] = {
         Suite("closed-loop", "open against closed-loop execution", _closed_loop),
         Suite(
             "noise",
-            "constrained packing under segmentation-mask noise",
-            functools.partial(_appendix, "mask_kernel", NOISE_KERNELS),
+            "constrained packing under segmentation-mask noise, masks as given and cleaned",
+            _noise,
         ),
         Suite(
             "generalization",

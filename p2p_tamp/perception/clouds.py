@@ -8,6 +8,7 @@ resampled with replacement (every visible point kept once); a segment with no va
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -15,6 +16,7 @@ import fpsample
 import numpy as np
 
 from p2p_tamp.perception.camera import PinholeIntrinsics, backproject
+from p2p_tamp.perception.cleaning import MaskCleaning, clean_masks
 from p2p_tamp.perception.noise import noisy_depth, perturb_mask
 from p2p_tamp.vocabulary import POINTS_PER_OBJECT
 
@@ -80,6 +82,8 @@ def segment_clouds(
     mask_kernel: int = 0,
     depth_noise_std: float = 0.0,
     max_depth: float = 10.0,
+    cleaning: MaskCleaning | None = None,
+    kinds: Mapping[str, str] | None = None,
     on_empty: Literal["raise", "flag"] = "raise",
 ) -> SceneClouds:
     """Per-object world-frame clouds.
@@ -88,7 +92,10 @@ def segment_clouds(
     is object ``names[i]``, negative is background; world_from_camera: (4, 4), OpenCV camera axes.
     mask_kernel: 0 for exact masks, 5 / 10 for the paper's small / large mask noise;
     depth_noise_std: Gaussian depth noise (m). Pixels with depth ≤ 0, ≥ ``max_depth`` or non-finite
-    (background behind a dilated mask) are not points.
+    (background behind a dilated mask) are not points. cleaning: when set, the masks are
+    cleaned before back-projection (:mod:`~p2p_tamp.perception.cleaning`), each by its kind
+    in ``kinds`` ("object", "surface"; a name not in it is left as it is; default: all
+    objects).
     """
     if depth.shape != seg.shape or depth.shape != (intrinsics.height, intrinsics.width):
         raise ValueError(
@@ -102,10 +109,20 @@ def segment_clouds(
     visible = np.zeros(m, dtype=np.int64)
     valid = np.ones(m, dtype=bool)
     flat_seg = seg.reshape(-1)
+    # Cleaning needs every mask at once; without it each mask is drawn as its cloud is made,
+    # the order the shipped datasets were generated in.
+    masks: list[np.ndarray] = []
+    if cleaning is not None:
+        masks = [perturb_mask(seg == i, mask_kernel, rng) & valid_depth for i in range(m)]
+        every_pixel = np.arange(z.size)
+        points_map = backproject(z, every_pixel, intrinsics, world_from_camera).reshape(*z.shape, 3)
+        kind_of = [kinds.get(name, "") if kinds is not None else "object" for name in names]
+        masks = clean_masks(masks, z, points_map, valid_depth, cleaning, kind_of)
     for i, name in enumerate(names):
-        if mask_kernel > 1:
-            mask = perturb_mask(seg == i, mask_kernel, rng) & valid_depth
-            pixels = np.flatnonzero(mask)
+        if masks:
+            pixels = np.flatnonzero(masks[i])
+        elif mask_kernel > 1:
+            pixels = np.flatnonzero(perturb_mask(seg == i, mask_kernel, rng) & valid_depth)
         else:
             pixels = np.flatnonzero(flat_seg == i)
             pixels = pixels[valid_depth.reshape(-1)[pixels]]

@@ -17,11 +17,13 @@ from typing import Final
 import numpy as np
 import torch
 
+from p2p_tamp.detect.detector import Detection
 from p2p_tamp.optimise.evaluate import evaluate
 from p2p_tamp.planner.execution import check, execute, positions, run_step
 from p2p_tamp.planner.plan import Planner
 from p2p_tamp.planner.problem import PlanningProblem
 from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, StepOutcome
+from p2p_tamp.sim.camera import look_at_camera
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.vocabulary import MAX_PARAMETERS
@@ -31,6 +33,10 @@ from p2p_tamp.vocabulary import MAX_PARAMETERS
 REPLAN_DISTANCE: Final = 0.03
 #: At most this many replans per episode.
 MAX_REPLANS: Final = 4
+#: The second view `look_into` takes: from this far (m) and this high (degrees above the
+#: horizon) over an opened drawer, like a wrist camera held above it.
+LOOK_DISTANCE: Final = 0.7
+LOOK_ELEVATION: Final = 70.0
 
 
 @dataclass(frozen=True)
@@ -121,6 +127,7 @@ def _execute_observing(
     current, index = first, 0
     origin = positions(world)
     outcomes: list[StepOutcome] = []
+    looked = False
     while True:
         finished = index >= len(current.plan)
         if finished and current.complete:
@@ -142,7 +149,13 @@ def _execute_observing(
             if index == len(current.plan) and current.complete:
                 continue
             if index == len(current.plan) and _revealed_nothing(current, observed.names, shown):
-                break  # a replan would make the same partial plan again
+                # A replan would make the same partial plan again, unless a look from above
+                # the drawer shows what its walls hide from the scene's camera.
+                seen = {} if looked else look_into(planner, problem, world, seed, observed)
+                looked = True
+                if not seen:
+                    break
+                memory.update(seen)
         if len(replans) >= MAX_REPLANS:
             break
         replanned = planner.plan(problem, world, memory=memory)
@@ -151,6 +164,36 @@ def _execute_observing(
             break
         current, index, origin = replanned, 0, positions(world)
     return Episode(first, tuple(replans), check(world, problem, tuple(outcomes), len(replans)))
+
+
+def look_into(
+    planner: Planner, problem: PlanningProblem, world: World, seed: int, observed: Detection
+) -> dict[str, np.ndarray]:
+    """Clouds (P, 3) of the objects `observed` does not show that a second view, from above
+    each drawer it shows, does: what the walls of an open drawer hide from the scene's camera.
+    The view is aimed at the drawer's observed cloud (its centre, at its top)."""
+    _, drawers = problem.types_of(observed.names)
+    present = observed.scene.mask[0].numpy()
+    points = observed.scene.points[0].numpy()
+    hidden = [n for n, ok in zip(observed.names, present, strict=True) if not ok]
+    camera = world.scene.camera
+    seen: dict[str, np.ndarray] = {}
+    for i in np.flatnonzero(drawers & present):
+        centre = (points[i].max(0) + points[i].min(0)) / 2
+        target = (float(centre[0]), float(centre[1]), float(points[i, :, 2].max()))
+        view = look_at_camera(
+            target,
+            LOOK_DISTANCE,
+            0.0,
+            LOOK_ELEVATION,
+            width=camera.width if camera else 256,
+            height=camera.height if camera else 256,
+        )
+        clouds = planner.clouds(problem, world, seed, view)
+        for name in hidden:
+            if name not in seen and clouds.valid[clouds.names.index(name)]:
+                seen[name] = clouds.cloud(name)
+    return seen
 
 
 def _revealed_nothing(plan: PlanResult, names: tuple[str, ...], shown: list[bool]) -> bool:

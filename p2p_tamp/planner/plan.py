@@ -14,6 +14,7 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Final
 
 import numpy as np
 import torch
@@ -23,6 +24,8 @@ from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
 from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus, optimise
 from p2p_tamp.optimise.greedy import greedy
 from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
+from p2p_tamp.perception.cleaning import MaskCleaning
+from p2p_tamp.perception.clouds import SceneClouds
 from p2p_tamp.planner.methods import Method, get_method
 from p2p_tamp.planner.oracle import oracle
 from p2p_tamp.planner.problem import PlanningProblem, with_initial_state
@@ -36,6 +39,7 @@ from p2p_tamp.planner.records import (
 )
 from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
 from p2p_tamp.proposers.base import FALLBACK, Proposer, ProposerError
+from p2p_tamp.sim.scene import CameraSpec
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
@@ -46,6 +50,10 @@ from p2p_tamp.translate import SceneTensors
 DEFAULT_MODEL_DIR = Path("learned_models")
 
 
+#: How `PlannerConfig.clean_masks` cleans each PDDL type's masks (perception.cleaning kinds).
+CLEANING_KINDS: Final = {"movable": "object", "fixed": "surface"}
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """method: a registered method; proposers: tried in this order; skeletons: how many each
@@ -53,7 +61,10 @@ class PlannerConfig:
     False leaves Blocking out of the state the proposers see (the paper's
     Points2Plans−Feasibility ablation; the optimiser's constraints are unchanged); mask_kernel:
     segmentation noise on every observation, erosion or dilation of each object's mask with a
-    square kernel of this many pixels (0 none; the paper's appendix uses 5 and 10)."""
+    square kernel of this many pixels (0 none; the paper's appendix uses 5 and 10);
+    clean_masks: clean every observation's masks with depth before making clouds
+    (:mod:`~p2p_tamp.perception.cleaning`): movable objects as objects, fixed ones (the table,
+    shelves) as surfaces, drawers not at all."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -66,6 +77,7 @@ class PlannerConfig:
     fallback_score: float = 0.5
     feasibility_facts: bool = True
     mask_kernel: int = 0
+    clean_masks: bool = False
 
     def __post_init__(self) -> None:
         get_method(self.method)
@@ -92,6 +104,21 @@ class Planner:
             self.checkpoint.config.thresholds, f"{directory}/config.json thresholds"
         )
 
+    def clouds(
+        self, problem: PlanningProblem, world: World, seed: int, camera: CameraSpec | None = None
+    ) -> SceneClouds:
+        """Render `camera` (default the scene's) and segment it, with the configured mask noise
+        and cleaning; objects the view does not show are flagged invalid."""
+        kinds = {n: CLEANING_KINDS.get(t, "") for n, t in problem.task.objects().items()}
+        return world.observe(
+            np.random.default_rng(seed),
+            camera,
+            mask_kernel=self.config.mask_kernel,
+            cleaning=MaskCleaning() if self.config.clean_masks else None,
+            kinds=kinds,
+            on_empty="flag",
+        )
+
     def observe(
         self,
         problem: PlanningProblem,
@@ -101,9 +128,7 @@ class Planner:
     ) -> Detection:
         """Render the scene's camera, segment, encode once and detect facts. memory: clouds
         (P, 3) of objects seen earlier, used where the observation cannot see them now."""
-        clouds = world.observe(
-            np.random.default_rng(seed), mask_kernel=self.config.mask_kernel, on_empty="flag"
-        )
+        clouds = self.clouds(problem, world, seed)
         points, present = clouds.points.copy(), clouds.valid.copy()
         for i, name in enumerate(clouds.names):
             if not present[i] and memory is not None and name in memory:

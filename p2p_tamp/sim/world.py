@@ -10,6 +10,7 @@ drawer joint.
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from types import TracebackType
@@ -18,6 +19,7 @@ from typing import Final
 import numpy as np
 
 from p2p_tamp.perception.camera import PinholeIntrinsics
+from p2p_tamp.perception.cleaning import MaskCleaning
 from p2p_tamp.perception.clouds import SceneClouds, segment_clouds
 from p2p_tamp.sim import camera as cam
 from p2p_tamp.sim.bodies import (
@@ -317,6 +319,8 @@ class World:
         *,
         mask_kernel: int = 0,
         depth_noise_std: float = 0.0,
+        cleaning: MaskCleaning | None = None,
+        kinds: Mapping[str, str] | None = None,
         on_empty: str = "raise",
     ) -> SceneClouds:
         """Render and segment: per-object clouds (M, 128, 3) float32, world frame."""
@@ -326,6 +330,8 @@ class World:
             camera,
             mask_kernel=mask_kernel,
             depth_noise_std=depth_noise_std,
+            cleaning=cleaning,
+            kinds=kinds,
             on_empty=on_empty,
         )
 
@@ -337,6 +343,8 @@ class World:
         *,
         mask_kernel: int = 0,
         depth_noise_std: float = 0.0,
+        cleaning: MaskCleaning | None = None,
+        kinds: Mapping[str, str] | None = None,
         on_empty: str = "raise",
     ) -> SceneClouds:
         """Segment a rendered view `obs` (taken with `camera`, default the scene's) into clouds."""
@@ -351,6 +359,8 @@ class World:
             rng,
             mask_kernel=mask_kernel,
             depth_noise_std=depth_noise_std,
+            cleaning=cleaning,
+            kinds=kinds,
             max_depth=spec.far * 0.999,
             on_empty="flag" if on_empty == "flag" else "raise",
         )

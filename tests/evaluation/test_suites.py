@@ -109,12 +109,16 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
         ("drawer", n, o) for n in (2, 3) for o in ("remember", "re-observe")
     }
     noise = {s.cell for s in trial_specs("noise", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)}
-    assert {(c.method, c.family, c.objects, c.mask_kernel) for c in noise} == {
-        (m, "packing", 4, k) for m in ("points2plans", "points2plans-delta") for k in (0, 5, 10)
+    assert {(c.method, c.family, c.objects, c.mask_kernel, c.clean_masks) for c in noise} == {
+        (m, "packing", 4, k, clean)
+        for m in ("points2plans", "points2plans-delta")
+        for k in (0, 5, 10)
+        for clean in (False, True)
     }
-    assert "points2plans|pddl|packing-4|mask-kernel=5,chain=pddl+enumerate" in {
-        c.key for c in noise
-    }
+    assert {
+        "points2plans|pddl|packing-4|mask-kernel=5,chain=pddl+enumerate",
+        "points2plans|pddl|packing-4|mask-kernel=5,clean-masks,chain=pddl+enumerate",
+    } <= {c.key for c in noise}
     with pytest.raises(ValueError, match="no cells left"):
         trial_specs("packing", SuiteOptions(objects=(7,)), TEST_PROBLEMS, tmp_path)
     with pytest.raises(ValueError, match="unknown suite"):

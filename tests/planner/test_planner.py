@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import torch
 
+from p2p_tamp.detect.detector import Detection
 from p2p_tamp.optimise.cem import CemConfig, PredictedStep
 from p2p_tamp.planner import (
     PlanningProblem,
@@ -26,7 +27,7 @@ from p2p_tamp.planner import (
     method_names,
 )
 from p2p_tamp.planner import episode as episode_module
-from p2p_tamp.planner.episode import predicted_clouds, run_episode, witness
+from p2p_tamp.planner.episode import look_into, predicted_clouds, run_episode, witness
 from p2p_tamp.planner.execution import positions, run_step
 from p2p_tamp.planner.methods import Method, register_method
 from p2p_tamp.planner.plan import Planner, PlannerConfig
@@ -323,6 +324,19 @@ def test_mask_noise_changes_what_the_planner_observes(planner: Planner, tmp_path
     assert bool(exact.scene.mask.equal(blurred.scene.mask))
     moved = (exact.scene.points[0] - blurred.scene.points[0]).norm(dim=-1).mean(-1)  # (M,)
     assert float(moved[exact.scene.mask[0]].max()) > 0.002  # some segment gained or lost rim
+    cleaner = Planner(replace(noisy.config, clean_masks=True), ROOT / "learned_models")
+    with World(problem.scene) as world:
+        cleaned = cleaner.observe(problem, world, seed=0)
+
+    def chamfer(a: Detection, b: Detection, name: str) -> float:
+        i = a.names.index(name)
+        d = torch.cdist(a.scene.points[0, i], b.scene.points[0, i])
+        return float(d.min(0).values.mean() + d.min(1).values.mean())
+
+    movable = [n for n, t in problem.task.objects().items() if t == "movable"]
+    assert sum(chamfer(exact, cleaned, n) for n in movable) < sum(
+        chamfer(exact, blurred, n) for n in movable
+    )
     with pytest.raises(ValueError, match="mask_kernel"):
         PlannerConfig(mask_kernel=-1)
 
@@ -531,16 +545,36 @@ def test_a_goal_the_detected_state_already_holds_is_planned_not_crashed(planner:
 
 @pytest.mark.slow
 @pytest.mark.sim
-def test_a_partial_plan_that_reveals_nothing_is_not_repeated(planner: Planner) -> None:
+def test_what_the_drawer_walls_hide_is_seen_from_above(planner: Planner) -> None:
     """drawer-3-13: cylinder_1 and mesh_1 are shut in the drawer; cylinder_1 stays hidden by its
     walls even with the drawer open all the way. The first `open` shows mesh_1, so the planner
-    replans (again up to an `open`: cylinder_1 is still unseen); that one shows nothing new, so
-    the episode ends there instead of spending its other replans on the same `open`."""
+    replans (again up to an `open`: cylinder_1 is still unseen). That one shows nothing new from
+    the scene's camera, so instead of making the same partial plan again the episode looks from
+    above the drawer once, remembers cylinder_1's cloud from that view and plans the rest."""
     problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl")
     with World(problem.scene) as world:
         episode = run_episode(planner, problem, world, execute_plan=True)
     assert not episode.plan.complete and [s.primitive for s in episode.plan.plan] == ["open"]
-    (replan,) = episode.replans
-    assert not replan.complete and [s.primitive for s in replan.plan] == ["open"]
-    assert episode.execution is not None and not episode.execution.success
-    assert [s.step.split("(")[0] for s in episode.execution.steps] == ["open", "open"]
+    partial, final = episode.replans
+    assert not partial.complete and [s.primitive for s in partial.plan] == ["open"]
+    cylinder = final.names.index("cylinder_1")
+    assert final.complete and final.present[cylinder]
+    assert episode.execution is not None and episode.execution.success
+    assert [s.step.split("(")[0] for s in episode.execution.steps][:2] == ["open", "open"]
+
+
+@pytest.mark.sim
+def test_look_into_finds_only_what_the_scene_camera_misses(planner: Planner) -> None:
+    problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl")
+    with World(problem.scene) as world:
+        cabinet = world.scene.environment.cabinet
+        assert cabinet is not None
+        world.apply("open", "drawer_1", "drawer_1", (cabinet.max_opening,))
+        observed = planner.observe(problem, world, seed=0)
+        seen = look_into(planner, problem, world, 0, observed)
+        truth = positions(world)["cylinder_1"]
+    shown = dict(zip(observed.names, observed.scene.mask[0].tolist(), strict=True))
+    assert not shown["cylinder_1"] and shown["mesh_1"]
+    assert set(seen) == {"cylinder_1"}
+    centre = (seen["cylinder_1"].max(0) + seen["cylinder_1"].min(0)) / 2
+    assert np.linalg.norm(centre[:2] - truth[:2]) < 0.05
