@@ -122,8 +122,35 @@ def bench_plan(problems: int = 5, samples: int = 256) -> BenchFigure:
     )
 
 
+def bench_cleaning(problems: int = 5) -> BenchFigure:
+    """Mask cleaning on the first `problems` shipped 4-object packing and retrieval scenes: the
+    movable objects' cloud extent error against exact masks, as given and cleaned, per mask
+    kernel (3 noise draws each), and the seconds one view's segmentation takes either way."""
+    _check_count(problems, "--problems")
+    from pathlib import Path
+
+    from p2p_tamp.evaluation.cleaning import extent_errors
+
+    root = Path("problems/test")
+    paths = [
+        root / f / f"{f}-4-{i}.pddl" for f in ("packing", "retrieval") for i in range(problems)
+    ]
+    missing = [str(p) for p in paths if not p.exists()]
+    if missing:
+        raise ValueError(f"bench cleaning runs in the repository root: no {missing[0]}")
+    figures = extent_errors(paths, (0, 5, 10))
+    return BenchFigure(
+        "cleaning",
+        float(figures["kernels"]["10"]["cleaned"]["median_cm"]),
+        "cm median extent error, kernel 10, cleaned",
+        "none set (the planner's noise targets are in p2p evaluate --suite noise)",
+        figures,
+    )
+
+
 BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "datagen": lambda a: bench_datagen(a.workers, a.transitions),
     "encoder": lambda a: bench_encoder(a.batch, a.repeats),
     "plan": lambda a: bench_plan(a.problems, a.samples),
+    "cleaning": lambda a: bench_cleaning(a.problems),
 }

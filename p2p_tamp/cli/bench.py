@@ -15,7 +15,12 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     bench.add_argument("--transitions", type=int, default=400, help="datagen: transitions to time")
     bench.add_argument("--batch", type=int, default=512, help="encoder: clouds per forward")
     bench.add_argument("--repeats", type=int, default=10, help="encoder: timed forwards (median)")
-    bench.add_argument("--problems", type=int, default=5, help="plan: packing-4 problems timed")
+    bench.add_argument(
+        "--problems",
+        type=int,
+        default=5,
+        help="plan: packing-4 problems timed; cleaning: scenes per family",
+    )
     bench.add_argument("--samples", type=int, default=256, help="plan: CEM samples K")
     bench.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
     bench.add_argument("--json", action="store_true", help="one JSON object on stdout")

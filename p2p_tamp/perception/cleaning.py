@@ -124,28 +124,35 @@ def surface_normals(points: np.ndarray) -> np.ndarray:
     return normals
 
 
+def smooth_links(
+    depth: np.ndarray, normals: np.ndarray, jump: float, crease: float
+) -> tuple[np.ndarray, ...]:
+    """Per 8-neighbour direction of `_SIDES + _DIAGONALS`, whether a pixel and that neighbour
+    lie on one smooth surface: depths (H, W, metres) within ``jump`` and normals (H, W, 3)
+    within ``crease`` radians. The crease is what tells a shelf board from the cabinet's side
+    wall it meets, which depth alone would not."""
+    cos = math.cos(crease)
+    links = []
+    with np.errstate(invalid="ignore"):  # inf - inf where neither pixel has a depth
+        for here, there in _SIDES + _DIAGONALS:
+            smooth = np.abs(depth[here] - depth[there]) <= jump
+            links.append(
+                smooth & (np.einsum("...k,...k->...", normals[here], normals[there]) >= cos)
+            )
+    return tuple(links)
+
+
 def grow_along_depth(
-    mask: np.ndarray,
-    depth: np.ndarray,
-    normals: np.ndarray,
-    free: np.ndarray,
-    steps: int,
-    jump: float,
-    crease: float,
+    mask: np.ndarray, links: Sequence[np.ndarray], free: np.ndarray, steps: int
 ) -> np.ndarray:
     """``mask`` (H, W) bool grown by up to ``steps`` pixels over its own surface: a ``free``
-    pixel joins when an 8-neighbour in the mask has a depth within ``jump`` of its own and a
-    normal (normals: (H, W, 3)) within ``crease`` radians of its own. The crease stops growth
-    where a shelf board meets the cabinet's side wall, which depth alone would not."""
+    pixel joins when it is smoothly linked (:func:`smooth_links`) to an 8-neighbour in the
+    mask (8 neighbours, since the noise's erosion is by a square kernel)."""
     grown = mask.copy()
-    cos = np.cos(crease)
     for _ in range(steps):
         add = np.zeros_like(grown)
-        with np.errstate(invalid="ignore"):
-            for here, there in _SIDES + _DIAGONALS:  # a square kernel's erosion, undone
-                smooth = np.abs(depth[here] - depth[there]) <= jump
-                smooth &= np.sum(normals[here] * normals[there], axis=-1) >= cos
-                add[here] |= grown[there] & smooth
+        for (here, there), link in zip(_SIDES + _DIAGONALS, links, strict=True):
+            add[here] |= grown[there] & link
         add &= free & ~grown
         if not add.any():
             break
@@ -258,6 +265,7 @@ def clean_masks(
     """
 
     normals = surface_normals(points)
+    links = smooth_links(depth, normals, cleaning.jump, cleaning.crease)
 
     def cut(mask: np.ndarray) -> np.ndarray:
         rimless = drop_support_rim(mask & valid, points, cleaning.rim_height, cleaning.rim_reach)
@@ -282,9 +290,7 @@ def clean_masks(
             out.append(mask)
             continue
         if smooth_outline_fraction(mask, depth, free, cleaning.jump) >= cleaning.smooth_outline:
-            mask = grow_along_depth(
-                mask, depth, normals, room, cleaning.grow, cleaning.jump, cleaning.crease
-            )
+            mask = grow_along_depth(mask, links, room, cleaning.grow)
             mask = cut(mask) if kind == "object" else mask
         out.append(mask)
     return out

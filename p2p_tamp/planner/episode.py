@@ -6,6 +6,10 @@ Memory (the paper's occluded retrieval): an object that was seen and is hidden a
 predicted displacements through the executed actions, so a replan reasons about it instead of
 forgetting it because the new observation cannot see it. `witness` builds such a memory from a
 history of actions executed before planning starts (the lights going out after them).
+
+A second view (`look_into`): when a partial plan's `open` shows nothing the scene's camera did
+not already see (the target sits behind the walls of a drawer open all the way), the episode
+looks once from above the drawer, like a wrist camera, and remembers what that view shows.
 """
 
 from __future__ import annotations

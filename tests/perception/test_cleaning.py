@@ -11,6 +11,7 @@ from p2p_tamp.perception.cleaning import (
     drop_depth_edges,
     drop_support_rim,
     grow_along_depth,
+    smooth_links,
     smooth_outline_fraction,
     surface_normals,
 )
@@ -58,11 +59,11 @@ def test_an_eroded_mask_is_regrown_over_its_surface_and_stops_at_the_jump() -> N
     free = ~eroded
     assert smooth_outline_fraction(eroded, depth, free, 0.03) == 1.0
     assert smooth_outline_fraction(exact, depth, ~exact, 0.03) == 0.0
-    normals = surface_normals(_points(depth))
-    grown = grow_along_depth(eroded, depth, normals, free, 5, 0.03, CLEAN.crease)
+    links = smooth_links(depth, surface_normals(_points(depth)), 0.03, CLEAN.crease)
+    grown = grow_along_depth(eroded, links, free, 5)
     np.testing.assert_array_equal(grown, exact)
     # Three steps grow three pixels on each side, no further.
-    assert grow_along_depth(eroded, depth, normals, free, 3, 0.03, CLEAN.crease).sum() == 17**2
+    assert grow_along_depth(eroded, links, free, 3).sum() == 17**2
 
 
 def test_clean_masks_regrows_only_masks_that_look_eroded() -> None:
@@ -103,9 +104,8 @@ def test_regrowth_stops_at_a_crease() -> None:
     depth = 1.0 + xx  # smooth, no jump anywhere
     floor = xx < 0.3
     eroded = floor & (xx < 0.25)
-    grown = grow_along_depth(
-        eroded, depth, surface_normals(points), ~eroded, 10, 0.03, CLEAN.crease
-    )
+    links = smooth_links(depth, surface_normals(points), 0.03, CLEAN.crease)
+    grown = grow_along_depth(eroded, links, ~eroded, 10)
     assert grown[5:-5, 25:30].all() and not grown[5:-5, 32:].any()
 
 

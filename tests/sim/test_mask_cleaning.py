@@ -1,52 +1,31 @@
-"""Mask cleaning on rendered test scenes: noisy masks' clouds come back near the exact ones."""
+"""Mask cleaning on rendered test scenes: noisy masks' clouds come back near the exact ones
+(`evaluation.cleaning.extent_errors`, what `p2p bench cleaning` reports)."""
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from p2p_tamp.perception.cleaning import MaskCleaning
-from p2p_tamp.sim.scene import load_scene
-from p2p_tamp.sim.world import World
+from p2p_tamp.bench import bench_cleaning
+from p2p_tamp.evaluation.cleaning import extent_errors
 
 ROOT = Path(__file__).resolve().parents[2] / "problems/test"
-SCENES = [ROOT / "packing/packing-4-0.scene.json", ROOT / "retrieval/retrieval-4-1.scene.json"]
+PROBLEMS = [ROOT / "packing/packing-4-0.pddl", ROOT / "retrieval/retrieval-4-1.pddl"]
 
 pytestmark = [pytest.mark.sim]
 
 
-def _extent_errors(kernel: int, cleaning: MaskCleaning | None) -> np.ndarray:
-    """Per movable object and seed: the largest per-axis error (m) of the cloud's extent against
-    the exact mask's cloud; only the movable objects' masks are cleaned, as the planner does."""
-    errors = []
-    for path in SCENES:
-        with World(load_scene(path)) as world:
-            view = world.render()
-            exact = world.clouds(view, np.random.default_rng(0))
-            movable = [n for n in exact.names if n != "table" and not n.startswith("shelf")]
-            for seed in range(3):
-                noisy = world.clouds(
-                    view,
-                    np.random.default_rng(seed),
-                    mask_kernel=kernel,
-                    cleaning=cleaning,
-                    kinds={n: "object" if n in movable else "surface" for n in exact.names},
-                )
-                for i, name in enumerate(exact.names):
-                    if name not in movable:
-                        continue
-                    error = np.ptp(noisy.points[i], 0) - np.ptp(exact.points[i], 0)
-                    errors.append(np.abs(error).max())
-    return np.array(errors)
+def test_cleaning_brings_noisy_clouds_back_near_the_exact_ones() -> None:
+    figures = extent_errors(PROBLEMS, (0, 5, 10))
+    assert figures["objects_scored"] == 2 * 3 * 4  # two scenes, three draws, four objects
+    for kernel in ("5", "10"):
+        raw, cleaned = figures["kernels"][kernel]["as_given"], figures["kernels"][kernel]["cleaned"]
+        assert cleaned["median_cm"] < 0.25 * raw["median_cm"]
+        assert cleaned["median_cm"] < 1.0
+        assert cleaned["p90_cm"] < 0.5 * raw["p90_cm"]
+    # Exact masks are left almost as they are.
+    assert figures["kernels"]["0"]["cleaned"]["median_cm"] < 0.5
 
 
-@pytest.mark.parametrize("kernel", [5, 10])
-def test_cleaning_brings_noisy_clouds_back_near_the_exact_ones(kernel: int) -> None:
-    raw, cleaned = _extent_errors(kernel, None), _extent_errors(kernel, MaskCleaning())
-    assert np.median(cleaned) < 0.25 * np.median(raw)
-    assert np.median(cleaned) < 0.01
-    assert np.quantile(cleaned, 0.9) < 0.5 * np.quantile(raw, 0.9)
-
-
-def test_cleaning_exact_masks_changes_little() -> None:
-    assert np.median(_extent_errors(0, MaskCleaning())) < 0.005
+def test_bench_cleaning_refuses_a_bad_count() -> None:
+    with pytest.raises(ValueError, match="--problems"):
+        bench_cleaning(0)
