@@ -686,7 +686,9 @@ def plot_categories(results: Mapping[str, Any], path: Path) -> Path:
         title = "open against closed loop"
     elif suite == "noise":
         groups, table = _grid(
-            cells, lambda c: c["method"], lambda c: f"mask kernel {c['mask_kernel']}"
+            cells,
+            lambda c: c["method"] + ("\nmasks cleaned" if c.get("clean_masks") else ""),
+            lambda c: f"mask kernel {c['mask_kernel']}",
         )
         title = "constrained packing under segmentation-mask noise"
     elif suite == "memory":
