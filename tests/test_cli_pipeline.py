@@ -1,85 +1,53 @@
-"""generate → train → eval-model through the `p2p` command, on a tiny run (small model)."""
+"""generate → train → eval-model through the `p2p` command, on a tiny run (small model).
+
+Commands run in turn through one driver process (`tests.cli_driver.p2p_many`), a fork each, so
+torch is imported once per test rather than once per command."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from tests.cli_driver import PIPELINE, Run, p2p_many
+
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
 
-def p2p(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "p2p_tamp.cli", *args], capture_output=True, text=True, timeout=600
-    )
+def _run(folder: Path, *commands: list[str]) -> list[Run]:
+    return p2p_many(commands, folder, PIPELINE)
 
 
 def test_generate_train_eval(tmp_path: Path) -> None:
     data, traj, model = tmp_path / "data", tmp_path / "traj", tmp_path / "model"
-    out = p2p(
-        "generate",
-        "--transitions",
-        "16",
-        "--shard-size",
-        "8",
-        "--seed",
-        "4",
-        "--out",
-        str(data),
-        "--json",
-    )
-    assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout)["written"] == 16
-    out = p2p(
-        "generate",
-        "--transitions",
-        "4",
-        "--horizon",
-        "2",
-        "--seed",
-        "5",
-        "--out",
-        str(traj),
-        "--json",
-    )
-    assert out.returncode == 0, out.stderr
-
-    out = p2p(
-        "train",
-        "--data",
-        str(data),
-        "--small",
-        "--epochs",
-        "1",
-        "--dropout",
-        "0.25",
-        "--out",
-        str(model),
-        "--json",
-    )
-    assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout)["epochs"] == 1
+    tuned, frozen = tmp_path / "tuned", tmp_path / "frozen"
+    made, traj_made, trained, again, evaluated, tune, tuned_eval, freeze, frozen_eval, alone, other = _run(
+        tmp_path / "runs",
+        ["generate", "--transitions", "16", "--shard-size", "8", "--seed", "4", "--out", str(data), "--json"],
+        ["generate", "--transitions", "4", "--horizon", "2", "--seed", "5", "--out", str(traj), "--json"],
+        ["train", "--data", str(data), "--small", "--epochs", "1", "--dropout", "0.25", "--out", str(model), "--json"],
+        ["train", "--data", str(data), "--small", "--epochs", "1", "--out", str(model)],
+        ["eval-model", "--model", str(model), "--data", str(data), "--data", str(traj), "--card", "--json"],
+        # Fine-tuning from that checkpoint: its card tells both runs apart.
+        ["train", "--data", str(data), "--init", str(model), "--epochs", "1", "--out", str(tuned)],
+        ["eval-model", "--model", str(tuned), "--data", str(data), "--card", "--json"],
+        # Stage two: all but the encoder, on its cached features, the moved relations weighted.
+        ["train", "--data", str(data), "--init", str(tuned), "--freeze-encoder", "--moved-weight", "4", "--epochs", "1", "--out", str(frozen)],
+        ["eval-model", "--model", str(frozen), "--data", str(data), "--card"],
+        ["train", "--data", str(data), "--freeze-encoder", "--out", str(tmp_path / "x")],
+        ["train", "--data", str(data), "--init", str(model), "--variant", "erd", "--out", str(tmp_path / "erd")],
+    )  # fmt: skip
+    assert made.returncode == 0, made.stderr
+    assert json.loads(made.stdout)["written"] == 16
+    assert traj_made.returncode == 0, traj_made.stderr
+    assert trained.returncode == 0, trained.stderr
+    assert json.loads(trained.stdout)["epochs"] == 1
     stored = json.loads((model / "config.json").read_text())
     assert stored["model"]["dropout"] == 0.25
     assert (model / "weights.pt").exists() and (model / "config.json").exists()
-    again = p2p("train", "--data", str(data), "--small", "--epochs", "1", "--out", str(model))
     assert again.returncode == 2 and "--resume" in again.stderr
 
-    out = p2p(
-        "eval-model",
-        "--model",
-        str(model),
-        "--data",
-        str(data),
-        "--data",
-        str(traj),
-        "--card",
-        "--json",
-    )
-    assert out.returncode == 0, out.stderr
-    report = json.loads(out.stdout)
+    assert evaluated.returncode == 0, evaluated.stderr
+    report = json.loads(evaluated.stdout)
     single = report["single_step"][str(data)]
     assert set(single["current"]["per_group"]) == {"unary", "spatial", "feasibility"}
     horizons = report["multi_step"][str(traj)]
@@ -97,14 +65,8 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     )
     assert json.loads((model / "eval.json").read_text()) == report
 
-    # Fine-tuning from that checkpoint: its card tells both runs apart.
-    tuned = tmp_path / "tuned"
-    out = p2p(
-        "train", "--data", str(data), "--init", str(model), "--epochs", "1", "--out", str(tuned)
-    )
-    assert out.returncode == 0, out.stderr
-    out = p2p("eval-model", "--model", str(tuned), "--data", str(data), "--card", "--json")
-    assert out.returncode == 0, out.stderr
+    assert tune.returncode == 0, tune.stderr
+    assert tuned_eval.returncode == 0, tuned_eval.stderr
     card = (tuned / "MODEL_CARD.md").read_text()
     assert (
         f"Run 1 (its weights were then in `{model.name}`):" in card
@@ -112,56 +74,50 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     )
     assert card.count(f"`{data.name}`: 16 transitions") >= 2
     assert "- trained in ≤ 90 min wall time, all runs: met" in card
-    # Stage two: all but the encoder, on its cached features, the moved relations weighted.
-    frozen = tmp_path / "frozen"
-    out = p2p(
-        "train", "--data", str(data), "--init", str(tuned), "--freeze-encoder",
-        "--moved-weight", "4", "--epochs", "1", "--out", str(frozen),
-    )  # fmt: skip
-    assert out.returncode == 0, out.stderr
-    assert p2p("eval-model", "--model", str(frozen), "--data", str(data), "--card").returncode == 0
+
+    assert freeze.returncode == 0, freeze.stderr
+    assert frozen_eval.returncode == 0, frozen_eval.stderr
     card = (frozen / "MODEL_CARD.md").read_text()
     assert card.count("its weights were then in") == 2 and "Run 3, this checkpoint:" in card
     assert "Training wall time over all 3 runs:" in card
     assert "encoder frozen (`--freeze-encoder`)" in card
     assert "weigh 4× the others' in L_fp (`--moved-weight 4`)" in card
     assert "encoding the clouds took" in card
-    alone = p2p("train", "--data", str(data), "--freeze-encoder", "--out", str(tmp_path / "x"))
     assert alone.returncode == 2 and "give it with --init" in alone.stderr
-    other = p2p(
-        "train", "--data", str(data), "--init", str(model), "--variant", "erd",
-        "--out", str(tmp_path / "erd"),
-    )  # fmt: skip
     assert other.returncode == 2 and "holds variant 'delta', requested 'erd'" in other.stderr
 
 
 def test_bad_dropout_is_named_before_data_is_read(tmp_path: Path) -> None:
-    out = p2p("train", "--data", str(tmp_path / "none"), "--dropout", "1", "--out", str(tmp_path))
+    (out,) = _run(
+        tmp_path / "runs",
+        ["train", "--data", str(tmp_path / "none"), "--dropout", "1", "--out", str(tmp_path)],
+    )
     assert out.returncode == 2
     assert "dropout: must be in [0, 1), got 1.0" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_training_on_trajectories_is_refused(tmp_path: Path) -> None:
     traj = tmp_path / "traj"
-    assert (
-        p2p("generate", "--transitions", "2", "--horizon", "2", "--out", str(traj)).returncode == 0
+    made, out = _run(
+        tmp_path / "runs",
+        ["generate", "--transitions", "2", "--horizon", "2", "--out", str(traj)],
+        ["train", "--data", str(traj), "--small", "--out", str(tmp_path / "m")],
     )
-    out = p2p("train", "--data", str(traj), "--small", "--out", str(tmp_path / "m"))
+    assert made.returncode == 0, made.stderr
     assert out.returncode == 2
     assert "needs single-step transitions" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_corrupt_dataset_is_named(tmp_path: Path) -> None:
     data = tmp_path / "data"
-    assert p2p("generate", "--transitions", "4", "--out", str(data)).returncode == 0
+    (made,) = _run(tmp_path / "made", ["generate", "--transitions", "4", "--out", str(data)])
+    assert made.returncode == 0, made.stderr
     shard = next(data.glob("shard-*.npz"))
     shard.write_bytes(shard.read_bytes()[:500])
-    out = p2p("train", "--data", str(data), "--small", "--out", str(tmp_path / "m"))
+    train = ["train", "--data", str(data), "--small", "--out", str(tmp_path / "m")]
+    # asked to, training skips it with a warning (here: the only shard, so nothing is left)
+    out, skipping = _run(tmp_path / "runs", train, [*train, "--skip-corrupt"])
     assert out.returncode == 2
     assert f"{shard.name}: checksum mismatch" in out.stderr
-    # asked to, training skips it with a warning (here: the only shard, so nothing is left)
-    out = p2p(
-        "train", "--data", str(data), "--small", "--skip-corrupt", "--out", str(tmp_path / "m")
-    )
-    assert "skipping" in out.stderr and shard.name in out.stderr
-    assert out.returncode == 2 and "no readable shards" in out.stderr
+    assert "skipping" in skipping.stderr and shard.name in skipping.stderr
+    assert skipping.returncode == 2 and "no readable shards" in skipping.stderr

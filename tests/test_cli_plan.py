@@ -1,102 +1,24 @@
 """`p2p plan` and `p2p detect` as a user runs them: exit codes, one-line errors, --json, --out.
 
-Importing the library takes most of a `p2p` call's time on a small machine, so the bad-input
-cases run through one driver process that imports `p2p_tamp.cli` once and then runs each command
-as `python -m p2p_tamp.cli` would (runpy, `__main__`) in a fork of its own, with its own stdout,
-stderr and exit status. The successful `plan --execute` runs as a plain subprocess.
+The bad-input cases run through one driver process (`tests.cli_driver.p2p_many`); the
+successful `plan --execute` runs as a plain subprocess.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
+from tests.cli_driver import Run, p2p, p2p_many
 from tests.conftest import KITCHEN, PROBLEMS
 
 ROOT = PROBLEMS.parent
 PACKING = PROBLEMS / "test" / "packing" / "packing-1-0.pddl"  # mug_1: table -> shelf_low
 DRAWER = PROBLEMS / "test" / "drawer" / "drawer-1-1.pddl"  # cylinder_1 shut in drawer_1
-
-_DRIVER = r"""
-import json, os, runpy, sys, traceback
-import p2p_tamp.cli  # noqa: F401  (imported once, before the forks)
-
-jobs, folder = json.loads(sys.argv[1]), sys.argv[2]
-for i, argv in enumerate(jobs):
-    pid = os.fork()
-    if pid == 0:
-        out = os.open(f"{folder}/{i}.out", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
-        err = os.open(f"{folder}/{i}.err", os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
-        os.dup2(out, 1)
-        os.dup2(err, 2)
-        sys.argv = ["p2p", *argv]
-        code = 0
-        try:  # what `python -m p2p_tamp.cli ARGV` does, exit status included
-            runpy.run_module("p2p_tamp.cli", run_name="__main__", alter_sys=True)
-        except SystemExit as stop:
-            if stop.code is None or isinstance(stop.code, int):
-                code = stop.code or 0
-            else:
-                print(stop.code, file=sys.stderr)
-                code = 1
-        except BaseException:
-            traceback.print_exc()
-            code = 1
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
-    _, status = os.waitpid(pid, 0)
-    print(os.waitstatus_to_exitcode(status), flush=True)
-"""
-
-
-@dataclass(frozen=True)
-class Run:
-    returncode: int
-    stdout: str
-    stderr: str
-
-
-def p2p(*args: str, timeout: float = 300) -> Run:
-    out = subprocess.run(
-        [sys.executable, "-m", "p2p_tamp.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=ROOT,
-    )
-    return Run(out.returncode, out.stdout, out.stderr)
-
-
-#: variables that would configure the llm proposer; cleared so the tests see none
-_LLM_ENVIRONMENT = ("OPENAI_BASE_URL", "OPENAI_API_KEY", "OPENAI_MODEL", "P2P_LLM_MODEL")
-
-
-def p2p_many(commands: list[list[str]], folder: Path, timeout: float = 300) -> list[Run]:
-    """Each command as `python -m p2p_tamp.cli COMMAND`, one import shared by all (see above)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    driver = subprocess.run(
-        [sys.executable, "-c", _DRIVER, json.dumps(commands), str(folder)],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=ROOT,
-        env={k: v for k, v in os.environ.items() if k not in _LLM_ENVIRONMENT},
-    )
-    assert driver.returncode == 0, driver.stderr
-    codes = [int(line) for line in driver.stdout.split()]
-    assert len(codes) == len(commands), driver.stderr
-    return [
-        Run(code, (folder / f"{i}.out").read_text(), (folder / f"{i}.err").read_text())
-        for i, code in enumerate(codes)
-    ]
 
 
 # ----------------------------------------------------------------------------- plan --execute
