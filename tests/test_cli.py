@@ -111,9 +111,9 @@ def test_every_command_module_registers_the_command_it_is_listed_under() -> None
         assert alone is not None and list(alone) == [name]
 
 
-def test_a_light_command_starts_without_torch_or_the_planners() -> None:
+def test_a_light_command_and_the_listing_start_without_torch_or_the_planners() -> None:
     script = (
-        "import sys; from p2p_tamp.cli import build_parser; build_parser('goal'); "
+        "import sys; from p2p_tamp.cli import build_parser; build_parser('goal'); build_parser(); "
         "print(' '.join(m for m in ('torch', 'pybullet', 'pddlgym', 'openai') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)

@@ -16,35 +16,45 @@ from typing import Final
 from p2p_tamp.allocator import keep_freed_memory
 from p2p_tamp.cli.common import EXIT_BAD_INPUT, Parser
 
-#: command → its module in p2p_tamp.cli, in the order `p2p --help` lists them. Only the module of
-#: the command being run is imported: the others' dependencies (torch, PyBullet, the planners,
-#: openai) would cost seconds of start-up that the command does not need.
-COMMANDS: Final = {
-    "check-domain": "check_domain",
-    "solve-symbolic": "solve_symbolic",
-    "make-problems": "make_problems",
-    "render-scene": "render_scene",
-    "generate": "generate",
-    "train": "train",
-    "eval-model": "eval_model",
-    "plot-horizons": "plot_horizons",
-    "detect": "detect",
-    "goal": "goal",
-    "propose": "propose",
-    "plan": "plan",
-    "sweep": "sweep",
-    "evaluate": "evaluate",
-    "bench": "bench",
+#: command → (its module in p2p_tamp.cli, its one-line summary), in the order `p2p --help` lists
+#: them. Only the module of the command being run is imported: the others' dependencies (torch,
+#: PyBullet, the planners, openai) would cost seconds of start-up that the command does not need,
+#: and `p2p --help` (or an unknown command) lists the summaries without importing any.
+COMMANDS: Final[dict[str, tuple[str, str]]] = {
+    "check-domain": ("check_domain", "parse a domain (and problem), print its contents"),
+    "solve-symbolic": ("solve_symbolic", "plan with a symbolic planner and validate"),
+    "make-problems": ("make_problems", "make scene-backed benchmark problems (PDDL + scene)"),
+    "render-scene": ("render_scene", "picture: camera image beside the segmented clouds"),
+    "generate": ("generate", "generate a single-step transition (or trajectory) dataset"),
+    "train": ("train", "train a relational dynamics model on generated transitions"),
+    "eval-model": ("eval_model", "single-step and horizon accuracy of a checkpoint"),
+    "plot-horizons": (
+        "plot_horizons",
+        "picture: position error and F1 per horizon, from eval-model reports",
+    ),
+    "detect": ("detect", "detected facts with probabilities, against the :init"),
+    "goal": ("goal", "read a goal in plain words as PDDL (no LLM)"),
+    "propose": ("propose", "list a proposer's skeletons for a problem"),
+    "plan": ("plan", "plan from the scene's point clouds (and execute it)"),
+    "sweep": ("sweep", "plan + execute a family's test problems, count outcomes"),
+    "evaluate": (
+        "evaluate",
+        "run an experiment suite (plan + execute), write results, report, plots",
+    ),
+    "bench": ("bench", "measure a speed target and print the figure"),
 }
 
 
 def build_parser(command: str | None = None) -> Parser:
-    """The parser of every command, or of `command` alone."""
+    """The parser of `command` alone, or a listing of every command (their summaries, none of
+    their arguments)."""
     parser = Parser(prog="p2p", description="Points2Plans planner: symbolic–geometric TAMP.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for name, module in COMMANDS.items():
-        if command in (None, name):
+    for name, (module, summary) in COMMANDS.items():
+        if command == name:
             importlib.import_module(f"p2p_tamp.cli.{module}").add(sub)
+        elif command is None:
+            sub.add_parser(name, help=summary)
     return parser
 
 

@@ -9,7 +9,7 @@ from p2p_tamp.cli.common import EXIT_OK, emit
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    bench = sub.add_parser("bench", help="measure a speed target and print the figure")
+    bench = sub.add_parser("bench")
     bench.add_argument("what", choices=sorted(BENCHMARKS))
     bench.add_argument("--workers", type=int, default=2, help="datagen: worker processes")
     bench.add_argument("--transitions", type=int, default=400, help="datagen: transitions to time")

@@ -8,7 +8,7 @@ from p2p_tamp.cli.common import EXIT_OK, emit
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    check = sub.add_parser("check-domain", help="parse a domain (and problem), print its contents")
+    check = sub.add_parser("check-domain")
     check.add_argument("domain")
     check.add_argument("problem", nargs="?")
     check.add_argument("--json", action="store_true", help="one JSON object on stdout")

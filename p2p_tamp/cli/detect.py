@@ -14,7 +14,7 @@ if TYPE_CHECKING:
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    de = sub.add_parser("detect", help="detected facts with probabilities, against the :init")
+    de = sub.add_parser("detect")
     de.add_argument(
         "problem", nargs="+", help="problem .pddl files (scene beside each), or catalogue folders"
     )

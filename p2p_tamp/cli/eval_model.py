@@ -11,7 +11,7 @@ from p2p_tamp.rollout.strategies import rollout_strategies
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    ev = sub.add_parser("eval-model", help="single-step and horizon accuracy of a checkpoint")
+    ev = sub.add_parser("eval-model")
     ev.add_argument("--model", required=True, help="checkpoint directory")
     ev.add_argument(
         "--data",

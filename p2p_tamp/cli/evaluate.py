@@ -48,9 +48,7 @@ def _non_negative_int(text: str) -> int:
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    ev = sub.add_parser(
-        "evaluate", help="run an experiment suite (plan + execute), write results, report, plots"
-    )
+    ev = sub.add_parser("evaluate")
     ev.add_argument(
         "--suite",
         required=True,

@@ -11,9 +11,7 @@ from p2p_tamp.data.policy import PRIMITIVE_WEIGHTS
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    gen = sub.add_parser(
-        "generate", help="generate a single-step transition (or trajectory) dataset"
-    )
+    gen = sub.add_parser("generate")
     gen.add_argument(
         "--task",
         default="mixed",

@@ -9,7 +9,7 @@ from p2p_tamp.cli.common import EXIT_NO_PLAN, EXIT_OK, emit
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    go = sub.add_parser("goal", help="read a goal in plain words as PDDL (no LLM)")
+    go = sub.add_parser("goal")
     go.add_argument("problem", nargs="?", help="a problem .pddl with its .scene.json beside it")
     go.add_argument("text", nargs="?", help='e.g. "put all the cups on the low shelf"')
     go.add_argument("--domain", help="domain .pddl (default: domains/<name>.pddl found upwards)")

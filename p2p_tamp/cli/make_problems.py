@@ -9,7 +9,7 @@ from p2p_tamp.data.problems import FAMILY_SIZES
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    mk = sub.add_parser("make-problems", help="make scene-backed benchmark problems (PDDL + scene)")
+    mk = sub.add_parser("make-problems")
     mk.add_argument("--task", required=True, choices=sorted(FAMILY_SIZES))
     mk.add_argument("--objects", type=int, required=True, help="movable objects per scene")
     mk.add_argument("--seed", type=int, default=0, help="1 reproduces the shipped test split")

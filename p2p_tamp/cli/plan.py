@@ -23,7 +23,7 @@ from p2p_tamp.symbolic.planning import PLANNERS
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    pl = sub.add_parser("plan", help="plan from the scene's point clouds (and execute it)")
+    pl = sub.add_parser("plan")
     pl.add_argument("problem", help="a problem .pddl with its .scene.json beside it")
     pl.add_argument("--domain", help="domain .pddl (default: domains/<name>.pddl found upwards)")
     pl.add_argument("--model-dir", default="learned_models", help="where the checkpoints are")

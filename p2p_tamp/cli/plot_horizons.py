@@ -8,9 +8,7 @@ from p2p_tamp.cli.common import EXIT_OK, emit
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    ph = sub.add_parser(
-        "plot-horizons", help="picture: position error and F1 per horizon, from eval-model reports"
-    )
+    ph = sub.add_parser("plot-horizons")
     ph.add_argument(
         "reports", nargs="+", help="checkpoint directories (their eval.json) or report files"
     )

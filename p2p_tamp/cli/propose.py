@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    pr = sub.add_parser("propose", help="list a proposer's skeletons for a problem")
+    pr = sub.add_parser("propose")
     pr.add_argument("problem", help="a problem .pddl with its .scene.json beside it")
     pr.add_argument("--domain", help="domain .pddl (default: domains/<name>.pddl found upwards)")
     pr.add_argument("--proposer", choices=proposer_names(), default="pddl")

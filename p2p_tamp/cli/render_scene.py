@@ -8,7 +8,7 @@ from p2p_tamp.cli.common import EXIT_OK, emit
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    rs = sub.add_parser("render-scene", help="picture: camera image beside the segmented clouds")
+    rs = sub.add_parser("render-scene")
     rs.add_argument("problem", help="a problem .pddl (scene beside it) or a .scene.json")
     rs.add_argument("--out", required=True, help="PNG file to write")
     rs.add_argument("--seed", type=int, default=0, help="farthest-point-sampling seed")

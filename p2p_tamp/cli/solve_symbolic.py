@@ -9,7 +9,7 @@ from p2p_tamp.symbolic.planning import PLANNERS
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    solve = sub.add_parser("solve-symbolic", help="plan with a symbolic planner and validate")
+    solve = sub.add_parser("solve-symbolic")
     solve.add_argument("domain")
     solve.add_argument("problem")
     solve.add_argument("--planner", choices=PLANNERS, default="fast-downward")

@@ -14,7 +14,7 @@ from p2p_tamp.proposers import fallback_chain, proposer_names
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    sw = sub.add_parser("sweep", help="plan + execute a family's test problems, count outcomes")
+    sw = sub.add_parser("sweep")
     sw.add_argument("--family", required=True, choices=sorted(FAMILY_SIZES))
     sw.add_argument("--objects", type=positive_int, required=True, help="movable objects")
     sw.add_argument("--problems", default="problems/test", help="catalogue folder")

@@ -10,7 +10,7 @@ from p2p_tamp.model.dynamics import dynamics_variants
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    tr = sub.add_parser("train", help="train a relational dynamics model on generated transitions")
+    tr = sub.add_parser("train")
     tr.add_argument(
         "--data",
         required=True,
