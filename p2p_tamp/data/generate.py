@@ -34,6 +34,7 @@ from p2p_tamp.data.shards import (
     write_manifest,
     write_shard,
 )
+from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 from p2p_tamp.sim.generate import TASKS, random_scene
 from p2p_tamp.sim.world import Action, World
@@ -326,7 +327,7 @@ def generate(
         return manifest
     context = multiprocessing.get_context("spawn")  # each worker builds its own PyBullet client
     workers = min(config.workers, len(jobs))
-    with context.Pool(workers) as pool:
+    with context.Pool(workers, die_with_parent) as pool:
         for info in pool.imap_unordered(_work, jobs):
             done[info.file] = info
             shards = tuple(sorted(done.values(), key=lambda s: s.file))

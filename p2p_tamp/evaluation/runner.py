@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
 
 from p2p_tamp.evaluation.suites import Cell, TrialSpec
+from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 
 if TYPE_CHECKING:
@@ -128,6 +129,8 @@ _STATE: dict[str, Any] = {"planners": {}, "settings": PlannerSettings()}
 
 def _init(settings: PlannerSettings, threads: int) -> None:
     import torch
+
+    die_with_parent()
 
     torch.set_num_threads(threads)
     _STATE["planners"] = {}

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Final, TextIO
 
 from p2p_tamp.planner.plan import PlannerConfig
 from p2p_tamp.planner.records import PlanResult, PlanStatus
+from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 from p2p_tamp.symbolic.records import GroundAction, Skeleton
 
@@ -74,6 +75,8 @@ def _init(config: PlannerConfig, model_dir: str, threads: int) -> None:
     import torch
 
     from p2p_tamp.planner.plan import Planner
+
+    die_with_parent()
 
     torch.set_num_threads(threads)
     _WORKER["planner"] = Planner(config, model_dir)
