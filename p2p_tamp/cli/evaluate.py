@@ -5,10 +5,13 @@ results.json, report.md and plots under --out (see `evaluation/suites.py` for th
     p2p evaluate --suite packing --trials 100 --workers 2 --seed 0 --out runs/packing
     p2p evaluate --suite packing --trials 1 --objects 1 --limit-methods greedy oracle --out tiny
     p2p evaluate --suite horizon --trials 20 --out runs/horizon
-    p2p evaluate --suite packing --out runs/packing --report-only   # redraw from results.json
+    p2p evaluate --suite packing --trials 100 --out runs/packing --report-only   # no new trials
 
 A killed run continues when the same command is given again (same --out): finished trials are
-read from `<out>/trials.jsonl` and not run again.
+read from `<out>/trials.jsonl` and not run again. Ctrl-C or SIGTERM stops a run: no new trial
+starts, the running ones finish (a second Ctrl-C abandons them), and the partial results and
+report are written (exit status 130). `--report-only` writes them from `trials.jsonl` for any
+folder, a killed run's included.
 """
 
 from __future__ import annotations
@@ -17,11 +20,13 @@ import argparse
 import datetime
 import os
 import platform
+import signal
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Final
+from typing import TYPE_CHECKING, Any, Final
 
 from p2p_tamp.cli.common import (
     EXIT_OK,
@@ -34,10 +39,15 @@ from p2p_tamp.cli.common import (
 from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
 
+if TYPE_CHECKING:
+    from p2p_tamp.evaluation.suites import TrialSpec
+
 #: Seed of the horizon suite's trajectories for suite seed 0: that of the shipped evaluation's
 #: 8-step trajectories (`p2p generate --horizon 8 --seed 2`; training used 0, validation 1).
 HORIZON_DATA_SEED: Final = 2
 HORIZON_STEPS: Final = 8
+#: Exit status of a run stopped by Ctrl-C or SIGTERM (after writing its partial report).
+EXIT_INTERRUPTED: Final = 130
 
 
 def _non_negative_int(text: str) -> int:
@@ -94,7 +104,10 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="skeletons each proposer may offer the optimiser (the planner's default: 4)",
     )
     ev.add_argument(
-        "--report-only", action="store_true", help="redraw report.md and plots from results.json"
+        "--report-only",
+        action="store_true",
+        help="write results.json, report.md and plots from the trials finished in --out "
+        "(a run that was killed: a partial report) without running any",
     )
     add_llm_arguments(ev)
     ev.add_argument("--json", action="store_true", help="one JSON object on stdout")
@@ -150,11 +163,12 @@ def _llm(args: argparse.Namespace) -> tuple[Any, str]:
 
 def run(args: argparse.Namespace) -> int:
     from p2p_tamp.evaluation.report import read_results, write_report
+    from p2p_tamp.evaluation.runner import TRIALS_FILE
     from p2p_tamp.evaluation.suites import check_suite
 
     check_suite(args.suite)
     out = Path(args.out)
-    if args.report_only:
+    if args.report_only and (args.suite == "horizon" or not (out / TRIALS_FILE).exists()):
         results = read_results(out)
         if results["suite"] != args.suite:
             raise ValueError(f"{out}: holds suite {results['suite']!r}, not {args.suite!r}")
@@ -168,6 +182,11 @@ def run(args: argparse.Namespace) -> int:
     if args.suite == "horizon":
         return _run_horizon(args, out)
     return _run_trials(args, out)
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    """SIGTERM read as a Ctrl-C: the run stops the same way and writes its partial report."""
+    raise KeyboardInterrupt
 
 
 def _run_trials(args: argparse.Namespace, out: Path) -> int:
@@ -201,10 +220,16 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         **settings.fingerprint(),
     }
     check_run_settings(out, fingerprint)
+    if args.report_only:
+        return _report_from_trials(args, out, specs, fingerprint, notes)
     stream = None if args.json else sys.stderr
-    progress = run_trials(
-        specs, out, settings, workers=args.workers, threads=_threads(args), stream=stream
-    )
+    previous_handler = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        progress = run_trials(
+            specs, out, settings, workers=args.workers, threads=_threads(args), stream=stream
+        )
+    finally:
+        signal.signal(signal.SIGTERM, previous_handler)
     results = build_results(
         args.suite,
         progress.records,
@@ -216,6 +241,7 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
             "elapsed_seconds": round(time.perf_counter() - start, 1),
             "reused": progress.reused,
             "ran": progress.ran,
+            "planned": len(specs),
             "scenes_generated": progress.scenes_made,
             "workers": args.workers,
             "threads": _threads(args),
@@ -249,7 +275,74 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
             for c in results["cells"]
         ],
     }
+    if progress.stopped:
+        lines.append(
+            f"stopped after {len(progress.records)} of {len(specs)} trials: the results and "
+            "report are partial; the same command continues the run"
+        )
+        payload["status"] = "stopped"
     emit(args, payload, "\n".join(lines))
+    return EXIT_INTERRUPTED if progress.interrupted else EXIT_OK
+
+
+def _report_from_trials(
+    args: argparse.Namespace,
+    out: Path,
+    specs: Sequence[TrialSpec],
+    fingerprint: dict[str, Any],
+    notes: list[str],
+) -> int:
+    """--report-only for a run folder with trials.jsonl: results, report and plots from the
+    finished trials this command asks for (a run that was killed: a partial report). When
+    results.json already holds exactly those trials, it is only redrawn."""
+    from p2p_tamp.evaluation.report import (
+        RESULTS_FILE,
+        build_results,
+        read_results,
+        write_report,
+        write_results,
+    )
+    from p2p_tamp.evaluation.runner import TRIALS_FILE, read_trials
+    from p2p_tamp.evaluation.suites import scenes_used
+
+    found = read_trials(out / TRIALS_FILE)
+    records = sorted((found[s.key] for s in specs if s.key in found), key=lambda r: r.key)
+    keys = [r.key for r in records]
+    previous = out / RESULTS_FILE
+    if previous.exists() and [t["key"] for t in read_results(previous)["trials"]] == keys:
+        results = read_results(previous)
+    else:
+        results = build_results(
+            args.suite,
+            records,
+            settings={**fingerprint, "trials_per_cell": args.trials},
+            run={
+                "command": _command(args).replace(" --report-only", ""),
+                "created": _now(),
+                "machine": _machine(),
+                "planned": len(specs),
+                "workers": args.workers,
+                "threads": _threads(args),
+                "from_trials_file": True,
+            },
+            scenes=scenes_used(specs),
+            notes=notes,
+        )
+    path = write_results(results, out)
+    report, plots = write_report(results, out)
+    emit(
+        args,
+        {
+            "status": "ok",
+            "results": str(path),
+            "report": str(report),
+            "plots": [str(p) for p in plots],
+            "finished": len(records),
+            "planned": len(specs),
+        },
+        f"{len(records)} of {len(specs)} trials finished; wrote {path}, {report}"
+        + "".join(f", {p}" for p in plots),
+    )
     return EXIT_OK
 
 

@@ -252,14 +252,37 @@ def _header(results: Mapping[str, Any], title: str) -> list[str]:
         f"- machine: {machine.get('cpu_count', '?')} CPUs (`os.cpu_count()`), "
         f"{machine.get('platform', '?')}, Python {machine.get('python', '?')}"
         + (f", commit `{machine['commit']}`" if machine.get("commit") else ""),
-        f"- wall time: {run.get('elapsed_seconds', 0):.0f} s"
-        + (
-            f" (this invocation, which ran {run.get('ran', 0)} trials and reused {reused} "
-            "finished by an earlier one)"
-            if reused
-            else ""
-        ),
     ]
+    if "elapsed_seconds" in run:
+        lines.append(
+            f"- wall time: {run['elapsed_seconds']:.0f} s"
+            + (
+                f" (this invocation, which ran {run.get('ran', 0)} trials and reused {reused} "
+                "finished by an earlier one)"
+                if reused
+                else ""
+            )
+        )
+    else:
+        lines.append("- wall time: not recorded (written by `--report-only` from trials.jsonl)")
+    trial_seconds = sum(t.get("wall_seconds", 0.0) for t in results.get("trials", []))
+    if trial_seconds:
+        workers = run.get("workers") or 1
+        lines.append(
+            f"- trial time: {trial_seconds / 3600:.2f} h summed over the trials' wall times"
+            + (
+                f", ≈ {trial_seconds / 3600 / workers:.2f} h on {workers} workers"
+                if workers > 1
+                else ""
+            )
+            + " (across every invocation that ran them)"
+        )
+    finished, planned = len(results.get("trials", [])), run.get("planned")
+    if planned is not None and finished < planned:
+        lines.append(
+            f"- **partial run: {finished} of {planned} trials finished** (the run was stopped; "
+            "the same command continues it)"
+        )
     settings = results.get("settings", {})
     if settings:
         lines.append("- settings: " + ", ".join(f"{k} {v}" for k, v in sorted(settings.items())))

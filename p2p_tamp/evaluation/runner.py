@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import signal
 import sys
 import time
 import traceback
 from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, as_completed, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
@@ -131,6 +132,9 @@ def _init(settings: PlannerSettings, threads: int) -> None:
     import torch
 
     die_with_parent()
+    # A Ctrl-C at the terminal reaches the whole process group: the parent alone decides what
+    # stops (it lets the running trials finish, see `_execute`).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     torch.set_num_threads(threads)
     _STATE["planners"] = {}
@@ -334,7 +338,8 @@ class Progress:
     ran: int = 0
     scenes_made: int = 0
     records: list[TrialRecord] = field(default_factory=list)
-    stopped: bool = False  # stop_after reached: not every spec has a record
+    stopped: bool = False  # interrupted or stop_after reached: not every spec has a record
+    interrupted: bool = False  # KeyboardInterrupt (Ctrl-C, or SIGTERM through the CLI)
 
 
 def read_trials(path: Path) -> dict[str, TrialRecord]:
@@ -381,8 +386,11 @@ def run_trials(
     stop_after: int | None = None,
 ) -> Progress:
     """Run every spec without a finished record in `out/trials.jsonl`, appending each as it
-    finishes; return the records of all specs (sorted by key). stop_after: stop once that many
-    trials were run now (what an interrupted run leaves; for tests)."""
+    finishes; return the records of all specs that have one (sorted by key). stop_after: stop
+    once that many trials were run now (what an interrupted run leaves; for tests). A
+    KeyboardInterrupt stops the run instead of propagating: no new trial starts, the running
+    ones finish and are recorded (a second interrupt abandons them; resuming runs them again),
+    and the progress says `interrupted`."""
     if workers < 0:
         raise ValueError(f"workers: must be at least 0, got {workers}")
     out = Path(out)
@@ -409,7 +417,10 @@ def run_trials(
             new.append(trial)
 
         if pending:
-            _execute(pending, scenes, settings, workers, threads, stream, stop_after, record)
+            try:
+                _execute(pending, scenes, settings, workers, threads, stream, stop_after, record)
+            except KeyboardInterrupt:
+                progress.interrupted = True
     progress.ran = len(new)
     progress.scenes_made = len(scenes)
     finished.update({r.key: r for r in new})
@@ -458,6 +469,7 @@ def _execute(
     # killable child process.
     size = min(workers, max(len(pending), len(scenes)))
     pool = ProcessPoolExecutor(size, context, _init, (settings, threads))
+    abandon = False
     try:
         if scenes:
             bar = ProgressBar(len(scenes), "scenes", stream)
@@ -465,14 +477,46 @@ def _execute(
             for i, made in enumerate(as_completed(jobs)):
                 bar.update(i + 1, made.result())
         bar = ProgressBar(limit, "trials", stream)
-        futures = [pool.submit(run_one, spec) for spec in pending]
-        for done, future in enumerate(as_completed(futures), 1):
-            trial = future.result()
-            record(trial)
-            bar.update(done, _describe(trial))
-            if done >= limit:
-                break
+        # One trial per worker at a time, the next handed out as one finishes: a stop lets only
+        # the trials that have started finish (the executor would have queued more).
+        queue = iter(pending[:limit])
+        running: set[Future[TrialRecord]] = set()
+
+        def hand_out() -> None:
+            spec = next(queue, None)
+            if spec is not None:
+                running.add(pool.submit(run_one, spec))
+
+        for _ in range(size):
+            hand_out()
+        try:
+            done = 0
+            while running:
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    running.discard(future)
+                    trial = future.result()
+                    record(trial)
+                    done += 1
+                    bar.update(done, _describe(trial))
+                    hand_out()
+        except KeyboardInterrupt:
+            if stream is not None:
+                print(
+                    f"\nstopping: {len(running)} running trials finish first "
+                    "(interrupt again to abandon them)",
+                    file=stream,
+                )
+            try:
+                for future in as_completed(running):
+                    record(future.result())
+            except KeyboardInterrupt:
+                abandon = True  # the second interrupt: the running trials are redone on resume
+            raise
     finally:
-        # On a stop or Ctrl-C: drop what has not started; what runs is lost (and redone on
-        # resume), what finished is already in trials.jsonl.
-        pool.shutdown(wait=True, cancel_futures=True)
+        if abandon:
+            # ProcessPoolExecutor.terminate_workers() from Python 3.14 on; 3.11 has only this.
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+        # What has not started is dropped; what finished is already in trials.jsonl.
+        pool.shutdown(wait=not abandon, cancel_futures=True)

@@ -285,3 +285,95 @@ def test_a_shifted_trial_draws_its_own_scene_under_the_shift(tmp_path: Path) -> 
     assert {(r["family"], r["shipped"], r["generated"]) for r in rows} == {
         (f"packing ({shift})", 0, 1) for shift in GENERALIZATION_SHIFTS
     }
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_report_only_writes_a_partial_report_of_a_stopped_run(
+    tiny_run: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "stopped"
+    specs = trial_specs(
+        "packing", SuiteOptions(1, 0, ("greedy", "oracle"), (1,)), TEST_PROBLEMS, out
+    )
+    settings = PlannerSettings(str(ROOT / "learned_models"))
+    run_trials(specs, out, settings, workers=0, threads=1, stream=None, stop_after=1)
+    (out / RUN_FILE).write_text((tiny_run / RUN_FILE).read_text())
+    args = _parse([*_TINY, "--workers", "2", "--out", str(out), "--report-only"])
+    assert evaluate.run(args) == 0
+    partial = read_results(out)
+    assert len(partial["trials"]) == 1 and partial["run"]["planned"] == 2
+    assert "--report-only" not in partial["run"]["command"]
+    report = (out / "report.md").read_text()
+    assert "partial run: 1 of 2 trials finished" in report and "on 2 workers" in report
+    # A finished run's own results.json is only redrawn: its run record stays.
+    finished = read_results(tiny_run)
+    args = _parse([*_TINY, "--workers", "1", "--out", str(tiny_run), "--report-only"])
+    assert evaluate.run(args) == 0
+    assert read_results(tiny_run) == finished
+    assert "partial run" not in (tiny_run / "report.md").read_text()
+
+
+def test_an_interrupt_stops_the_run_with_the_finished_trials(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C in the second trial (in this process): the first is kept, the rest never run."""
+    from p2p_tamp.evaluation import runner
+
+    specs = trial_specs(
+        "packing", SuiteOptions(2, 0, ("greedy", "oracle"), (1,)), TEST_PROBLEMS, tmp_path
+    )
+    started: list[str] = []
+
+    def fake_run_one(spec: runner.TrialSpec, settings: PlannerSettings) -> runner.TrialRecord:
+        started.append(spec.key)
+        if len(started) == 2:
+            raise KeyboardInterrupt
+        return runner.TrialRecord(
+            suite=spec.suite, cell=spec.cell, scene=spec.scene, index=spec.index,
+            seed=spec.seed, status="solved", success=True, failure="", reason="success",
+            score=1.0, steps=1, replans=0, proposer_used="pddl", seconds={}, wall_seconds=0.1,
+        )  # fmt: skip
+
+    monkeypatch.setattr(runner, "run_one", fake_run_one)
+    monkeypatch.setattr(runner, "missing_scenes", lambda specs: [])
+    progress = run_trials(specs, tmp_path, PlannerSettings(), workers=0, threads=1, stream=None)
+    assert progress.interrupted and progress.stopped
+    assert [r.key for r in progress.records] == started[:1] and len(specs) == 4
+    assert list(read_trials(tmp_path / TRIALS_FILE)) == started[:1]
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_sigterm_stops_a_run_and_writes_the_partial_report(tmp_path: Path) -> None:
+    """The command with one worker: SIGTERM once the first trial is written; the running one
+    finishes and is kept, the others do not start, and the partial report is written."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    argv = [*_TINY, "--trials", "2", "--workers", "1", "--out", str(out)]
+    command = subprocess.Popen(
+        [sys.executable, "-m", "p2p_tamp.cli", "evaluate", *argv],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    trials = out / TRIALS_FILE
+    deadline = time.monotonic() + 240
+    while not (trials.exists() and trials.read_text().count("\n") >= 1):
+        assert command.poll() is None and time.monotonic() < deadline
+        time.sleep(0.2)
+    os.kill(command.pid, signal.SIGTERM)
+    _, stderr = command.communicate(timeout=240)
+    assert command.returncode == 130, stderr
+    results = read_results(out)
+    finished = len(results["trials"])
+    assert 1 <= finished < 4 and results["run"]["planned"] == 4
+    assert finished == len(read_trials(trials))
+    assert f"partial run: {finished} of 4 trials finished" in (out / "report.md").read_text()
+    assert "stopping:" in stderr
