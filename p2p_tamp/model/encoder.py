@@ -2,7 +2,11 @@
 
 Every cloud is encoded independently (GroupNorm is per cloud, no batch statistics), so a rollout
 may re-encode only the clouds that moved and get bit-for-bit the features a full encode would give
-for those objects.
+for those objects. A moved cloud is a translated copy of its observed one, and the centres,
+neighbours and densities depend on the points' relative positions alone: the hybrid rollout
+computes them once per observed cloud (`PointConvEncoder.geometry`) and re-encodes with them,
+equal to a fresh encode up to float rounding (a K = 256, 4-step rollout of packing-4-0: latents
+within 4e-6, probabilities within 1e-5, 13 % faster).
 
 Layout is channels-last throughout ((B, S, K, C) tensors and nn.Linear), which avoids the
 permute/contiguous copies a Conv2d(kernel 1) formulation costs on CPU.
@@ -17,6 +21,9 @@ thread; grouped_conv alone took 61 s, farthest-point sampling alone did not fini
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import torch
 from torch import Tensor, nn
@@ -151,6 +158,42 @@ def _gather_rows(values: Tensor, index: Tensor) -> Tensor:
     return flat.view(*index.shape, channels)
 
 
+@dataclass(frozen=True, eq=False)
+class LayerGeometry:
+    """What one set-abstraction layer derives from its input points' positions alone, unchanged
+    when the cloud is translated: inverse kernel density (B, N, 1), centres (B, S) as indices
+    into the input (None where the layer keeps every point or groups all), each centre's
+    neighbours (B, S, K) (None for group-all), and the centres' squared distances (B, S, S) for
+    the next layer (None after group-all, or when not computed)."""
+
+    inverse_density: Tensor
+    centre_idx: Tensor | None
+    neighbours: Tensor | None
+    centre_dist: Tensor | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class CloudGeometry:
+    """Per layer, the translation-invariant structure of N clouds (`LayerGeometry` without the
+    distances): what a translated copy of a cloud can be encoded with instead of searching its
+    centres and neighbours again (`PointConvEncoder.forward(points, geometry)`)."""
+
+    layers: tuple[LayerGeometry, ...]
+
+    def select(self, index: Tensor | slice) -> CloudGeometry:
+        """The geometry of clouds `index` (a (N',) long tensor or a slice)."""
+
+        def rows(t: Tensor | None) -> Tensor | None:
+            return None if t is None else t[index]
+
+        return CloudGeometry(
+            tuple(
+                LayerGeometry(g.inverse_density[index], rows(g.centre_idx), rows(g.neighbours))
+                for g in self.layers
+            )
+        )
+
+
 class PointConvSetAbstraction(nn.Module):
     """PointConv density-weighted set abstraction (Wu et al. 2019), channels-last.
 
@@ -188,12 +231,44 @@ class PointConvSetAbstraction(nn.Module):
         centre_idx: Tensor | None = None,
         neighbours: Tensor | None = None,
     ) -> tuple[Tensor, Tensor, Tensor | None]:
-        batch, n, _ = xyz.shape
+        geometry = self.structure(xyz, dist, centre_idx, neighbours)
+        centres, out = self.apply_to(xyz, features, geometry)
+        return centres, out, geometry.centre_dist
+
+    def structure(
+        self,
+        xyz: Tensor,
+        dist: Tensor,
+        centre_idx: Tensor | None = None,
+        neighbours: Tensor | None = None,
+    ) -> LayerGeometry:
+        """This layer's `LayerGeometry` of points xyz (B, N, 3) with squared distances dist
+        (B, N, N); centre_idx and neighbours where already known."""
         # Kernel density estimate per input point; its inverse up-weights sparse regions.
         # exp_ on the product's fresh memory: one (B, N, N) pass and allocation fewer (≈ 1.7 %).
         density = (dist * (-0.5 / self.bandwidth**2)).exp_().mean(-1) / (2.5 * self.bandwidth)
         inverse_density = density.reciprocal().unsqueeze(-1)  # (B, N, 1)
+        n = xyz.shape[1]
+        if self.npoint is None:
+            return LayerGeometry(inverse_density, None, None)
+        if self.npoint >= n:
+            to_points = centre_dist = dist
+        else:
+            if centre_idx is None:
+                centre_idx = farthest_point_indices(xyz, self.npoint)
+            to_points = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)  # (B, S, N)
+            centre_dist = to_points.gather(2, centre_idx.unsqueeze(1).expand(-1, self.npoint, -1))
+        if neighbours is None:
+            neighbours = nearest_indices(to_points, min(self.nsample, n), sorted=False)
+        return LayerGeometry(inverse_density, centre_idx, neighbours, centre_dist)
 
+    def apply_to(
+        self, xyz: Tensor, features: Tensor, geometry: LayerGeometry
+    ) -> tuple[Tensor, Tensor]:
+        """(centres (B, S, 3), features (B, S, C')) of points xyz (B, N, 3) with features
+        (B, N, C), given the layer's geometry of xyz (or of a translated copy of it)."""
+        batch, n, _ = xyz.shape
+        inverse_density = geometry.inverse_density
         w_xyz = self.mlp.weight[:, :3]
         # W·[x_j, f_j] + b for every input point, one GEMM.
         projected = torch.addmm(
@@ -204,7 +279,7 @@ class PointConvSetAbstraction(nn.Module):
 
         # In place when no autograd graph is being recorded (planning): saves (B, S, K, C') copies.
         inplace = not torch.is_grad_enabled()
-        centre_dist: Tensor | None = None
+        neighbours = geometry.neighbours
         if self.npoint is None:
             # Group-all: one centre at the origin, so offsets are world coordinates.
             hidden = self.mlp_norm(projected.unsqueeze(1), inplace=inplace).relu_()  # (B,1,N,C')
@@ -212,20 +287,11 @@ class PointConvSetAbstraction(nn.Module):
             offsets = xyz.unsqueeze(1)
             inv_grouped = inverse_density.unsqueeze(1)
         else:
-            if self.npoint >= n:
-                centres, centre_dist = xyz, dist
-                to_points = dist
+            assert neighbours is not None
+            if geometry.centre_idx is None:
+                centres = xyz
             else:
-                if centre_idx is None:
-                    centre_idx = farthest_point_indices(xyz, self.npoint)
-                centres = _gather_rows(xyz, centre_idx.unsqueeze(-1)).squeeze(2)
-                to_points = _gather_rows(dist, centre_idx.unsqueeze(-1)).squeeze(2)  # (B, S, N)
-                centre_dist = to_points.gather(
-                    2, centre_idx.unsqueeze(1).expand(-1, self.npoint, -1)
-                )
-            k = min(self.nsample, n)
-            if neighbours is None:
-                neighbours = nearest_indices(to_points, k, sorted=False)
+                centres = _gather_rows(xyz, geometry.centre_idx.unsqueeze(-1)).squeeze(2)
             # q_s = W_x x_s. p_j − q_s is unchanged by a common shift of both; removing their
             # mean world-position term keeps the moment sums below free of cancellation.
             centre_part = centres @ w_xyz.t()
@@ -249,7 +315,7 @@ class PointConvSetAbstraction(nn.Module):
             assert neighbours is not None
             conv = grouped_conv(point_part, centre_part * scale, neighbours, weights)
         out = self.linear(conv.reshape(batch, conv.shape[1], -1))
-        return centres, self.linear_norm(out, inplace=inplace).relu_(), centre_dist
+        return centres, self.linear_norm(out, inplace=inplace).relu_()
 
     def _kernel_weights(self, offsets: Tensor, density: Tensor, inplace: bool) -> Tensor:
         """weightnet(offsets) · densitynet(density): (B, S, K, 3), (B, S, K, 1) -> (B, S, K, W).
@@ -346,24 +412,52 @@ class PointConvEncoder(nn.Module):
             layers.append(PointConvSetAbstraction(spec, in_channels, config))
             in_channels = spec.out_channels
         self.layers = nn.ModuleList(layers)
+        self.set_abstractions: tuple[PointConvSetAbstraction, ...] = tuple(layers)
         self.specs: tuple[SetAbstractionConfig, ...] = tuple(config.set_abstraction)
         self.feature_dim = config.feature_dim
 
-    def forward(self, points: Tensor) -> Tensor:
+    def forward(self, points: Tensor, geometry: CloudGeometry | None = None) -> Tensor:
+        """geometry: that of clouds of which `points` are translated copies, row for row
+        (`self.geometry`); their centres, neighbours and densities are then not searched again
+        (the features equal a fresh encode's up to float rounding, and ties among neighbours)."""
         if points.dim() != 3 or points.shape[-1] != 3:
             raise ValueError(f"points must be (N, P, 3), got {tuple(points.shape)}")
         if points.shape[0] == 0:
             return points.new_zeros(0, self.feature_dim)
-        centres = self.centre_indices(points)
-        if points.shape[0] <= self.chunk_size:
-            return self._encode(points, centres)
+        centres = self.centre_indices(points) if geometry is None else []
         chunks = []
         for start in range(0, points.shape[0], self.chunk_size):
             rows = slice(start, start + self.chunk_size)
-            chunks.append(
-                self._encode(points[rows], [None if c is None else c[rows] for c in centres])
+            layers: Sequence[LayerGeometry]
+            if geometry is None:
+                layers = self._structures(
+                    points[rows], [None if c is None else c[rows] for c in centres]
+                )
+            else:
+                layers = geometry.select(rows).layers
+            chunks.append(self._encode(points[rows], layers))
+        return chunks[0] if len(chunks) == 1 else torch.cat(chunks)
+
+    def geometry(self, points: Tensor) -> CloudGeometry:
+        """The translation-invariant structure of clouds (N, P, 3), for `forward`."""
+        centres = self.centre_indices(points)
+        chunks = [
+            self._structures(
+                points[start : start + self.chunk_size],
+                [None if c is None else c[start : start + self.chunk_size] for c in centres],
             )
-        return torch.cat(chunks)
+            for start in range(0, points.shape[0], self.chunk_size)
+        ]
+        return CloudGeometry(
+            tuple(
+                LayerGeometry(
+                    torch.cat([c[i].inverse_density for c in chunks]),
+                    _cat_or_none([c[i].centre_idx for c in chunks]),
+                    _cat_or_none([c[i].neighbours for c in chunks]),
+                )
+                for i in range(len(self.layers))
+            )
+        )
 
     def centre_indices(self, points: Tensor) -> list[Tensor | None]:
         """Per layer, the farthest-point-sampled centres as (N, S) indices into that layer's input
@@ -379,15 +473,17 @@ class PointConvEncoder(nn.Module):
             xyz = _gather_rows(xyz, index.unsqueeze(-1)).squeeze(2)
         return centres
 
-    def _encode(self, points: Tensor, centres: list[Tensor | None]) -> Tensor:
-        xyz, features = points, points
+    def _structures(self, points: Tensor, centres: list[Tensor | None]) -> list[LayerGeometry]:
+        """Every layer's geometry of one chunk of clouds, given the sampled centres."""
+        xyz = points
         # Squared distances once per chunk; each layer passes on those of its centres.
         dist: Tensor | None = squared_distances(points)
         # When a layer keeps every point, the next one groups over the same points: one sorted
         # nearest-neighbour search, as deep as the deeper of the two, serves both.
         shared: Tensor | None = None
+        layers = []
         for i, (layer, spec, centre_idx) in enumerate(
-            zip(self.layers, self.specs, centres, strict=True)
+            zip(self.set_abstractions, self.specs, centres, strict=True)
         ):
             assert dist is not None  # ModelConfig: only the last layer groups all points
             n, neighbours = xyz.shape[1], None
@@ -406,5 +502,19 @@ class PointConvEncoder(nn.Module):
                 depth = min(max(spec.nsample, following.nsample), n)
                 shared = nearest_indices(dist, depth, sorted=True)
                 neighbours = shared[..., : min(spec.nsample, n)]
-            xyz, features, dist = layer(xyz, features, dist, centre_idx, neighbours)
+            geometry = layer.structure(xyz, dist, centre_idx, neighbours)
+            layers.append(geometry)
+            if geometry.centre_idx is not None:
+                xyz = _gather_rows(xyz, geometry.centre_idx.unsqueeze(-1)).squeeze(2)
+            dist = geometry.centre_dist
+        return layers
+
+    def _encode(self, points: Tensor, layers: Sequence[LayerGeometry]) -> Tensor:
+        xyz, features = points, points
+        for layer, geometry in zip(self.set_abstractions, layers, strict=True):
+            xyz, features = layer.apply_to(xyz, features, geometry)
         return features.squeeze(1)
+
+
+def _cat_or_none(parts: list[Tensor | None]) -> Tensor | None:
+    return None if parts[0] is None else torch.cat([p for p in parts if p is not None])

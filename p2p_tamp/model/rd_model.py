@@ -10,7 +10,7 @@ from torch import Tensor, nn
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.decoders import PoseDecoder, RelationDecoder, RelationLogits, Relations
 from p2p_tamp.model.dynamics import build_dynamics
-from p2p_tamp.model.encoder import PointConvEncoder
+from p2p_tamp.model.encoder import CloudGeometry, PointConvEncoder
 from p2p_tamp.vocabulary import PRIMITIVES
 
 
@@ -89,9 +89,10 @@ class RDModel(nn.Module):
         """Whether the dynamics outputs δz (True) or z_{t+1} (False)."""
         return self.dynamics.predicts_delta
 
-    def encode_clouds(self, points: Tensor) -> Tensor:
-        """PointConv features of individual clouds: (N, P, 3) -> (N, feature_dim)."""
-        features: Tensor = self.encoder(points)
+    def encode_clouds(self, points: Tensor, geometry: CloudGeometry | None = None) -> Tensor:
+        """PointConv features of individual clouds: (N, P, 3) -> (N, feature_dim). geometry: of
+        clouds of which these are translated copies (`PointConvEncoder.geometry`)."""
+        features: Tensor = self.encoder(points, geometry)
         return features
 
     def attach_slots(self, features: Tensor, mask: Tensor, slots: Tensor | None = None) -> Tensor:

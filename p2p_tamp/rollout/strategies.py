@@ -40,7 +40,10 @@ class RolloutResult:
     points_final: Tensor | None  # hybrid only: the moved clouds o_H+1
 
 
-RolloutFn = Callable[[RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor], RolloutResult]
+#: (model, points, mask, actions, slots, features, shared): shared, when the K candidates start
+#: from one observation, points[0] (the hybrid rollout then re-encodes moved clouds with the
+#: observed clouds' geometry, `PointConvEncoder.geometry`).
+RolloutFn = Callable[[RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor, bool], RolloutResult]
 _STRATEGIES: dict[str, RolloutFn] = {}
 
 
@@ -78,11 +81,12 @@ def rollout(
         raise ValueError(f"unknown rollout strategy {strategy!r}; known: {', '.join(_STRATEGIES)}")
     k, m = mask.shape
     slots = default_slots(mask) if slots is None else slots
+    shared = features is not None and features.shape[0] == 1
     with torch.no_grad():
         if features is None:
             features = model.encode_features(points, mask)
         features = features.expand(k, m, features.shape[-1])
-        return fn(model, points, mask, actions, slots, features)
+        return fn(model, points, mask, actions, slots, features, shared)
 
 
 def _centres(points: Tensor) -> Tensor:
@@ -102,9 +106,13 @@ def hybrid_rollout(
     actions: ActionSequence,
     slots: Tensor,
     features: Tensor,
+    shared: bool,
 ) -> RolloutResult:
     k = mask.shape[0]
     rows = torch.arange(k, device=mask.device)
+    # Every cloud stays a translated copy of its observed one: their centres, neighbours and
+    # densities are found once, not at every re-encode (≈ 19 % of an encode).
+    geometry = model.encoder.geometry(points[0]) if shared else None
     z = model.attach_slots(features, mask, slots)
     relations = [model.decode(z)]
     start = _centres(points)
@@ -127,7 +135,8 @@ def hybrid_rollout(
         points = points + shift.unsqueeze(-2)
         if bool(moving.any()):
             features = features.clone()  # the first step turns the broadcast view into K rows
-            features[moving] = model.encode_clouds(points[moving])
+            moved_geometry = None if geometry is None else geometry.select(moving.nonzero()[:, 1])
+            features[moving] = model.encode_clouds(points[moving], moved_geometry)
         z = model.attach_slots(features, mask, slots)
         relations.append(model.decode(z))
         displacements.append(_centres(points) - start)
@@ -142,6 +151,7 @@ def latent_rollout(
     actions: ActionSequence,
     slots: Tensor,
     features: Tensor,
+    shared: bool,
 ) -> RolloutResult:
     z = model.attach_slots(features, mask, slots)
     relations = [model.decode(z)]
@@ -171,6 +181,7 @@ def commanded_rollout(
     actions: ActionSequence,
     slots: Tensor,
     features: Tensor,
+    shared: bool,
 ) -> RolloutResult:
     """No dynamics: the manipulated object goes where it is commanded (its cloud centre to the
     place/toss xy) and nothing else moves; relations stay those of the first observation. What a

@@ -346,3 +346,20 @@ print(tuple(features.shape))
     )
     assert result.stdout.strip() == "(3, 128)"
     assert result.stderr == ""
+
+
+def test_translated_clouds_encode_the_same_with_the_originals_geometry() -> None:
+    """A rollout moves clouds rigidly: encoding the copies with the observed clouds' centres,
+    neighbours and densities gives the features a fresh encode does (float64: no near-ties)."""
+    encoder = PointConvEncoder(ModelConfig(), chunk_size=4).double().eval()
+    g = torch.Generator().manual_seed(7)
+    observed = torch.rand(3, 128, 3, generator=g, dtype=torch.float64) * 0.1
+    rows = torch.tensor([0, 2, 2, 1, 0, 1, 2, 0, 1, 1])  # more copies than one chunk
+    shift = torch.rand(len(rows), 1, 3, generator=g, dtype=torch.float64) - 0.5
+    moved = observed[rows] + shift
+    with torch.inference_mode():
+        geometry = encoder.geometry(observed)
+        fresh, reused = encoder(moved), encoder(moved, geometry.select(rows))
+        assert torch.allclose(reused, fresh, atol=1e-9)
+        assert torch.equal(encoder(observed, geometry.select(slice(None))), encoder(observed))
+        assert not torch.allclose(fresh[0], encoder(observed[:1])[0], atol=1e-3)
