@@ -150,4 +150,4 @@ def with_initial_state(task: PddlTask, state: SymbolicState, folder: Path) -> Pd
     text = problem_pddl(task.name, domain, objects, state.facts, task.goal(), "init: detected")
     path = folder / f"{task.name}.detected.pddl"
     path.write_text(text)
-    return load_task(task.domain_path, path)
+    return task.with_initial_state(state, path)

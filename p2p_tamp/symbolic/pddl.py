@@ -196,22 +196,41 @@ class PddlTask:
         problem = self.problem.clone()
         problem.clear_goals()
         for fact in sorted(goal.facts):
-            if not problem.has_fluent(fact.predicate):
-                known = ", ".join(f.name for f in problem.fluents)
-                raise ValueError(f"goal {fact}: unknown predicate; known: {known}")
-            fluent = problem.fluent(fact.predicate)
-            if fluent.arity != len(fact.args):
-                raise ValueError(f"goal {fact}: {fluent.name} takes {fluent.arity} arguments")
-            args = []
-            for arg, param in zip(fact.args, fluent.signature, strict=True):
-                if not problem.has_object(arg):
-                    raise ValueError(f"goal {fact}: unknown object {arg!r}")
-                obj = problem.object(arg)
-                if not param.type.is_compatible(obj.type):
-                    raise ValueError(f"goal {fact}: {arg} is not a {param.type.name}")
-                args.append(obj)
-            problem.add_goal(fluent(*args))
+            problem.add_goal(_fluent_exp(problem, fact, "goal"))
         return replace(self, problem=problem)
+
+    def with_initial_state(self, state: SymbolicState, problem_path: Path) -> PddlTask:
+        """This task with `state` as its :init (closed world), in memory, named after the file
+        `problem_path` that holds it: the model parsing that file would give (facts in sorted
+        order, as `writer.problem_pddl` writes them), without parsing the domain again (≈ 0.3 s
+        a parse). ValueError naming the fact as for `with_goal`."""
+        problem = self.problem.clone()
+        # unified-planning 1.3 hands out its own dict: emptied, the init is rebuilt in the
+        # order a parse would give (tests/symbolic check the written PDDL is the same).
+        problem.explicit_initial_values.clear()
+        for fact in sorted(state.facts):
+            problem.set_initial_value(_fluent_exp(problem, fact, "init"), True)
+        return replace(self, problem_path=problem_path, problem=problem)
+
+
+def _fluent_exp(problem: up_model.Problem, fact: Fact, where: str) -> up_model.FNode:
+    """The ground fluent expression of `fact`; ValueError naming it (`where`: goal, init) for an
+    unknown predicate or object, a wrong arity or an argument of the wrong type."""
+    if not problem.has_fluent(fact.predicate):
+        known = ", ".join(f.name for f in problem.fluents)
+        raise ValueError(f"{where} {fact}: unknown predicate; known: {known}")
+    fluent = problem.fluent(fact.predicate)
+    if fluent.arity != len(fact.args):
+        raise ValueError(f"{where} {fact}: {fluent.name} takes {fluent.arity} arguments")
+    args = []
+    for arg, param in zip(fact.args, fluent.signature, strict=True):
+        if not problem.has_object(arg):
+            raise ValueError(f"{where} {fact}: unknown object {arg!r}")
+        obj = problem.object(arg)
+        if not param.type.is_compatible(obj.type):
+            raise ValueError(f"{where} {fact}: {arg} is not a {param.type.name}")
+        args.append(obj)
+    return fluent(*args)
 
 
 def _conjunct_facts(expr: up_model.FNode, path: Path) -> list[Fact]:

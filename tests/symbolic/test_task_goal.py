@@ -4,13 +4,14 @@ problem's predicates, objects and types, with errors that name the fact."""
 from __future__ import annotations
 
 from functools import cache
+from pathlib import Path
 
 import pytest
 
 from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem
 from p2p_tamp.symbolic.pddl import PddlTask, load_task
 from p2p_tamp.symbolic.planning import solve
-from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, PlanStatus
+from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, PlanStatus, SymbolicState
 from tests.conftest import KITCHEN, PROBLEMS
 
 # mug_1, cylinder_1, cylinder_2, cup_1 on the table; goal: all four on shelf_low.
@@ -117,3 +118,38 @@ def test_planning_problem_with_goal() -> None:
         ValueError, match=r"goal on\(shelf_low, mug_1\): shelf_low is not a movable"
     ):
         original.with_goal(goal("(on shelf_low mug_1)"))
+
+
+@pytest.mark.parametrize(
+    "problem",
+    [
+        "packing/packing-4-0",
+        "retrieval/retrieval-3-0",
+        "drawer/drawer-3-0",
+        "multi-retrieval/multi-retrieval-4-0",
+    ],
+)
+def test_with_initial_state_is_what_parsing_the_written_problem_gives(
+    problem: str, tmp_path: Path
+) -> None:
+    """The detected task is the original's model with a new :init (not parsed again): the same
+    problem, and the same PDDL for the planners, as parsing the file written for it."""
+    from unified_planning.io import PDDLWriter
+
+    from p2p_tamp.planner.problem import with_initial_state
+
+    task = load_planning_problem(PROBLEMS / "test" / f"{problem}.pddl").task
+    facts = sorted(task.initial_state().facts)
+    movable = sorted(o for o, kind in task.objects().items() if kind == "movable")
+    # Drop a fact, put one object on another, keep the rest.
+    state = SymbolicState(frozenset({*facts[1:], Fact("on", (movable[0], movable[-1]))}))
+    detected = with_initial_state(task, state, tmp_path)
+    parsed = load_task(task.domain_path, detected.problem_path)
+    assert detected.initial_state() == parsed.initial_state() == state
+    assert detected.problem == parsed.problem
+    assert PDDLWriter(detected.problem).get_problem() == PDDLWriter(parsed.problem).get_problem()
+    assert task.initial_state().facts == frozenset(facts), "the original is unchanged"
+    with pytest.raises(ValueError, match="init on\\(nothing, table\\): unknown object"):
+        task.with_initial_state(
+            SymbolicState(frozenset({Fact("on", ("nothing", "table"))})), tmp_path
+        )
