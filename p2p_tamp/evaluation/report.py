@@ -38,7 +38,7 @@ FAILURE_NAMES: Final = {
     "proposer": "no skeleton",
     "optimiser": "optimiser found nothing",
     "prediction": "prediction wrong",
-    "execution": "execution slipped",
+    "execution": "overlap or fall",
     "error": "planner error",
     EXCEPTION: "exception",
 }
@@ -417,8 +417,11 @@ def _failure_totals(results: Mapping[str, Any]) -> list[str]:
         )
         + ". No skeleton: no proposer found a task plan; optimiser found nothing: every "
         "skeleton infeasible or the planner's timeout; prediction wrong: the plan executed "
-        "cleanly but the goal does not hold in the true final state; execution slipped: an "
-        "object fell or interpenetrated (> 5 mm).",
+        "cleanly but the goal does not hold in the true final state; overlap or fall: a "
+        "primitive left two objects interpenetrating by more than 5 mm, or an object fell. A "
+        "primitive puts the object at its commanded pose, so an overlap means the plan placed "
+        "it where another object stands, which the model's prediction (or, for greedy, the "
+        "observed clouds) had judged free: it is the planner's error, not the robot's.",
         "",
     ]
     errors = sorted({e for c in results["cells"] for e in c.get("errors", [])})

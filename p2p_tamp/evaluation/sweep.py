@@ -85,7 +85,8 @@ def _init(config: PlannerConfig, model_dir: str, threads: int) -> None:
 #: Failure categories of a trial (the issue's counting): no skeleton from any proposer; the
 #: optimiser found no acceptable candidate (infeasible, or the planner's timeout); the plan was
 #: executed cleanly but the goal does not hold (the model's prediction was wrong); execution
-#: slipped (an object fell or interpenetrated); the planner reported an error.
+#: failed (two objects interpenetrated, a placement the plan chose and the model judged free,
+#: or an object fell); the planner reported an error.
 FAILURES: Final = ("proposer", "optimiser", "prediction", "execution", "error")
 
 

@@ -126,7 +126,7 @@ def test_report_and_plot_from_the_fixture(tmp_path: Path) -> None:
     assert "| points2plans | pddl | packing-3 |" in text
     assert "2/4 = 50 % | 15–85 %" in text  # points2plans, 3 objects: Wilson 95 %
     assert "9 of 36 trials failed" in text
-    assert "prediction wrong 4" in text and "execution slipped 2" in text
+    assert "prediction wrong 4" in text and "overlap or fall 2" in text
     assert "optimiser found nothing 3" in text
     assert f"points2plans {100 * PAPER['packing']['points2plans']:.0f} %" in text
     assert "![packing](packing.png)" in text
