@@ -14,6 +14,21 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     mk.add_argument("--objects", type=int, required=True, help="movable objects per scene")
     mk.add_argument("--seed", type=int, default=0, help="1 reproduces the shipped test split")
     mk.add_argument("--count", type=int, default=1)
+    mk.add_argument(
+        "--packing-fill",
+        nargs=2,
+        type=float,
+        metavar=("LOW", "HIGH"),
+        help="packing: the share of the shelf the objects' footprints cover, drawn in this "
+        "range (training and the shipped catalogue: 0.35 0.5; higher is tighter)",
+    )
+    mk.add_argument(
+        "--shelf-depth",
+        nargs=2,
+        type=float,
+        metavar=("LOW", "HIGH"),
+        help="packing: the low shelf's depth (m), drawn in this range (training: 0.28 0.36)",
+    )
     mk.add_argument("--out", required=True, help="output directory")
     mk.add_argument("--json", action="store_true", help="one JSON object on stdout")
     mk.set_defaults(func=run)
@@ -21,8 +36,19 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from p2p_tamp.data.problems import make_problems
+    from p2p_tamp.sim.generate import PACKING_FILL, SceneShift
 
-    paths = make_problems(args.task, args.objects, args.seed, args.count, args.out)
+    shift = None
+    if args.packing_fill is not None or args.shelf_depth is not None:
+        if args.task != "packing":
+            raise ValueError(
+                f"--packing-fill, --shelf-depth: for --task packing only, not {args.task}"
+            )
+        shift = SceneShift(
+            shelf_depth=None if args.shelf_depth is None else tuple(args.shelf_depth),
+            packing_fill=PACKING_FILL if args.packing_fill is None else tuple(args.packing_fill),
+        )
+    paths = make_problems(args.task, args.objects, args.seed, args.count, args.out, shift)
     payload = {"status": "ok", "problems": [str(p) for p in paths]}
     emit(
         args,

@@ -305,11 +305,17 @@ def generate_problems(
 
 
 def make_problems(
-    task: str, n_objects: int, seed: int, count: int = 1, out_dir: str | Path = "."
+    task: str,
+    n_objects: int,
+    seed: int,
+    count: int = 1,
+    out_dir: str | Path = ".",
+    shift: SceneShift | None = None,
 ) -> list[Path]:
     """Write ``count`` scene-backed problems of ``task`` with ``n_objects`` objects; return the
     ``.pddl`` paths (each has its ``.scene.json`` beside it). See :func:`generate_problems`."""
-    return [p.pddl_path for p in generate_problems(task, n_objects, seed, count, out_dir)]
+    problems = generate_problems(task, n_objects, seed, count, out_dir, shift=shift)
+    return [p.pddl_path for p in problems]
 
 
 def write_benchmark(root: str | Path) -> list[BenchmarkProblem]:

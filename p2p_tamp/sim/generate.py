@@ -61,7 +61,9 @@ class SceneShift:
     height and depth ranges (m; training: 0.25–0.35 and 0.28–0.36); meshes: every object is a
     mesh drawn from these files (relative to pybullet_data) instead of the training classes;
     start_offset: the table strip where the objects start is moved this far toward the camera
-    (m; training places nothing nearer than 0.4 m in front of the cupboard).
+    (m; training places nothing nearer than 0.4 m in front of the cupboard); packing_fill: the
+    range of the share of the shelf board the objects' footprints are drawn to cover (training:
+    PACKING_FILL; higher is tighter, within the board's minimum width, the widest object + 4 cm).
     """
 
     size_scale: float = 1.0
@@ -71,6 +73,12 @@ class SceneShift:
     shelf_depth: tuple[float, float] | None = None
     meshes: tuple[str, ...] = ()
     start_offset: float = 0.0
+    packing_fill: tuple[float, float] = PACKING_FILL
+
+    def __post_init__(self) -> None:
+        low, high = self.packing_fill
+        if not 0.0 < low <= high < 1.0:
+            raise ValueError(f"packing_fill: need 0 < low ≤ high < 1, got {self.packing_fill}")
 
 
 #: The generalization suite's shifts of 4-object constrained packing (the paper's appendix table
@@ -292,10 +300,10 @@ def _packing(n: int, rng: np.random.Generator, shift: SceneShift | None = None) 
         for o in _random_objects(n, rng, classes, shift.meshes)
     ]
     gap = max(o.size[2] for o in objs) + float(rng.uniform(*PACKING_HEADROOM))
-    # The objects' bounding-box footprints cover PACKING_FILL of the shelf board.
+    # The objects' bounding-box footprints cover a share in packing_fill of the shelf board.
     area = sum(o.size[0] * o.size[1] for o in objs)
     probe = _shifted_cupboard(_random_cupboard(rng, width=0.5, gap=gap), shift, rng)
-    fill = float(rng.uniform(*PACKING_FILL))
+    fill = float(rng.uniform(*shift.packing_fill))
     width = max(area / (fill * probe.depth), max(max(o.size[:2]) for o in objs) + 0.04)
     for _ in range(8):
         cup = replace(probe, width=float(width))

@@ -137,3 +137,25 @@ def test_each_generalization_shift_changes_only_what_it_names() -> None:
             assert nearest < shifted.front_y - 0.4  # nearer the camera than training places
     with pytest.raises(ValueError, match="packing only"):
         random_scene("retrieval", 3, np.random.default_rng(0), SceneShift(size_scale=1.3))
+
+
+def test_a_tighter_packing_covers_more_of_the_shelf() -> None:
+    """`p2p make-problems --packing-fill 0.55 0.65 --shelf-depth 0.2 0.24`: shelves the objects
+    cover more of (the board is never narrower than the widest object + 4 cm, hence the
+    shallower shelf), each with a certified packing."""
+
+    def fill(scene: Scene) -> float:
+        cup = scene.environment.cupboard
+        assert cup is not None
+        return sum(o.size[0] * o.size[1] for o in scene.objects) / (cup.width * cup.depth)
+
+    shift = SceneShift(shelf_depth=(0.2, 0.24), packing_fill=(0.55, 0.65))
+    base, tight = [], []
+    for seed in range(4):
+        base.append(fill(random_scene("packing", 4, np.random.default_rng(seed))))
+        scene = random_scene("packing", 4, np.random.default_rng(seed), shift)
+        assert pack_on_shelf(scene) is not None
+        tight.append(fill(scene))
+    assert np.mean(tight) > np.mean(base) + 0.1
+    with pytest.raises(ValueError, match="packing_fill"):
+        SceneShift(packing_fill=(0.7, 0.6))
