@@ -77,6 +77,36 @@ def test_infeasible_exits_1(tmp_path: Path) -> None:
         (("solve-symbolic", str(KITCHEN), str(KITCHEN)), str(KITCHEN)),
         (("solve-symbolic", str(KITCHEN), "x.pddl", "--timeout", "-1"), "must be positive"),
         (("solve-symbolic", str(KITCHEN), "x.pddl", "--planner", "lama"), "invalid choice"),
+        (
+            (
+                "make-problems",
+                "--task",
+                "retrieval",
+                "--objects",
+                "3",
+                "--out",
+                "x",
+                "--shelf-depth",
+                "0.2",
+                "0.24",
+            ),
+            "for --task packing only, not retrieval",
+        ),
+        (
+            (
+                "make-problems",
+                "--task",
+                "packing",
+                "--objects",
+                "3",
+                "--out",
+                "x",
+                "--packing-fill",
+                "0.7",
+                "0.6",
+            ),
+            "packing_fill: need 0 < low ≤ high < 1",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line_and_no_traceback(
