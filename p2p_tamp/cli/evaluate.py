@@ -21,7 +21,6 @@ import datetime
 import os
 import platform
 import signal
-import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -120,24 +119,16 @@ def _command(args: argparse.Namespace) -> str:
 
 
 def _machine() -> dict[str, Any]:
+    from p2p_tamp.evaluation.runner import source_commit
+
     info: dict[str, Any] = {
         "cpu_count": os.cpu_count(),
         "platform": platform.platform(),
         "python": platform.python_version(),
     }
-    try:  # read-only: which commit the code came from (uncommitted changes not shown)
-        head = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            cwd=Path(__file__).resolve().parent,
-            check=False,
-        )
-        if head.returncode == 0:
-            info["commit"] = head.stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        pass
+    commit = source_commit()
+    if commit:
+        info["commit"] = commit
     return info
 
 

@@ -277,6 +277,15 @@ def _header(results: Mapping[str, Any], title: str) -> list[str]:
             )
             + " (across every invocation that ran them)"
         )
+    commits = Counter(t.get("commit", "") for t in results.get("trials", []))
+    if len(commits) > 1:
+        lines.append(
+            "- code: the run was resumed after the code changed; trials per commit: "
+            + ", ".join(
+                f"`{c}` {n}" if c else f"not recorded (before commits were) {n}"
+                for c, n in sorted(commits.items())
+            )
+        )
     finished, planned = len(results.get("trials", [])), run.get("planned")
     if planned is not None and finished < planned:
         lines.append(

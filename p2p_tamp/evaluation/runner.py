@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import signal
+import subprocess
 import sys
 import time
 import traceback
@@ -105,6 +106,9 @@ class TrialRecord:
     skeleton_correct: bool | None = None
     error: str = ""
     attempts: int = 0
+    #: The commit of the code that ran the trial (`source_commit`; "" where not known): a run
+    #: resumed after the code changed holds trials of more than one.
+    commit: str = ""
 
     @property
     def key(self) -> str:
@@ -139,6 +143,24 @@ def _init(settings: PlannerSettings, threads: int) -> None:
     torch.set_num_threads(threads)
     _STATE["planners"] = {}
     _STATE["settings"] = settings
+    _STATE["commit"] = source_commit()
+
+
+def source_commit() -> str:
+    """The short git commit this package's code came from ("" outside a git checkout);
+    uncommitted changes are not shown."""
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            cwd=Path(__file__).resolve().parent,
+            check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return head.stdout.strip() if head.returncode == 0 else ""
 
 
 def _planner(spec: TrialSpec, settings: PlannerSettings) -> Planner:
@@ -182,12 +204,15 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
 
     settings = settings if settings is not None else _STATE["settings"]
     start = time.perf_counter()
+    if "commit" not in _STATE:
+        _STATE["commit"] = source_commit()  # in this process (workers=0)
     base: dict[str, Any] = {
         "suite": spec.suite,
         "cell": spec.cell,
         "scene": spec.scene,
         "index": spec.index,
         "seed": spec.seed,
+        "commit": _STATE["commit"],
     }
     try:
         planner = _planner(spec, settings)

@@ -132,6 +132,22 @@ def test_report_and_plot_from_the_fixture(tmp_path: Path) -> None:
     assert "![packing](packing.png)" in text
     assert [p.name for p in plots] == ["packing.png"]
     assert _png_size(plots[0]) == (700, 420)
+    assert "trials per commit" not in text and "partial run" not in text
+
+
+def test_the_report_says_when_a_run_is_partial_or_of_several_commits() -> None:
+    from p2p_tamp.evaluation.report import report_markdown
+
+    results = read_results(FIXTURE)
+    trials = results["trials"]
+    for i, trial in enumerate(trials):
+        trial["commit"] = "abc1234" if i % 3 else ""
+    results["run"]["planned"] = len(trials) + 12
+    text = report_markdown(results)
+    assert f"partial run: {len(trials)} of {len(trials) + 12} trials finished" in text
+    counted = sum(1 for i in range(len(trials)) if i % 3)
+    assert f"`abc1234` {counted}" in text
+    assert f"not recorded (before commits were) {len(trials) - counted}" in text
 
 
 def test_plots_of_the_other_suites(tmp_path: Path) -> None:
