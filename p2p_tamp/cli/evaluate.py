@@ -186,6 +186,7 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
     from p2p_tamp.evaluation.suites import SuiteOptions, scenes_used, trial_specs
 
     start = time.perf_counter()
+    machine = _machine()  # the code this run starts with (HEAD may move while it runs)
     notes = []
     llm, note = (None, "")
     if args.suite in ("proposers", "feasibility", "retrieval"):
@@ -228,7 +229,7 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         run={
             "command": _command(args),
             "created": _now(),
-            "machine": _machine(),
+            "machine": machine,
             "elapsed_seconds": round(time.perf_counter() - start, 1),
             "reused": progress.reused,
             "ran": progress.ran,
