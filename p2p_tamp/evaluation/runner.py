@@ -245,7 +245,8 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
             attempts=len(plan.attempts),
         )
     except Exception as error:  # one trial's failure must not end the run
-        last = traceback.format_exception_only(type(error), error)[-1].strip()
+        # The exception's first line: some (qhull's) run to dozens of lines.
+        last = traceback.format_exception_only(type(error), error)[-1].strip().splitlines()[0]
         return TrialRecord(
             **base,
             status=EXCEPTION,

@@ -23,7 +23,7 @@ from typing import Final, Literal
 import fcl
 import numpy as np
 import pybullet_data
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 #: Movable object classes a scene may contain. Names are ``<class>_<k>`` (e.g. ``cup_1``).
 OBJECT_CLASSES: Final = ("box", "cylinder", "cup", "bowl", "mug", "mesh")
@@ -198,8 +198,14 @@ def container_floor(cls: str) -> float:
 
 
 def convex_hull(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Convex hull of a point set: (hull vertices (H, 3), triangles (T, 3) indexing them)."""
-    hull = ConvexHull(vertices)
+    """Convex hull of a point set: (hull vertices (H, 3), triangles (T, 3) indexing them).
+
+    A set that is flat or repeats few points (an observed cloud of a thin object seen edge on)
+    is joggled by qhull's QJ (≈ 1e-11 of its size) into a solid hull instead of failing."""
+    try:
+        hull = ConvexHull(vertices)
+    except QhullError:
+        hull = ConvexHull(vertices, qhull_options="QJ")
     used = np.unique(hull.simplices)
     remap = np.full(len(vertices), -1, dtype=np.int64)
     remap[used] = np.arange(len(used))

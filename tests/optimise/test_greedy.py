@@ -75,3 +75,21 @@ def test_greedy_places_both_apart_and_counts_rejections(
     assert np.hypot(x1 - x2, y1 - y2) > 0.04  # two objects 4–9 cm across do not share a spot
     again = greedy(model, problem, 64, torch.Generator().manual_seed(0))
     np.testing.assert_array_equal(result.params, again.params)
+
+
+def test_a_flat_cloud_still_gets_a_hull() -> None:
+    """A thin object seen edge on can leave a cloud of two repeated points (packing-6-17: greedy
+    raised qhull's "initial simplex is flat"): its hull is joggled solid, and it collides."""
+    from p2p_tamp.sim.geometry import convex_geometry, convex_hull
+
+    cloud = np.array([[6.4e-05, -3.0e-4, -3.3e-3], [-5.1e-05, 2.4e-4, 2.7e-3]] * 64)
+    vertices, triangles = convex_hull(cloud)
+    assert len(vertices) >= 4 and len(triangles) >= 4
+    assert np.allclose(vertices.min(0), cloud.min(0), atol=1e-6)
+    hulls = {
+        0: (convex_geometry(vertices, triangles), np.zeros(3)),
+        1: (convex_geometry(vertices, triangles), np.zeros(3)),
+    }
+    offsets = {0: np.zeros(3), 1: np.zeros(3)}
+    assert _collides(hulls, offsets, 1, np.zeros(3))
+    assert not _collides(hulls, offsets, 1, np.array([0.1, 0.0, 0.0]))
