@@ -143,7 +143,6 @@ def _init(settings: PlannerSettings, threads: int) -> None:
     torch.set_num_threads(threads)
     _STATE["planners"] = {}
     _STATE["settings"] = settings
-    _STATE["commit"] = source_commit()
 
 
 def source_commit() -> str:
@@ -205,7 +204,7 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
     settings = settings if settings is not None else _STATE["settings"]
     start = time.perf_counter()
     if "commit" not in _STATE:
-        _STATE["commit"] = source_commit()  # in this process (workers=0)
+        _STATE["commit"] = source_commit()  # once per process: a worker, or this one
     base: dict[str, Any] = {
         "suite": spec.suite,
         "cell": spec.cell,
