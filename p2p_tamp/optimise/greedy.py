@@ -91,7 +91,7 @@ def _cloud_hulls(problem: OptimisationProblem) -> dict[int, tuple[fcl.Convex, np
     hulls = {}
     for i in np.flatnonzero(present):
         centre = points[i].mean(0)
-        hulls[int(i)] = (convex_geometry(*convex_hull(points[i] - centre)), centre)
+        hulls[int(i)] = (convex_geometry(*convex_hull(points[i] - centre, joggle=True)), centre)
     return hulls
 
 

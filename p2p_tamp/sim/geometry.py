@@ -197,14 +197,17 @@ def container_floor(cls: str) -> float:
     return BOWL_WALL if cls in CONTAINER_CLASSES else 0.0
 
 
-def convex_hull(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def convex_hull(vertices: np.ndarray, *, joggle: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Convex hull of a point set: (hull vertices (H, 3), triangles (T, 3) indexing them).
 
-    A set that is flat or repeats few points (an observed cloud of a thin object seen edge on)
-    is joggled by qhull's QJ (≈ 1e-11 of its size) into a solid hull instead of failing."""
+    A flat or degenerate set raises QhullError, unless ``joggle``: then it is joggled by qhull's
+    QJ (≈ 1e-11 of its size) into a solid hull. Observed clouds want that (a thin object seen
+    edge on gives a few repeated points); a mesh file does not (a flat mesh is a user's error)."""
     try:
         hull = ConvexHull(vertices)
     except QhullError:
+        if not joggle:
+            raise
         hull = ConvexHull(vertices, qhull_options="QJ")
     used = np.unique(hull.simplices)
     remap = np.full(len(vertices), -1, dtype=np.int64)

@@ -8,6 +8,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 import torch
+from scipy.spatial import QhullError
 
 from p2p_tamp.optimise.cem import OptimiseStatus
 from p2p_tamp.optimise.greedy import _cloud_hulls, _collides, greedy
@@ -83,7 +84,9 @@ def test_a_flat_cloud_still_gets_a_hull() -> None:
     from p2p_tamp.sim.geometry import convex_geometry, convex_hull
 
     cloud = np.array([[6.4e-05, -3.0e-4, -3.3e-3], [-5.1e-05, 2.4e-4, 2.7e-3]] * 64)
-    vertices, triangles = convex_hull(cloud)
+    with pytest.raises(QhullError):  # a mesh file's hull stays strict: a flat mesh is an error
+        convex_hull(cloud)
+    vertices, triangles = convex_hull(cloud, joggle=True)
     assert len(vertices) >= 4 and len(triangles) >= 4
     assert np.allclose(vertices.min(0), cloud.min(0), atol=1e-6)
     hulls = {
