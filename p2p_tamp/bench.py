@@ -148,9 +148,62 @@ def bench_cleaning(problems: int = 5) -> BenchFigure:
     )
 
 
+def bench_symbolic(problems: int = 3) -> BenchFigure:
+    """Fast Downward on the first `problems` shipped test problems of every family and size, with
+    the planner's search configuration (planning.FAST_DOWNWARD_SEARCH) against
+    unified-planning's default lama-first alias: median seconds per solve (fork, translate,
+    search, validate) at the largest size, per size, and whether the two give the same plans."""
+    _check_count(problems, "--problems")
+    import re
+    import statistics
+    from pathlib import Path
+
+    from p2p_tamp.symbolic.pddl import load_task
+    from p2p_tamp.symbolic.planning import solve
+
+    root = Path("problems/test")
+    paths = sorted(
+        p
+        for p in root.glob("*/*.pddl")
+        if (m := re.search(r"-(\d+)-(\d+)\.pddl$", p.name)) and int(m.group(2)) < problems
+    )
+    if not paths:
+        raise ValueError("bench symbolic runs in the repository root: no problems/test/*/*.pddl")
+    seconds: dict[str, dict[int, list[float]]] = {"ours": {}, "lama-first": {}}
+    differ: list[str] = []
+    for path in paths:
+        task = load_task("domains/kitchen.pddl", path)
+        size = int(path.stem.split("-")[-2])
+        plans = []
+        for name, params in (("ours", None), ("lama-first", {})):
+            result = solve(task, params=params)
+            seconds[name].setdefault(size, []).append(result.seconds)
+            plans.append(result.skeleton)
+        if plans[0] != plans[1]:
+            differ.append(path.stem)
+    largest = max(seconds["ours"])
+    medians = {
+        name: {n: round(statistics.median(v), 3) for n, v in sorted(per.items())}
+        for name, per in seconds.items()
+    }
+    return BenchFigure(
+        "symbolic",
+        medians["ours"][largest],
+        f"s median Fast Downward solve at {largest} objects",
+        "none set (the proposers suite measures planning time against horizon)",
+        {
+            "problems": len(paths),
+            "median_s_by_objects": medians["ours"],
+            "lama_first_median_s_by_objects": medians["lama-first"],
+            "plans_differ": differ,
+        },
+    )
+
+
 BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "datagen": lambda a: bench_datagen(a.workers, a.transitions),
     "encoder": lambda a: bench_encoder(a.batch, a.repeats),
     "plan": lambda a: bench_plan(a.problems, a.samples),
     "cleaning": lambda a: bench_cleaning(a.problems),
+    "symbolic": lambda a: bench_symbolic(a.problems),
 }

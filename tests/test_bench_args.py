@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from p2p_tamp.bench import bench_datagen, bench_encoder
+from p2p_tamp.bench import bench_datagen, bench_encoder, bench_symbolic
 from p2p_tamp.model.bench import bench_encoder as run_encoder
 
 
@@ -40,3 +40,9 @@ def test_encoder_refuses_bad_counts(kwargs: dict[str, int], flag: str) -> None:
 def test_encoder_benchmark_function_refuses_bad_counts(kwargs: dict[str, int]) -> None:
     with pytest.raises(ValueError, match="batch ≥ 1, repeats ≥ 1, warmup ≥ 0"):
         run_encoder(**kwargs)
+
+
+@pytest.mark.parametrize("problems", [0, -1])
+def test_symbolic_refuses_bad_counts(problems: int) -> None:
+    with pytest.raises(ValueError, match="--problems"):
+        bench_symbolic(problems)

@@ -19,7 +19,8 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--problems",
         type=int,
         default=5,
-        help="plan: packing-4 problems timed; cleaning: scenes per family",
+        help="plan: packing-4 problems timed; cleaning: scenes per family; symbolic: problems "
+        "per family and size",
     )
     bench.add_argument("--samples", type=int, default=256, help="plan: CEM samples K")
     bench.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")

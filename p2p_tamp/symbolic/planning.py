@@ -16,7 +16,7 @@ import shutil
 import signal
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import unified_planning.model as up_model
 from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
@@ -37,6 +37,23 @@ _STRIPS_COMPILATIONS = (
     CompilationKind.NEGATIVE_CONDITIONS_REMOVING,
 )
 _COMPILATIONS = {"fast-downward": (), "pyperplan": _STRIPS_COMPILATIONS}
+
+#: Fast Downward's lama-first search (unified-planning's default alias), with the heuristics'
+#: negated axioms over-approximated (``axioms=approximate_negative``). By default FD writes the
+#: negation of a derived predicate as a DNF of its rules' negations: `pick`'s "nothing is on ?a"
+#: over n movables, whose `on` values share one (n + 4)-valued variable, becomes (n + 3)^(n - 1)
+#: rules per object: 354,571 unary operators and 3.6 s of heuristic set-up on 6-object packing,
+#: against 290 and 0.01 s. The search still evaluates axioms exactly: plans stay valid.
+FAST_DOWNWARD_SEARCH = (
+    "let(hlm,eval_modify_costs(landmark_sum(lm_factory=lm_reasonable_orders_hps(lm_rhw()),"
+    "pref=false,axioms=approximate_negative),cost_type=one),"
+    "let(hff,eval_modify_costs(ff(axioms=approximate_negative),cost_type=one),"
+    "lazy_greedy([hff,hlm],preferred=[hff,hlm],cost_type=one,reopen_closed=false)))"
+)
+ENGINE_PARAMS: dict[str, dict[str, str]] = {
+    "fast-downward": {"fast_downward_search_config": FAST_DOWNWARD_SEARCH},
+    "pyperplan": {},
+}
 
 _SOLVED = {
     PlanGenerationResultStatus.SOLVED_SATISFICING,
@@ -79,7 +96,11 @@ def _to_ground(action: ActionInstance) -> GroundAction:
 
 
 def _solve_in_child(
-    task: PddlTask, planner: str, send: multiprocessing.connection.Connection, workdir: str
+    task: PddlTask,
+    planner: str,
+    params: Mapping[str, str],
+    send: multiprocessing.connection.Connection,
+    workdir: str,
 ) -> None:
     os.setsid()  # lead a new process group so the parent can kill the planner's children too
     # Fast Downward writes its translation and plan files into the working directory: two
@@ -88,7 +109,7 @@ def _solve_in_child(
     try:
         problem = task.problem
         map_back: Callable[[ActionInstance], ActionInstance | None] = lambda a: a  # noqa: E731
-        with OneshotPlanner(name=planner) as engine:
+        with OneshotPlanner(name=planner, params=dict(params)) as engine:
             if not engine.supports(problem.kind):
                 problem, map_back = compile_problem(problem, _COMPILATIONS[planner])
             result = engine.solve(problem)
@@ -127,9 +148,14 @@ def validate(task: PddlTask, skeleton: Skeleton) -> tuple[bool, str]:
 
 
 def solve(
-    task: PddlTask, planner: str = "fast-downward", timeout: float = 60.0
+    task: PddlTask,
+    planner: str = "fast-downward",
+    timeout: float = 60.0,
+    params: Mapping[str, str] | None = None,
 ) -> SymbolicPlanResult:
-    """Plan for `task` with `planner` (one of PLANNERS) within `timeout` seconds, then validate."""
+    """Plan for `task` with `planner` (one of PLANNERS) within `timeout` seconds, then validate.
+    params: the unified-planning engine's parameters (default: ENGINE_PARAMS[planner]; {} is
+    unified-planning's own default, for Fast Downward its lama-first alias)."""
     if planner not in PLANNERS:
         raise ValueError(f"unknown planner {planner!r}; known: {', '.join(PLANNERS)}")
     if timeout <= 0:
@@ -139,7 +165,9 @@ def solve(
     receive, send = context.Pipe(duplex=False)
     workdir = tempfile.mkdtemp(prefix="p2p_planner_")
     child = context.Process(
-        target=_solve_in_child, args=(task, planner, send, workdir), daemon=True
+        target=_solve_in_child,
+        args=(task, planner, ENGINE_PARAMS[planner] if params is None else params, send, workdir),
+        daemon=True,
     )
     child.start()
     send.close()

@@ -31,6 +31,17 @@ def test_every_test_problem_is_solved_and_validates(path: Path, planner: str) ->
     assert result.skeleton is not None and len(result.skeleton) >= 2
 
 
+def test_the_search_configuration_plans_as_lama_first_does() -> None:
+    """Over-approximating negated axioms in the heuristics (FAST_DOWNWARD_SEARCH) changes their
+    set-up cost, not the plan: on the 6-object problems, where lama-first's set-up grows with
+    (n + 3)^(n - 1), both configurations return the same valid plan."""
+    for family in ("packing", "multi-retrieval"):
+        task = load_task(KITCHEN, PROBLEMS / "test" / family / f"{family}-6-0.pddl")
+        ours, lama = solve(task), solve(task, params={})
+        assert ours.status is PlanStatus.SOLVED and ours.valid, ours.message
+        assert ours.skeleton == lama.skeleton
+
+
 def test_ipc_domains_of_others_are_solved(ipc_task_files: tuple[Path, Path]) -> None:
     task = load_task(*ipc_task_files)
     for planner in PLANNERS:
