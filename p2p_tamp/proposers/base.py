@@ -53,13 +53,16 @@ class Proposal:
     """One skeleton and where it came from (`note`: e.g. "planner", "reordered", "depth 4");
     `goal`: the goal it was made for when the proposer predicted one (the LLM's), else None
     (the task's); `reaches_goal`: its symbolic effects reach that goal from the detected state
-    (set by `Proposer.propose`)."""
+    (set by `Proposer.propose`); `validated`: a plan validator already replayed it from the
+    task's initial state to the task's goal (a classical planner's plan), so it is not
+    replayed again."""
 
     skeleton: Skeleton
     proposer: str
     note: str = ""
     goal: Goal | None = None
     reaches_goal: bool = False
+    validated: bool = False
 
 
 @dataclass(frozen=True)
@@ -101,9 +104,15 @@ class Proposer(abc.ABC):
             if skeleton in seen:
                 continue
             seen.add(skeleton)
-            reason = self.invalid(skeleton, bindings, transitions)
+            # A validated plan of the task's goal needs no replay: the pddlgym model it would
+            # take costs 2-5 s to build, more than the planner itself.
+            replayed = not (proposal.validated and proposal.goal is None)
+            reason = self.invalid(skeleton, bindings, transitions if replayed else None)
             if reason:
                 self.drop(str(skeleton), reason)  # an invalid candidate is never optimised
+                continue
+            if not replayed:
+                yield replace(proposal, reaches_goal=True)
                 continue
             state = transitions.initial_state()
             for action in skeleton.actions:
@@ -111,15 +120,20 @@ class Proposer(abc.ABC):
             goal = proposal.goal if proposal.goal is not None else task.goal()
             yield replace(proposal, reaches_goal=goal.satisfied_by(state))
 
-    def invalid(self, skeleton: Skeleton, bindings: Bindings, transitions: TransitionModel) -> str:
+    def invalid(
+        self, skeleton: Skeleton, bindings: Bindings, transitions: TransitionModel | None
+    ) -> str:
         """Why `skeleton` may not be optimised ("" when it may): too deep, not bindable to
-        primitives, or a step whose preconditions fail in the state reached before it."""
+        primitives, or (unless `transitions` is None) a step whose preconditions fail in the
+        state reached before it."""
         if len(skeleton) > self.config.depth:
             return f"{len(skeleton)} actions, deeper than the depth {self.config.depth}"
         try:
             bindings.to_primitives(skeleton)
         except ValueError as error:
             return str(error)
+        if transitions is None:
+            return ""
         state = transitions.initial_state()
         for t, action in enumerate(skeleton.actions):
             try:

@@ -69,7 +69,7 @@ class PddlProposer(Proposer):
             if result.skeleton is None:
                 continue  # infeasible (or timed out) with these actions banned
             note = "planner" if not banned else "without " + ", ".join(map(str, banned))
-            yield Proposal(result.skeleton, self.name, note)
+            yield Proposal(result.skeleton, self.name, note, validated=result.valid is True)
             try:
                 steps = bindings.to_primitives(result.skeleton)
             except ValueError:

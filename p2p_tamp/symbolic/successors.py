@@ -60,10 +60,26 @@ class TransitionModel:
     """
 
     def __init__(self, task: PddlTask) -> None:
-        self._workdir = Path(tempfile.mkdtemp(prefix="p2p_pddlgym_"))
-        self._applicable: dict[SymbolicState, dict[GroundAction, Literal]] = {}
+        self._task = task
         self.grounded = not _is_strips(task)
+        self._applicable: dict[SymbolicState, dict[GroundAction, Literal]] = {}
         self._ground_names: dict[str, GroundAction] = {}
+        self._workdir: Path | None = None
+        self._env: PDDLEnv | None = None
+
+    @property
+    def built(self) -> bool:
+        """Whether the pddlgym model was made (it is on the first query)."""
+        return self._env is not None
+
+    def _build(self) -> PDDLEnv:
+        """The pddlgym environment, made on first use: compiling and writing the grounded task
+        takes 2-5 s, and a plan whose first skeleton the planner validated never needs it."""
+        if self._env is not None:
+            return self._env
+        task = self._task
+        if self._workdir is None:
+            self._workdir = Path(tempfile.mkdtemp(prefix="p2p_pddlgym_"))
         if self.grounded:
             compiled, map_back = compile_problem(task.problem, _TO_STRIPS)
             for action in compiled.actions:
@@ -83,26 +99,29 @@ class TransitionModel:
             shutil.copy(task.domain_path, domain_file)
             (self._workdir / "problems").mkdir()
             shutil.copy(task.problem_path, self._workdir / "problems" / "problem.pddl")
-        self.env = PDDLEnv(
+        env = PDDLEnv(
             str(domain_file),
             str(self._workdir / "problems"),
             operators_as_actions=True,
             dynamic_action_space=True,
         )
-        self.env.fix_problem_index(0)
-        initial, _ = self.env.reset()
+        env.fix_problem_index(0)
+        initial, _ = env.reset()
         self._objects = initial.objects
         self._goal = initial.goal
         self._names = {str(o.name): o for o in initial.objects}
-        self._predicates = {p.name: p for p in self.env.domain.predicates.values()}
-        self._action_names = {p.name for p in self.env.action_predicates}
+        self._predicates = {p.name: p for p in env.domain.predicates.values()}
+        self._action_names = {p.name for p in env.action_predicates}
         # Facts of predicates the compilation removed (static ones) are carried through unchanged.
         self._initial = self._from_literals(initial.literals) | {
             f for f in task.initial_state().facts if f.predicate not in self._predicates
         }
+        self._env = env
+        return env
 
     def close(self) -> None:
-        shutil.rmtree(self._workdir, ignore_errors=True)
+        if self._workdir is not None:
+            shutil.rmtree(self._workdir, ignore_errors=True)
 
     def __enter__(self) -> TransitionModel:
         return self
@@ -111,6 +130,7 @@ class TransitionModel:
         self.close()
 
     def initial_state(self) -> SymbolicState:
+        self._build()
         return SymbolicState(frozenset(self._initial))
 
     def _from_literals(self, literals: Iterable[Literal]) -> set[Fact]:
@@ -140,7 +160,7 @@ class TransitionModel:
         operator per case, with exclusive preconditions: the literal is the applicable case."""
         found = self._applicable.get(state)
         if found is None:
-            literals = self.env.action_space.all_ground_literals(self._to_state(state))
+            literals = self._build().action_space.all_ground_literals(self._to_state(state))
             found = {self._to_action(lit): lit for lit in literals}
             self._applicable[state] = found
         return found
@@ -160,7 +180,7 @@ class TransitionModel:
         after = get_successor_state(
             current,
             literal,
-            self.env.domain,
+            self._build().domain,
             raise_error_on_invalid_action=False,
             inference_mode="csp",
         )

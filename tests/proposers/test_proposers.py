@@ -156,6 +156,22 @@ def test_pddl_proposer_packing_three_objects(transitions_for: Transitions) -> No
     assert all(p.reaches_goal and reaches_goal(task, p.skeleton) for p in proposals)
 
 
+def test_a_validated_planner_plan_is_not_replayed() -> None:
+    """The planner's plan comes validated: it reaches the goal without the pddlgym model being
+    made; asking for the next one replays the plan's reorderings, which makes it."""
+    task, bindings = task_and_bindings(RETRIEVAL_2)
+    with TransitionModel(task) as transitions:
+        proposals = build_proposer("pddl", ProposerConfig(timeout=60)).propose(
+            task, bindings, transitions
+        )
+        first = next(proposals)
+        assert first.validated and first.reaches_goal and reaches_goal(task, first.skeleton)
+        assert not transitions.built
+        second = next(proposals)
+        assert transitions.built  # retrieval-2-0's reorderings were replayed (and dropped)
+        assert second.reaches_goal == reaches_goal(task, second.skeleton)
+
+
 @pytest.fixture(scope="module")
 def retrieval_proposals(transitions_for: Transitions) -> tuple[PddlTask, list[Proposal]]:
     """The first six pddl proposals for retrieval-2-0 (three planner calls)."""
