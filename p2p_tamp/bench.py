@@ -162,18 +162,17 @@ def bench_symbolic(problems: int = 3) -> BenchFigure:
     from p2p_tamp.symbolic.planning import solve
 
     root = Path("problems/test")
-    paths = sorted(
-        p
-        for p in root.glob("*/*.pddl")
+    sizes = {
+        p: int(m.group(1))
+        for p in sorted(root.glob("*/*.pddl"))
         if (m := re.search(r"-(\d+)-(\d+)\.pddl$", p.name)) and int(m.group(2)) < problems
-    )
-    if not paths:
+    }
+    if not sizes:
         raise ValueError("bench symbolic runs in the repository root: no problems/test/*/*.pddl")
     seconds: dict[str, dict[int, list[float]]] = {"ours": {}, "lama-first": {}}
     differ: list[str] = []
-    for path in paths:
+    for path, size in sizes.items():
         task = load_task("domains/kitchen.pddl", path)
-        size = int(path.stem.split("-")[-2])
         plans = []
         for name, params in (("ours", None), ("lama-first", {})):
             result = solve(task, params=params)
@@ -192,7 +191,7 @@ def bench_symbolic(problems: int = 3) -> BenchFigure:
         f"s median Fast Downward solve at {largest} objects",
         "none set (the proposers suite measures planning time against horizon)",
         {
-            "problems": len(paths),
+            "problems": len(sizes),
             "median_s_by_objects": medians["ours"],
             "lama_first_median_s_by_objects": medians["lama-first"],
             "plans_differ": differ,

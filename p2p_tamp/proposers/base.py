@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, ClassVar, Final
 
 from p2p_tamp.symbolic.bindings import Bindings
 from p2p_tamp.symbolic.pddl import PddlTask
-from p2p_tamp.symbolic.records import Goal, Skeleton
+from p2p_tamp.symbolic.records import Goal, Skeleton, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
 
 if TYPE_CHECKING:
@@ -106,41 +106,40 @@ class Proposer(abc.ABC):
             seen.add(skeleton)
             # A validated plan of the task's goal needs no replay: the pddlgym model it would
             # take costs 2-5 s to build, more than the planner itself.
-            replayed = not (proposal.validated and proposal.goal is None)
-            reason = self.invalid(skeleton, bindings, transitions if replayed else None)
+            replay = not (proposal.validated and proposal.goal is None)
+            reason, state = self._check(skeleton, bindings, transitions if replay else None)
             if reason:
                 self.drop(str(skeleton), reason)  # an invalid candidate is never optimised
                 continue
-            if not replayed:
-                yield replace(proposal, reaches_goal=True)
-                continue
-            state = transitions.initial_state()
-            for action in skeleton.actions:
-                state = transitions.successor(state, action)
             goal = proposal.goal if proposal.goal is not None else task.goal()
-            yield replace(proposal, reaches_goal=goal.satisfied_by(state))
+            reaches = state is None or goal.satisfied_by(state)
+            yield replace(proposal, reaches_goal=reaches)
 
-    def invalid(
-        self, skeleton: Skeleton, bindings: Bindings, transitions: TransitionModel | None
-    ) -> str:
+    def invalid(self, skeleton: Skeleton, bindings: Bindings, transitions: TransitionModel) -> str:
         """Why `skeleton` may not be optimised ("" when it may): too deep, not bindable to
-        primitives, or (unless `transitions` is None) a step whose preconditions fail in the
-        state reached before it."""
+        primitives, or a step whose preconditions fail in the state reached before it."""
+        return self._check(skeleton, bindings, transitions)[0]
+
+    def _check(
+        self, skeleton: Skeleton, bindings: Bindings, transitions: TransitionModel | None
+    ) -> tuple[str, SymbolicState | None]:
+        """`invalid`'s reason, and the state the skeleton reaches (None when `transitions` is
+        None: then it is not replayed, and only the depth and the bindings are checked)."""
         if len(skeleton) > self.config.depth:
-            return f"{len(skeleton)} actions, deeper than the depth {self.config.depth}"
+            return f"{len(skeleton)} actions, deeper than the depth {self.config.depth}", None
         try:
             bindings.to_primitives(skeleton)
         except ValueError as error:
-            return str(error)
+            return str(error), None
         if transitions is None:
-            return ""
+            return "", None
         state = transitions.initial_state()
         for t, action in enumerate(skeleton.actions):
             try:
                 state = transitions.successor(state, action)
             except ValueError as error:
-                return f"step {t + 1}: {error}"
-        return ""
+                return f"step {t + 1}: {error}", None
+        return "", state
 
     def drop(self, candidate: str, reason: str) -> None:
         self.dropped.append(Dropped(candidate, self.name, reason))
