@@ -99,8 +99,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ev.add_argument(
         "--skeletons",
         type=positive_int,
-        default=4,
-        help="skeletons each proposer may offer the optimiser (the planner's default: 4)",
+        default=None,
+        help="skeletons each proposer may offer the optimiser (default: the suite's; the "
+        "planner's 4, except proposers: as many as the timeout allows)",
     )
     ev.add_argument(
         "--report-only",
@@ -183,7 +184,12 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
 def _run_trials(args: argparse.Namespace, out: Path) -> int:
     from p2p_tamp.evaluation.report import build_results, write_report, write_results
     from p2p_tamp.evaluation.runner import PlannerSettings, check_run_settings, run_trials
-    from p2p_tamp.evaluation.suites import SuiteOptions, scenes_used, trial_specs
+    from p2p_tamp.evaluation.suites import (
+        SuiteOptions,
+        scenes_used,
+        skeleton_budget,
+        trial_specs,
+    )
 
     start = time.perf_counter()
     machine = _machine()  # the code this run starts with (HEAD may move while it runs)
@@ -203,7 +209,12 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
     )
     specs = trial_specs(args.suite, options, args.problems, out)
     settings = PlannerSettings(
-        args.model_dir, args.samples, args.iterations, args.timeout, llm, args.skeletons
+        args.model_dir,
+        args.samples,
+        args.iterations,
+        args.timeout,
+        llm,
+        skeleton_budget(args.suite, args.skeletons),
     )
     fingerprint = {
         "suite": args.suite,

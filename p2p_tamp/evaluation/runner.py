@@ -40,7 +40,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
 
-from p2p_tamp.evaluation.suites import Cell, TrialSpec
+from p2p_tamp.evaluation.suites import PLANNER_SKELETONS, Cell, TrialSpec
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 
@@ -64,7 +64,7 @@ class PlannerSettings:
     iterations: int = 4
     timeout: float = 120.0
     llm: LlmSettings | None = None
-    skeletons: int = 4  # per proposer (PlannerConfig.skeletons)
+    skeletons: int = PLANNER_SKELETONS  # per proposer (PlannerConfig.skeletons)
 
     def fingerprint(self) -> dict[str, Any]:
         """The settings a resumed run must share (the llm endpoint by URL and model only)."""

@@ -13,7 +13,8 @@ Suites:
 
 * packing (the paper's results figure, a): success against objects 1..6, seven methods;
 * proposers (e): planning time against task size on retrieval (2..5 objects: 1..4 blockers) and
-  drawer retrieval (1..4 objects), each proposer alone (no fallback), llm only when configured;
+  drawer retrieval (1..4 objects), each proposer alone (no fallback) offering skeletons until one
+  is accepted or the timeout (`SEARCH_SKELETONS`), llm only when configured;
 * feasibility (f): the pddl proposer alone with and without Blocking facts on retrieval 2..5:
   success and whether its task plan reaches the goal from the problem's true initial state;
 * retrieval: retrieval-4, multi-retrieval-4 and drawer-3 with points2plans, each proposer with
@@ -147,12 +148,24 @@ class SuiteOptions:
     llm: bool = False
 
 
+#: The planner's default skeleton budget per proposer (`PlannerConfig.skeletons`), the suites'.
+PLANNER_SKELETONS: Final = 4
+#: The proposers suite's budget: in effect unbounded, so each proposer offers skeletons until
+#: one is accepted, it runs dry or the plan's timeout ends it. With the planner's 4, enumerate
+#: offers only its 4 shortest sequences (too short to reach a retrieval goal) and gives up in
+#: seconds: its planning time would not grow with the task at all.
+SEARCH_SKELETONS: Final = 100_000
+
+
 @dataclass(frozen=True)
 class Suite:
+    """skeletons: the budget per proposer its trials run with unless `--skeletons` says."""
+
     name: str
     description: str
     cells: Callable[[SuiteOptions], list[Cell]]
     check_skeleton: bool = False
+    skeletons: int = PLANNER_SKELETONS
 
 
 def _sizes(family: str, default: Sequence[int], options: SuiteOptions) -> list[int]:
@@ -264,7 +277,12 @@ SUITES: Final[dict[str, Suite]] = {
     s.name: s
     for s in (
         Suite("packing", "constrained packing: success against objects, every method", _packing),
-        Suite("proposers", "planning time against task size, per proposer", _proposer_cells),
+        Suite(
+            "proposers",
+            "planning time against task size, per proposer",
+            _proposer_cells,
+            skeletons=SEARCH_SKELETONS,
+        ),
         Suite(
             "feasibility",
             "pddl proposer with and without Blocking facts: success, task-plan correctness",
@@ -299,6 +317,15 @@ def check_suite(name: str) -> None:
     """ValueError naming the suite when it is unknown."""
     if name not in SUITES and name not in OTHER_SUITES:
         raise ValueError(f"unknown suite {name!r}; known: {', '.join(suite_names())}")
+
+
+def skeleton_budget(suite: str, requested: int | None) -> int:
+    """The skeletons per proposer a run of `suite` gives the planner: `requested` (--skeletons)
+    when given, else the suite's own budget."""
+    check_suite(suite)
+    if requested is not None:
+        return requested
+    return SUITES[suite].skeletons if suite in SUITES else PLANNER_SKELETONS
 
 
 def trial_seed(seed: int, family: str, objects: int, index: int) -> int:

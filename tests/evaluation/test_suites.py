@@ -24,17 +24,21 @@ from p2p_tamp.evaluation.runner import (
 )
 from p2p_tamp.evaluation.suites import (
     PACKING_METHODS,
+    PLANNER_SKELETONS,
+    SEARCH_SKELETONS,
     SHIPPED,
     Cell,
     SuiteOptions,
     check_suite,
     scenes_used,
+    skeleton_budget,
     suite_names,
     trial_specs,
 )
 from p2p_tamp.evaluation.sweep import classify
 from p2p_tamp.planner.episode import Episode
 from p2p_tamp.planner.execution import check
+from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.planner.records import PlanResult, PlanStatus, StageSeconds, StepOutcome
 from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
@@ -133,6 +137,32 @@ def test_every_suite_of_the_issue_is_built() -> None:
         "packing", "horizon", "proposers", "feasibility", "generalization", "noise",
         "retrieval", "memory", "closed-loop",
     }  # fmt: skip
+
+
+def test_the_proposers_suite_lets_each_proposer_search_until_the_timeout() -> None:
+    assert skeleton_budget("proposers", None) == SEARCH_SKELETONS
+    assert skeleton_budget("packing", None) == skeleton_budget("horizon", None) == 4
+    assert PlannerConfig().skeletons == PLANNER_SKELETONS
+    assert skeleton_budget("proposers", 7) == skeleton_budget("packing", 7) == 7
+    with pytest.raises(ValueError, match="unknown suite"):
+        skeleton_budget("proposer", None)
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_enumerate_needs_the_search_budget_to_reach_a_retrieval_goal() -> None:
+    """retrieval-2-0 needs 4 actions; enumerate offers the depth-2 sequences first, so with the
+    planner's 4 skeletons it gives up before any of them could reach the goal."""
+    problem = load_planning_problem(TEST_PROBLEMS / "retrieval" / "retrieval-2-0.pddl")
+    results = {}
+    for budget in (PLANNER_SKELETONS, SEARCH_SKELETONS):
+        config = PlannerConfig(proposers=("enumerate",), skeletons=budget, seed=0)
+        with World(problem.scene) as world:
+            results[budget] = Planner(config, ROOT / "learned_models").plan(problem, world)
+    capped, searched = results[PLANNER_SKELETONS], results[SEARCH_SKELETONS]
+    assert capped.status is not PlanStatus.SOLVED and len(capped.attempts) == PLANNER_SKELETONS
+    assert searched.status is PlanStatus.SOLVED and len(searched.attempts) > PLANNER_SKELETONS
+    assert len(searched.plan) == 2  # two pick-and-places: the blocker, then the target
 
 
 @pytest.mark.sim
