@@ -131,6 +131,7 @@ def summarise(cell: Cell, trials: Sequence[TrialRecord]) -> dict[str, Any]:
         "success_rate": round(successes / n, 4) if n else None,
         "wilson95": [round(low, 4), round(high, 4)],
         "failures": {k: failures[k] for k in FAILURE_COLUMNS if failures[k]},
+        "timeouts": sum(t.status == "timeout" for t in trials),
         "median_steps": _median([t.steps for t in trials if t.status == "solved"]),
         "median_plan_seconds": _median(plan_times),
         "median_proposing_seconds": _median(proposing),
@@ -238,6 +239,13 @@ def _interval(values: Sequence[float]) -> str:
 
 def _seconds(value: float | None) -> str:
     return "–" if value is None else f"{value:.2f}"
+
+
+def _time_text(cell: Mapping[str, Any]) -> str:
+    """A proposers-table entry: median planning time, successes and timeouts."""
+    text = f"{_seconds(cell['median_plan_seconds'])} ({cell['successes']}/{cell['trials']} ok"
+    timeouts = cell.get("timeouts", 0)  # results.json files older than this field lack it
+    return text + (f", {timeouts} timed out)" if timeouts else ")")
 
 
 def _header(results: Mapping[str, Any], title: str) -> list[str]:
@@ -454,8 +462,9 @@ def report_markdown(results: Mapping[str, Any], plots: Sequence[str] = ()) -> st
     if suite == "proposers":
         lines += _pivot(
             cells,
-            "Median planning time (s) by number of objects",
-            lambda c: _seconds(c["median_plan_seconds"]),
+            "Median planning time (s) by number of objects, over all trials (a trial that timed "
+            "out counts with its time at the timeout)",
+            _time_text,
         )
     if suite == "noise":
         lines += _appendix_table(
@@ -643,6 +652,9 @@ def plot_proposers(results: Mapping[str, Any], path: Path) -> Path:
                 c=f"C{i}",
                 label=f"{proposer}: proposing",
             )
+        timeout = results.get("settings", {}).get("timeout")
+        if timeout:
+            ax.axhline(timeout, ls=":", c="grey", label=f"timeout ({timeout:g} s)")
         ax.set_yscale("log")
         ax.set(
             xlabel="number of objects (retrieval: blockers + 1)",

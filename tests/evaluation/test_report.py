@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import struct
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -91,6 +92,20 @@ def test_summary_counts_failures_and_task_plans() -> None:
     assert summary["median_plan_seconds"] == 5.5
     assert (summary["skeleton_correct"], summary["skeleton_judged"]) == (1, 4)
     assert summary["options"] == "no-feasibility-facts"
+
+
+def test_the_proposers_table_counts_timeouts(tmp_path: Path) -> None:
+    cell = Cell("points2plans", "enumerate", ("enumerate",), "retrieval", 4)
+    timed_out = replace(_record(cell, 2, "optimiser", 120.0), status="timeout")
+    trials = [_record(cell, 0, "", 4.0), _record(cell, 1, "", 6.0), timed_out]
+    assert summarise(cell, trials)["timeouts"] == 1
+    results = build_results(
+        "proposers", trials, settings={"suite": "proposers", "timeout": 120.0}, run={}
+    )
+    report, _ = write_report(results, tmp_path)
+    assert "| points2plans, enumerate, retrieval | 6.00 (2/3 ok, 1 timed out) |" in (
+        report.read_text()
+    )
 
 
 def test_fixture_summaries_follow_from_its_trials() -> None:
