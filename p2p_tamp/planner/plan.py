@@ -22,6 +22,7 @@ import torch
 from p2p_tamp.detect.detector import Detection, detect
 from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
 from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus, optimise
+from p2p_tamp.optimise.evaluate import scored_goal
 from p2p_tamp.optimise.greedy import greedy
 from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
 from p2p_tamp.perception.cleaning import MaskCleaning
@@ -237,6 +238,10 @@ class Planner:
                     target = proposal.goal if proposal.goal is not None else task.goal()
                     goal = sorted(target.facts) if reach == len(seen) else []
                     opt_problem = self.optimisation_problem(problem, detection, steps, goal)
+                    if not proposal.reaches_goal and scored_goal(opt_problem)[1]:
+                        # The model cannot score goal facts on objects no cloud shows (shut in
+                        # a drawer): only a skeleton reaching them symbolically may leave them.
+                        continue
                     result = self._choose(opt_problem, world, generator, rng)
                     optimising += time.perf_counter() - tick
                     attempts.append(

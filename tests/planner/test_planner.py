@@ -563,6 +563,22 @@ def test_what_the_drawer_walls_hide_is_seen_from_above(planner: Planner) -> None
     assert [s.step.split("(")[0] for s in episode.execution.steps][:2] == ["open", "open"]
 
 
+@pytest.mark.slow
+@pytest.mark.sim
+def test_a_goal_on_a_hidden_object_is_not_left_to_the_model(planner: Planner) -> None:
+    """drawer-1-1: cylinder_1 is shut in the drawer; the goal puts it on the table and shuts the
+    drawer. The model scores only what clouds show, so on its word the goal would hold after any
+    skeleton that leaves the drawer shut (enumerate's first ones: it accepted a pick-and-place of
+    nothing relevant). Only a skeleton reaching the goal symbolically is planned: up to `open`."""
+    problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-1-1.pddl")
+    config = replace(planner.config, proposers=("enumerate",), skeletons=50)
+    with World(problem.scene) as world:
+        result = Planner(config, ROOT / "learned_models").plan(problem, world)
+    assert result.status is PlanStatus.SOLVED and not result.complete
+    assert [s.primitive for s in result.plan] == ["open"]
+    assert all(a.reaches_goal for a in result.attempts)  # no other skeleton was optimised
+
+
 @pytest.mark.sim
 def test_look_into_finds_only_what_the_scene_camera_misses(planner: Planner) -> None:
     problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl")
