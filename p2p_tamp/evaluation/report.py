@@ -119,7 +119,11 @@ def summarise(cell: Cell, trials: Sequence[TrialRecord]) -> dict[str, Any]:
     n = len(trials)
     successes = sum(t.success for t in trials)
     low, high = wilson(successes, n)
-    plan_times = sorted(t.seconds.get("total", 0.0) for t in trials if t.seconds)
+    # planning time of the whole episode: the first plan and every replan (trials recorded
+    # before "replanning" was have only the first)
+    plan_times = sorted(
+        t.seconds.get("total", 0.0) + t.seconds.get("replanning", 0.0) for t in trials if t.seconds
+    )
     proposing = [t.seconds.get("proposing", 0.0) for t in trials if t.seconds]
     failures = Counter(t.failure for t in trials if not t.success)
     summary: dict[str, Any] = {
@@ -312,7 +316,7 @@ def _cell_table(cells: Sequence[Mapping[str, Any]], skeletons: bool) -> list[str
     if skeletons:
         head += ["task plan correct", "95 % Wilson"]
     head += [FAILURE_NAMES[k] for k in FAILURE_COLUMNS]
-    head += ["median plan s", "median proposing s", "median steps", "mean trial s"]
+    head += ["median planning s", "median proposing s", "median steps", "mean trial s"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in cells:
         row = [

@@ -83,9 +83,11 @@ class PlannerSettings:
 class TrialRecord:
     """One finished trial. failure: "" on success, else a category of `sweep.FAILURES` (or
     "exception"); reason: the detailed outcome; seconds: `PlanResult.seconds` per stage of the
-    first plan; wall_seconds: the whole trial (load, plan, execute, replans); skeleton: the task
-    plan judged by `skeleton_correct` (the accepted one, else the first tried; only where the
-    suite checks it: None otherwise, or when no skeleton was proposed)."""
+    first plan, and "replanning": the total of every replan after it (after an `open` that
+    looked inside, closed-loop replans); wall_seconds: the whole trial (load, plan, execute,
+    replans); skeleton: the task plan judged by `skeleton_correct` (the accepted one, else the
+    first tried; only where the suite checks it: None otherwise, or when no skeleton was
+    proposed)."""
 
     suite: str
     cell: Cell
@@ -237,7 +239,10 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
             steps=len(plan.plan),
             replans=len(outcome.episode.replans),
             proposer_used=plan.proposer,
-            seconds={k: round(float(v), 3) for k, v in asdict(plan.seconds).items()},
+            seconds={
+                **{k: round(float(v), 3) for k, v in asdict(plan.seconds).items()},
+                "replanning": round(sum(r.seconds.total for r in outcome.episode.replans), 3),
+            },
             wall_seconds=round(time.perf_counter() - start, 3),
             skeleton=skeleton,
             skeleton_correct=correct,

@@ -97,13 +97,17 @@ def test_summary_counts_failures_and_task_plans() -> None:
 def test_the_proposers_table_counts_timeouts(tmp_path: Path) -> None:
     cell = Cell("points2plans", "enumerate", ("enumerate",), "retrieval", 4)
     timed_out = replace(_record(cell, 2, "optimiser", 120.0), status="timeout")
-    trials = [_record(cell, 0, "", 4.0), _record(cell, 1, "", 6.0), timed_out]
-    assert summarise(cell, trials)["timeouts"] == 1
+    first = _record(cell, 0, "", 4.0)
+    # planning time counts the replans: 4 s for the first plan, 10 s after looking inside
+    looked = replace(first, seconds={**first.seconds, "replanning": 10.0}, replans=1)
+    trials = [looked, _record(cell, 1, "", 6.0), timed_out]
+    summary = summarise(cell, trials)
+    assert summary["timeouts"] == 1 and summary["median_plan_seconds"] == 14.0
     results = build_results(
         "proposers", trials, settings={"suite": "proposers", "timeout": 120.0}, run={}
     )
     report, _ = write_report(results, tmp_path)
-    assert "| points2plans, enumerate, retrieval | 6.00 (2/3 ok, 1 timed out) |" in (
+    assert "| points2plans, enumerate, retrieval | 14.00 (2/3 ok, 1 timed out) |" in (
         report.read_text()
     )
 

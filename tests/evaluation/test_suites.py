@@ -239,7 +239,9 @@ def test_tiny_suite_end_to_end(tiny_run: Path) -> None:
     for trial in trials:
         assert trial["status"] in {"solved", "infeasible", "timeout", "no-skeleton"}
         assert trial["success"] == (trial["failure"] == "")
-        assert set(trial["seconds"]) == {"perception", "proposing", "optimising", "total"}
+        stages = {"perception", "proposing", "optimising", "total", "replanning"}
+        assert set(trial["seconds"]) == stages
+        assert trial["seconds"]["replanning"] == 0.0 and trial["replans"] == 0
     for cell in results["cells"]:
         low, high = cell["wilson95"]
         assert 0 <= low <= cell["success_rate"] <= high <= 1
