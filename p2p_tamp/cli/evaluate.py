@@ -184,12 +184,7 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
 def _run_trials(args: argparse.Namespace, out: Path) -> int:
     from p2p_tamp.evaluation.report import build_results, write_report, write_results
     from p2p_tamp.evaluation.runner import PlannerSettings, check_run_settings, run_trials
-    from p2p_tamp.evaluation.suites import (
-        SuiteOptions,
-        scenes_used,
-        skeleton_budget,
-        trial_specs,
-    )
+    from p2p_tamp.evaluation.suites import SuiteOptions, scenes_used, skeleton_budget, trial_specs
 
     start = time.perf_counter()
     machine = _machine()  # the code this run starts with (HEAD may move while it runs)
