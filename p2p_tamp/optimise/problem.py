@@ -105,12 +105,19 @@ def build_problem(
     thresholds: FactThresholds,
     movable: np.ndarray,
     fixed_centres: Mapping[str, Sequence[float]],
+    mapped_footprints: Mapping[str, tuple[np.ndarray, np.ndarray]],
 ) -> OptimisationProblem:
-    """StepSpecs for `steps`. fixed_centres: xy(z) of unobserved targets (the bin)."""
+    """StepSpecs for `steps`. fixed_centres: xy(z) of unobserved targets (the bin);
+    mapped_footprints: xy lower and upper corners of surfaces the map knows (the shelves), which
+    replace their clouds' footprints: a partial view shows only the part of a shelf that the
+    shelf above and the cupboard's walls leave in sight."""
     names = detection.names
     points = detection.scene.points[0].numpy()
     present = detection.scene.mask[0].numpy()
     low, high = cloud_boxes(points, present)
+    for name, (lo_xy, hi_xy) in mapped_footprints.items():
+        if name in names and present[names.index(name)]:
+            low[names.index(name), :2], high[names.index(name), :2] = lo_xy, hi_xy
     surfaces = present & ~movable
     specs = []
     for step in steps:

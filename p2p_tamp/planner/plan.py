@@ -166,7 +166,13 @@ class Planner:
         """What the optimiser solves for `steps` over `detection`, scored against `goal`."""
         movable, _ = problem.types_of(detection.names)
         return build_problem(
-            detection, steps, goal, self.thresholds, movable, problem.fixed_centres()
+            detection,
+            steps,
+            goal,
+            self.thresholds,
+            movable,
+            problem.fixed_centres(),
+            problem.shelf_footprints(),
         )
 
     def plan(

@@ -104,6 +104,15 @@ class PlanningProblem:
         """Centres of the scene's static environment parts (the map: the bin is not observed)."""
         return {p.name: p.origin for p in environment_parts(self.scene.environment)}
 
+    def shelf_footprints(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """xy lower and upper corners (world, m) of the map's shelf boards."""
+        out = {}
+        for part in environment_parts(self.scene.environment):
+            if part.cls == "shelf":
+                half = np.divide(part.size[:2], 2)
+                out[part.name] = (np.subtract(part.origin[:2], half), np.add(part.origin[:2], half))
+        return out
+
 
 def find_domain(problem_path: Path, domain_name: str) -> Path:
     """`domains/<name>.pddl` in the problem's folder or the nearest parent that has one."""

@@ -46,6 +46,8 @@ class Setup:
             self.planner.thresholds,
             movable,
             self.problem.fixed_centres(),
+            # a detection of the test's making is not the map's scene: its clouds are the truth
+            self.problem.shelf_footprints() if detection is None else {},
         )
 
 

@@ -139,7 +139,7 @@ def problem_for(
     model = FixedRelationsModel(relations)
     detection = make_detection(model, relations, present)
     return model, build_problem(
-        detection, steps, goal, THRESHOLDS, MOVABLE, {"bin_1": (-0.6, -0.4, 0.1)}
+        detection, steps, goal, THRESHOLDS, MOVABLE, {"bin_1": (-0.6, -0.4, 0.1)}, {}
     )
 
 
@@ -383,7 +383,7 @@ def test_bounds_of_a_region_narrower_than_the_object_are_its_centre() -> None:
     # squeeze the shelf to 4 cm x 30 cm: narrower than box_1 (6 cm) in x
     points[0, shelf, :, 0] = points[0, shelf, :, 0] * (0.02 / 0.3)
     narrow = replace(detection, scene=replace(detection.scene, points=points))
-    problem = build_problem(narrow, [place("box_1", "shelf")], (), THRESHOLDS, MOVABLE, {})
+    problem = build_problem(narrow, [place("box_1", "shelf")], (), THRESHOLDS, MOVABLE, {}, {})
     (step,) = problem.steps
     assert step.low[0] == pytest.approx(0.0, abs=1e-6)
     assert step.high[0] == pytest.approx(0.0, abs=1e-6)

@@ -225,7 +225,7 @@ def test_every_place_step_of_the_planners_own_problem_gets_a_candidate() -> None
     movable, _ = p.types_of(detection.names)
     opt = build_problem(
         detection, primitives, sorted(p.task.goal().facts), planner.thresholds, movable,
-        p.fixed_centres(),
+        p.fixed_centres(), p.shelf_footprints(),
     )  # fmt: skip
     out = packed(p.scene, opt.steps, true)
     for t in out:

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import torch
 
+from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems
 from p2p_tamp.detect.detector import Detection
 from p2p_tamp.optimise.cem import CemConfig, PredictedStep
 from p2p_tamp.planner import (
@@ -34,6 +35,8 @@ from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.records import StageSeconds
 from p2p_tamp.rollout.strategies import rollout_strategies
 from p2p_tamp.sim.catalogue import drawer_scene
+from p2p_tamp.sim.environment import SHELF_LOW
+from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
 from p2p_tamp.sim.scene import SceneError
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.bindings import bindings_path_for, load_bindings
@@ -594,3 +597,30 @@ def test_look_into_finds_only_what_the_scene_camera_misses(planner: Planner) -> 
     assert set(seen) == {"cylinder_1"}
     centre = (seen["cylinder_1"].max(0) + seen["cylinder_1"].min(0)) / 2
     assert np.linalg.norm(centre[:2] - truth[:2]) < 0.05
+
+
+@pytest.mark.sim
+def test_a_shelf_the_view_half_hides_keeps_its_mapped_footprint(
+    planner: Planner, tmp_path: Path
+) -> None:
+    # The generalization suite's turned, raised camera sees the low shelf's front half only: the
+    # high shelf hides the rest. Its observed footprint would leave four objects no room.
+    (made,) = generate_problems(
+        "packing", 4, SPLIT_SEEDS["test"], 1, tmp_path, start=10,
+        shift=GENERALIZATION_SHIFTS["views"],
+    )  # fmt: skip
+    problem = load_planning_problem(made.pddl_path, KITCHEN)
+    with World(problem.scene) as world:
+        detection = planner.observe(problem, world, seed=0)
+    shelf = detection.names.index(SHELF_LOW)
+    observed = detection.scene.points[0, shelf, :, 1]
+    lo, hi = problem.shelf_footprints()[SHELF_LOW]
+    assert float(observed.max() - observed.min()) < 0.6 * (hi[1] - lo[1])
+    pick = GroundAction("pick", ("cup_1", "table"))
+    steps = problem.bindings.to_primitives(
+        Skeleton((pick, GroundAction("place", ("cup_1", SHELF_LOW))))
+    )
+    (place_step,) = planner.optimisation_problem(problem, detection, steps, ()).steps
+    assert place_step.region is not None
+    np.testing.assert_allclose(place_step.region.low, lo)
+    np.testing.assert_allclose(place_step.region.high, hi)
