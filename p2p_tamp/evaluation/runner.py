@@ -544,9 +544,21 @@ def _execute(
                 abandon = True  # the second interrupt: the running trials are redone on resume
             raise
     finally:
-        if abandon:
-            # ProcessPoolExecutor.terminate_workers() from Python 3.14 on; 3.11 has only this.
-            for process in list(getattr(pool, "_processes", {}).values()):
-                process.terminate()
-        # What has not started is dropped; what finished is already in trials.jsonl.
-        pool.shutdown(wait=not abandon, cancel_futures=True)
+        close_pool(pool, abandon)
+
+
+def close_pool(pool: ProcessPoolExecutor, abandon: bool) -> None:
+    """Shut `pool` down, dropping what has not started (what finished is already recorded):
+    wait for the running jobs unless `abandon`, or an interrupt lands while waiting; then the
+    workers are terminated (a worker left idle without its shutdown sentinel would keep the
+    interpreter from exiting)."""
+    if not abandon:
+        try:
+            pool.shutdown(wait=True, cancel_futures=True)
+            return
+        except KeyboardInterrupt:
+            pass  # interrupted again while the running jobs finish: abandon them
+    # ProcessPoolExecutor.terminate_workers() from Python 3.14 on; 3.11 has only this.
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)

@@ -375,6 +375,37 @@ def test_an_interrupt_stops_the_run_with_the_finished_trials(
     assert list(read_trials(tmp_path / TRIALS_FILE)) == started[:1]
 
 
+def test_an_interrupt_while_the_pool_waits_terminates_its_workers() -> None:
+    """A second interrupt while close_pool waits for a running job: the worker is terminated
+    and close_pool returns, instead of leaving the interpreter waiting for it at exit."""
+    import multiprocessing
+    import signal
+    import time
+    from concurrent.futures import ProcessPoolExecutor
+
+    from p2p_tamp.evaluation.runner import close_pool
+
+    pool = ProcessPoolExecutor(1, multiprocessing.get_context("spawn"))
+    job = pool.submit(time.sleep, 120)
+    while not job.running():
+        time.sleep(0.05)
+    workers = list(pool._processes.values())
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, 1.0)
+    try:
+        close_pool(pool, abandon=False)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    for worker in workers:
+        worker.join(30)
+        assert not worker.is_alive()
+
+
 @pytest.mark.slow
 @pytest.mark.sim
 def test_sigterm_stops_a_run_and_writes_the_partial_report(tmp_path: Path) -> None:
