@@ -27,6 +27,7 @@ from p2p_tamp.optimise.greedy import greedy
 from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
 from p2p_tamp.perception.cleaning import MaskCleaning
 from p2p_tamp.perception.clouds import SceneClouds
+from p2p_tamp.perception.completion import complete_surface
 from p2p_tamp.planner.methods import Method, get_method
 from p2p_tamp.planner.oracle import oracle
 from p2p_tamp.planner.problem import PlanningProblem, with_initial_state
@@ -128,14 +129,20 @@ class Planner:
         memory: Mapping[str, np.ndarray] | None = None,
     ) -> Detection:
         """Render the scene's camera, segment, encode once and detect facts. memory: clouds
-        (P, 3) of objects seen earlier, used where the observation cannot see them now."""
+        (P, 3) of objects seen earlier, used where the observation cannot see them now. A shelf
+        the view shows only in part is completed from the map (`perception.completion`)."""
         clouds = self.clouds(problem, world, seed)
         points, present = clouds.points.copy(), clouds.valid.copy()
         for i, name in enumerate(clouds.names):
             if not present[i] and memory is not None and name in memory:
                 points[i], present[i] = memory[name], True
-        scene = SceneTensors.from_clouds(clouds.names, points, present)
         movable, drawers = problem.types_of(clouds.names)
+        objects = points[present & movable].reshape(-1, 3)
+        shelves, rng = problem.shelf_footprints(), np.random.default_rng(seed)
+        for i, name in enumerate(clouds.names):
+            if present[i] and name in shelves:
+                points[i] = complete_surface(points[i], *shelves[name], objects, rng)
+        scene = SceneTensors.from_clouds(clouds.names, points, present)
         return detect(self.checkpoint.model, self.thresholds, scene, movable, drawers)
 
     def symbolic_state(

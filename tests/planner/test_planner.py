@@ -600,7 +600,7 @@ def test_look_into_finds_only_what_the_scene_camera_misses(planner: Planner) -> 
 
 
 @pytest.mark.sim
-def test_a_shelf_the_view_half_hides_keeps_its_mapped_footprint(
+def test_a_shelf_the_view_half_hides_is_completed_from_the_map(
     planner: Planner, tmp_path: Path
 ) -> None:
     # The generalization suite's turned, raised camera sees the low shelf's front half only: the
@@ -612,10 +612,12 @@ def test_a_shelf_the_view_half_hides_keeps_its_mapped_footprint(
     problem = load_planning_problem(made.pddl_path, KITCHEN)
     with World(problem.scene) as world:
         detection = planner.observe(problem, world, seed=0)
-    shelf = detection.names.index(SHELF_LOW)
-    observed = detection.scene.points[0, shelf, :, 1]
+        seen = planner.clouds(problem, world, seed=0).cloud(SHELF_LOW)[:, 1]
     lo, hi = problem.shelf_footprints()[SHELF_LOW]
-    assert float(observed.max() - observed.min()) < 0.6 * (hi[1] - lo[1])
+    assert float(seen.max() - seen.min()) < 0.6 * (hi[1] - lo[1])
+    # the model sees the board completed from the map
+    completed = detection.scene.points[0, detection.names.index(SHELF_LOW), :, 1]
+    assert float(completed.max() - completed.min()) > 0.9 * (hi[1] - lo[1])
     pick = GroundAction("pick", ("cup_1", "table"))
     steps = problem.bindings.to_primitives(
         Skeleton((pick, GroundAction("place", ("cup_1", SHELF_LOW))))
@@ -624,3 +626,17 @@ def test_a_shelf_the_view_half_hides_keeps_its_mapped_footprint(
     assert place_step.region is not None
     np.testing.assert_allclose(place_step.region.low, lo)
     np.testing.assert_allclose(place_step.region.high, hi)
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("name", ["packing/packing-4-1", "multi-retrieval/multi-retrieval-5-0"])
+def test_the_training_view_of_the_shelves_is_not_completed(planner: Planner, name: str) -> None:
+    # multi-retrieval-5-0: objects stand on a shelf and hide part of it, as in training
+    problem = load_planning_problem(PROBLEMS / "test" / f"{name}.pddl")
+    with World(problem.scene) as world:
+        clouds = planner.clouds(problem, world, seed=0)
+        detection = planner.observe(problem, world, seed=0)
+    seen = detection.scene.mask[0].numpy()
+    np.testing.assert_array_equal(
+        detection.scene.points[0].numpy()[seen], clouds.points[clouds.valid]
+    )
