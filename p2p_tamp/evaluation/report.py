@@ -620,7 +620,7 @@ def plot_packing(results: Mapping[str, Any], path: Path) -> Path:
 
 def plot_proposers(results: Mapping[str, Any], path: Path) -> Path:
     """Figure e: median planning time (log scale, quartile bars) against objects, one panel per
-    family, one line per proposer (dashed: the proposer's own share)."""
+    family, one line per proposer (dashed: the proposer's own share of the first plan)."""
     cells = results["cells"]
     order = ("retrieval", "multi-retrieval", "drawer", "packing")
     families = sorted({c["family"] for c in cells}, key=order.index)
@@ -654,14 +654,14 @@ def plot_proposers(results: Mapping[str, Any], path: Path) -> Path:
                 [max(c["median_proposing_seconds"] or 0.0, 1e-3) for c in mine],
                 "x--",
                 c=f"C{i}",
-                label=f"{proposer}: proposing",
+                label=f"{proposer}: proposing (first plan)",
             )
         timeout = results.get("settings", {}).get("timeout")
         if timeout:
             ax.axhline(timeout, ls=":", c="grey", label=f"timeout ({timeout:g} s)")
         ax.set_yscale("log")
         ax.set(
-            xlabel="number of objects (retrieval: blockers + 1)",
+            xlabel="number of objects" + (" (blockers + 1)" if family == "retrieval" else ""),
             ylabel="planning time (s, log)",
             title=f"{family}: planning time (median, quartiles; all trials)",
         )
