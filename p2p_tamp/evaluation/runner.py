@@ -547,6 +547,10 @@ def _execute(
         close_pool(pool, abandon)
 
 
+#: Seconds a terminated worker gets to exit before it is killed.
+WORKER_GRACE: Final = 5.0
+
+
 def close_pool(pool: ProcessPoolExecutor, abandon: bool) -> None:
     """Shut `pool` down, dropping what has not started (what finished is already recorded):
     wait for the running jobs unless `abandon`, or an interrupt lands while waiting; then the
@@ -559,6 +563,12 @@ def close_pool(pool: ProcessPoolExecutor, abandon: bool) -> None:
         except KeyboardInterrupt:
             pass  # interrupted again while the running jobs finish: abandon them
     # ProcessPoolExecutor.terminate_workers() from Python 3.14 on; 3.11 has only this.
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         process.terminate()
+    for process in processes:
+        process.join(WORKER_GRACE)
+        if process.is_alive():
+            process.kill()  # a SIGTERM that lands while a worker is still starting can be lost
+            process.join()
     pool.shutdown(wait=False, cancel_futures=True)

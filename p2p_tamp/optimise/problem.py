@@ -2,9 +2,9 @@
 over one detected scene, towards a goal.
 
 Bounds come from the bindings: a `target`-frame offset is relative to the centre of the target's
-*free region*, the part of its observed footprint that no other observed surface covers (the
-table in front of the cupboard, not under it), clipped to that region shrunk by the moved object's
-half-footprint. Targets that are not observed segments (the bin) take their centre from the
+*free region*, the part of its footprint (a shelf's from the map, else its cloud's) that no
+other observed surface covers (the table in front of the cupboard, not under it), clipped to that
+region shrunk by the moved object's half-footprint. Targets that are not observed segments (the bin) take their centre from the
 scene's static environment, which the robot knows as a map.
 """
 
@@ -115,9 +115,9 @@ def build_problem(
     points = detection.scene.points[0].numpy()
     present = detection.scene.mask[0].numpy()
     low, high = cloud_boxes(points, present)
-    for name, (lo_xy, hi_xy) in mapped_footprints.items():
-        if name in names and present[names.index(name)]:
-            low[names.index(name), :2], high[names.index(name), :2] = lo_xy, hi_xy
+    for i, name in enumerate(names):
+        if present[i] and name in mapped_footprints:
+            low[i, :2], high[i, :2] = mapped_footprints[name]
     surfaces = present & ~movable
     specs = []
     for step in steps:

@@ -402,8 +402,7 @@ def test_an_interrupt_while_the_pool_waits_terminates_its_workers() -> None:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
     for worker in workers:
-        worker.join(30)
-        assert not worker.is_alive()
+        assert not worker.is_alive()  # close_pool joined it
 
 
 @pytest.mark.slow
