@@ -4,8 +4,8 @@ over one detected scene, towards a goal.
 Bounds come from the bindings: a `target`-frame offset is relative to the centre of the target's
 *free region*, the part of its footprint (a shelf's from the map, else its cloud's) that no
 other observed surface covers (the table in front of the cupboard, not under it), clipped to that
-region shrunk by the moved object's half-footprint. Targets that are not observed segments (the bin) take their centre from the
-scene's static environment, which the robot knows as a map.
+region shrunk by the moved object's half-footprint. Targets that are not observed segments (the
+bin) take their centre from the scene's static environment, which the robot knows as a map.
 """
 
 from __future__ import annotations

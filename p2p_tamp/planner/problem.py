@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from p2p_tamp.data.problems import load_problem_scene
-from p2p_tamp.sim.environment import environment_parts
+from p2p_tamp.sim.environment import EnvPart, environment_parts
 from p2p_tamp.sim.scene import Scene
 from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
 from p2p_tamp.symbolic.facts import FACT_DEFINITIONS
@@ -66,8 +66,7 @@ class PlanningProblem:
             if part.cls not in ("table", "shelf"):
                 continue
             top = part.origin[2] + part.size[2] / 2
-            lo = np.subtract(part.origin[:2], np.divide(part.size[:2], 2))
-            hi = np.add(part.origin[:2], np.divide(part.size[:2], 2))
+            lo, hi = footprint(part)
             for i, name in enumerate(names):
                 if not (present[i] and movable[i]) or name in supported:
                     continue
@@ -106,12 +105,14 @@ class PlanningProblem:
 
     def shelf_footprints(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """xy lower and upper corners (world, m) of the map's shelf boards."""
-        out = {}
-        for part in environment_parts(self.scene.environment):
-            if part.cls == "shelf":
-                half = np.divide(part.size[:2], 2)
-                out[part.name] = (np.subtract(part.origin[:2], half), np.add(part.origin[:2], half))
-        return out
+        parts = environment_parts(self.scene.environment)
+        return {part.name: footprint(part) for part in parts if part.cls == "shelf"}
+
+
+def footprint(part: EnvPart) -> tuple[np.ndarray, np.ndarray]:
+    """xy lower and upper corners (world, m) of a map part's bounding box."""
+    half = np.divide(part.size[:2], 2)
+    return np.subtract(part.origin[:2], half), np.add(part.origin[:2], half)
 
 
 def find_domain(problem_path: Path, domain_name: str) -> Path:
