@@ -37,6 +37,7 @@ import traceback
 from collections.abc import Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, as_completed, wait
 from dataclasses import asdict, dataclass, field
+from multiprocessing.connection import wait as wait_ready
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
 
@@ -566,9 +567,11 @@ def close_pool(pool: ProcessPoolExecutor, abandon: bool) -> None:
     processes = list((getattr(pool, "_processes", None) or {}).values())
     for process in processes:
         process.terminate()
+    # A worker's sentinel is ready once it has exited. is_alive() is not to be trusted here: the
+    # pool's own thread reaps the workers it sees die, and a poll that races it reads "alive".
+    deadline = time.monotonic() + WORKER_GRACE
     for process in processes:
-        process.join(WORKER_GRACE)
-        if process.is_alive():
+        if not wait_ready([process.sentinel], max(0.0, deadline - time.monotonic())):
             process.kill()  # a SIGTERM that lands while a worker is still starting can be lost
-            process.join()
+            wait_ready([process.sentinel])
     pool.shutdown(wait=False, cancel_futures=True)

@@ -401,8 +401,10 @@ def test_an_interrupt_while_the_pool_waits_terminates_its_workers() -> None:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
-    for worker in workers:
-        assert not worker.is_alive()  # close_pool joined it
+    from multiprocessing.connection import wait as wait_ready
+
+    # The sentinel is ready once the worker has exited (is_alive() can race the pool's thread).
+    assert wait_ready([worker.sentinel for worker in workers], 0) == [w.sentinel for w in workers]
 
 
 @pytest.mark.slow
