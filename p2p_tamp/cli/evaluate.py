@@ -292,7 +292,8 @@ def _report_from_trials(
 ) -> int:
     """--report-only for a run folder with trials.jsonl: results, report and plots from the
     finished trials this command asks for (a run that was killed: a partial report). When
-    results.json already holds exactly those trials, it is only redrawn."""
+    results.json already holds exactly those trials, it is only redrawn (with the scene table
+    of the current code)."""
     from p2p_tamp.evaluation.report import (
         RESULTS_FILE,
         build_results,
@@ -308,7 +309,7 @@ def _report_from_trials(
     keys = [r.key for r in records]
     previous = out / RESULTS_FILE
     if previous.exists() and [t["key"] for t in read_results(previous)["trials"]] == keys:
-        results = read_results(previous)
+        results = {**read_results(previous), "scenes": scenes_used(specs)}
     else:
         results = build_results(
             args.suite,

@@ -89,6 +89,12 @@ _APPENDIX_NOTE: Final = (
     "count not stated; their baseline column is drawn beside points2plans-delta). Its shapes "
     "were YCB objects, ours pybullet_data meshes."
 )
+MAP_NOTE: Final = (
+    "The furniture is known to the planner from the scene's map, in every suite: the bin's "
+    "centre, the table's support facts and each shelf's board (its placement region; a shelf "
+    "cloud that leaves more than a fifth of its board uncovered is completed with points on "
+    "the board). The objects are seen only through the camera."
+)
 PAPER_NOTE: Final = (
     "paper: appendix table 'Robustness to Noisy Segmentation Masks', row 'No Noise' "
     "(constrained packing in simulation, 100 trials; the object count is not stated, so drawn "
@@ -419,7 +425,22 @@ def _scene_table(scenes: Sequence[Mapping[str, Any]]) -> list[str]:
             f"| {s['family']}-{s['objects']} | {s['shipped']} | {s['generated']} | "
             f"{lo}–{hi} | {folders} |"
         )
-    return [*lines, ""]
+    lines.append("")
+    changes = [s for s in scenes if s.get("changes")]
+    if changes:
+        lines += [
+            "What each shift changes from the training scenes: the fields of "
+            "`sim.generate.SceneShift` it sets (its docstring gives the training values); "
+            "everything else is drawn as in training, with the same random draws.",
+            "",
+            "| task | changes |",
+            "|---|---|",
+            *(f"| {s['family']}-{s['objects']} | `{s['changes']}` |" for s in changes),
+            "",
+            MAP_NOTE,
+            "",
+        ]
+    return lines
 
 
 def _failure_totals(results: Mapping[str, Any]) -> list[str]:

@@ -384,7 +384,10 @@ def trial_specs(
 
 
 def scenes_used(specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:
-    """Per (family, objects): how many shipped and generated scenes, and where they are."""
+    """Per (family, objects): how many shipped and generated scenes, and where they are; a
+    shifted family also says what its shift changes."""
+    from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS, shift_changes
+
     groups: dict[tuple[str, int, str], set[int]] = {}
     folders: dict[tuple[str, int, str], set[str]] = {}
     for spec in specs:
@@ -405,4 +408,6 @@ def scenes_used(specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:
                 "folders": sorted(folders[(family, objects, shift)]),
             }
         )
+        if shift:
+            rows[-1]["changes"] = shift_changes(GENERALIZATION_SHIFTS[shift])
     return rows

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Final
 
 import numpy as np
@@ -79,6 +79,16 @@ class SceneShift:
         low, high = self.packing_fill
         if not 0.0 < low <= high < 1.0:
             raise ValueError(f"packing_fill: need 0 < low ≤ high < 1, got {self.packing_fill}")
+
+
+def shift_changes(shift: SceneShift) -> str:
+    """The fields of `shift` that differ from the training distribution, as `name=value`."""
+    default = SceneShift()
+    return ", ".join(
+        f"{f.name}={getattr(shift, f.name)!r}"
+        for f in fields(SceneShift)
+        if getattr(shift, f.name) != getattr(default, f.name)
+    )
 
 
 #: The generalization suite's shifts of 4-object constrained packing (the paper's appendix table

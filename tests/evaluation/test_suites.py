@@ -319,6 +319,30 @@ def test_a_shifted_trial_draws_its_own_scene_under_the_shift(tmp_path: Path) -> 
     }
 
 
+def test_the_generalization_report_says_what_each_shift_changes(tmp_path: Path) -> None:
+    """Each shifted family's scene row names the SceneShift fields it sets, and the report
+    shows them with the note that the furniture comes from the map."""
+    from p2p_tamp.evaluation.report import MAP_NOTE, report_markdown
+
+    specs = trial_specs("generalization", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)
+    changes = {r["family"]: r["changes"] for r in scenes_used(specs)}
+    assert changes["packing (views)"] == "camera_azimuth=30.0, camera_elevation=42.0"
+    assert changes["packing (sizes)"] == "size_scale=1.3"
+    assert len(changes) == len(GENERALIZATION_SHIFTS)
+    unshifted = scenes_used(trial_specs("noise", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path))
+    assert all("changes" not in r for r in unshifted)
+    results = {
+        "suite": "generalization",
+        "run": {"command": "p2p evaluate --suite generalization"},
+        "settings": {},
+        "cells": [],
+        "scenes": scenes_used(specs),
+    }
+    text = report_markdown(results)
+    assert "| packing (views)-4 | `camera_azimuth=30.0, camera_elevation=42.0` |" in text
+    assert MAP_NOTE in text
+
+
 @pytest.mark.slow
 @pytest.mark.sim
 def test_report_only_writes_a_partial_report_of_a_stopped_run(
