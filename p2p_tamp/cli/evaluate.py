@@ -101,7 +101,8 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=positive_int,
         default=None,
         help="skeletons each proposer may offer the optimiser (default: the suite's; the "
-        "planner's 4, except proposers: as many as the timeout allows)",
+        "planner's 4, except proposers: as many as the timeout allows; cells marked 'search', "
+        "enumerate in retrieval, always search until the timeout)",
     )
     ev.add_argument(
         "--report-only",

@@ -41,13 +41,13 @@ from multiprocessing.connection import wait as wait_ready
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
 
-from p2p_tamp.evaluation.suites import PLANNER_SKELETONS, Cell, TrialSpec
+from p2p_tamp.evaluation.suites import PLANNER_SKELETONS, SEARCH_SKELETONS, Cell, TrialSpec
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 
 if TYPE_CHECKING:
     from p2p_tamp.language.endpoint import LlmSettings
-    from p2p_tamp.planner.plan import Planner
+    from p2p_tamp.planner.plan import Planner, PlannerConfig
 
 TRIALS_FILE: Final = "trials.jsonl"
 RUN_FILE: Final = "run.json"
@@ -165,13 +165,14 @@ def source_commit() -> str:
     return head.stdout.strip() if head.returncode == 0 else ""
 
 
-def _planner(spec: TrialSpec, settings: PlannerSettings) -> Planner:
+def planner_config(spec: TrialSpec, settings: PlannerSettings) -> PlannerConfig:
+    """The planner configuration of one trial: the run's settings with its cell's options."""
     from p2p_tamp.optimise.cem import CemConfig
-    from p2p_tamp.planner.plan import Planner, PlannerConfig
+    from p2p_tamp.planner.plan import PlannerConfig
     from p2p_tamp.proposers import ProposerConfig
 
     cell = spec.cell
-    config = PlannerConfig(
+    return PlannerConfig(
         method=cell.method,
         proposers=cell.proposers,
         proposer=ProposerConfig(
@@ -183,13 +184,19 @@ def _planner(spec: TrialSpec, settings: PlannerSettings) -> Planner:
             iterations=settings.iterations,
             elites=min(CemConfig().elites, settings.samples),
         ),
-        skeletons=settings.skeletons,
+        skeletons=SEARCH_SKELETONS if cell.search else settings.skeletons,
         timeout=settings.timeout,
         seed=spec.seed,
         feasibility_facts=cell.feasibility_facts,
         mask_kernel=cell.mask_kernel,
         clean_masks=cell.clean_masks,
     )
+
+
+def _planner(spec: TrialSpec, settings: PlannerSettings) -> Planner:
+    from p2p_tamp.planner.plan import Planner
+
+    cell, config = spec.cell, planner_config(spec, settings)
     planners: dict[tuple[str, str], Planner] = _STATE["planners"]
     key = (settings.model_dir, cell.method)
     planner = planners.get(key)

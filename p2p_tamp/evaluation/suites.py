@@ -76,6 +76,7 @@ class Cell:
     clean_masks: bool = False  # the planner cleans its masks with depth (perception.cleaning)
     shift: str = ""  # a GENERALIZATION_SHIFTS name: every scene is drawn under that shift
     occlusion: str = ""  # evaluation.sweep.OCCLUSIONS: shut the drawer first, then remember or not
+    search: bool = False  # the proposers' budget is SEARCH_SKELETONS, not the run's
 
     @property
     def key(self) -> str:
@@ -100,6 +101,8 @@ class Cell:
             parts.append(f"shift={self.shift}")
         if self.occlusion:
             parts.append(f"occlusion={self.occlusion}")
+        if self.search:
+            parts.append("search")
         if self.proposers != (self.proposer,):
             parts.append("chain=" + "+".join(self.proposers))
         return ",".join(parts)
@@ -220,9 +223,11 @@ def _feasibility(options: SuiteOptions) -> list[Cell]:
 
 
 def _retrieval(options: SuiteOptions) -> list[Cell]:
+    """Each proposer on each retrieval family; enumerate searches until the plan's timeout (its
+    4 shortest sequences are too short to reach any of these goals)."""
     families = {"retrieval": (4,), "multi-retrieval": (4,), "drawer": (3,)}
     return [
-        Cell(method, proposer, _chain(proposer), family, n)
+        Cell(method, proposer, _chain(proposer), family, n, search=proposer == "enumerate")
         for method in _keep(("points2plans",), options.methods)
         for proposer in _proposers(options)
         for family, sizes in families.items()

@@ -148,6 +148,22 @@ def test_the_proposers_suite_lets_each_proposer_search_until_the_timeout() -> No
         skeleton_budget("proposer", None)
 
 
+def test_enumerate_searches_in_the_retrieval_suite() -> None:
+    """Retrieval's enumerate cells get the search budget whatever the run's; pddl keeps it."""
+    from p2p_tamp.evaluation.runner import PlannerSettings, planner_config
+
+    specs = trial_specs("retrieval", SuiteOptions(trials=1), TEST_PROBLEMS, Path("unused"))
+    budgets = {
+        (s.cell.proposer, planner_config(s, PlannerSettings(skeletons=3)).skeletons)
+        for s in specs
+    }
+    assert budgets == {("pddl", 3), ("enumerate", SEARCH_SKELETONS)}
+    assert {s.cell.key for s in specs if s.cell.search} == {
+        f"points2plans|enumerate|{task}|search"
+        for task in ("retrieval-4", "multi-retrieval-4", "drawer-3")
+    }
+
+
 @pytest.mark.slow
 @pytest.mark.sim
 def test_enumerate_needs_the_search_budget_to_reach_a_retrieval_goal() -> None:
