@@ -154,8 +154,7 @@ def test_enumerate_searches_in_the_retrieval_suite() -> None:
 
     specs = trial_specs("retrieval", SuiteOptions(trials=1), TEST_PROBLEMS, Path("unused"))
     budgets = {
-        (s.cell.proposer, planner_config(s, PlannerSettings(skeletons=3)).skeletons)
-        for s in specs
+        (s.cell.proposer, planner_config(s, PlannerSettings(skeletons=3)).skeletons) for s in specs
     }
     assert budgets == {("pddl", 3), ("enumerate", SEARCH_SKELETONS)}
     assert {s.cell.key for s in specs if s.cell.search} == {
