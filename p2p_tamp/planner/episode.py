@@ -33,7 +33,7 @@ from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 #: Closed loop replans when an object's observed cloud ends farther than this from the
-#: predicted one (m, xy).
+#: predicted one (m; `_divergence`).
 REPLAN_DISTANCE: Final = 0.03
 #: At most this many replans per episode.
 MAX_REPLANS: Final = 4
@@ -211,12 +211,17 @@ def _revealed_nothing(plan: PlanResult, names: tuple[str, ...], shown: list[bool
 def _divergence(
     names: tuple[str, ...], points: np.ndarray, hidden: list[str], expected: dict[str, np.ndarray]
 ) -> float:
-    """Largest xy distance between an observed cloud's centre and its predicted one (m)."""
+    """Largest distance (m, xy) by which an observed cloud's box leaves its predicted cloud's
+    box, over the objects seen now (the observed box spans its points' 5th to 95th percentiles,
+    so a few stray points do not count). One-sided, since a partly hidden object's cloud is a
+    part of what was predicted: an object placed behind another shows less of itself, which
+    moves its box centre by centimetres though it stands where it should."""
     worst = 0.0
     for i, name in enumerate(names):
         if name in hidden or name not in expected:
             continue
-        seen = (points[i].max(0) + points[i].min(0)) / 2
-        want = (expected[name].max(0) + expected[name].min(0)) / 2
-        worst = max(worst, float(np.linalg.norm(seen[:2] - want[:2])))
+        low, high = np.quantile(points[i][:, :2], (0.05, 0.95), axis=0)
+        box = expected[name][:, :2]
+        out = np.maximum(box.min(0) - low, high - box.max(0))
+        worst = max(worst, float(out.max()))
     return worst

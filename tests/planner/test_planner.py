@@ -28,7 +28,13 @@ from p2p_tamp.planner import (
     method_names,
 )
 from p2p_tamp.planner import episode as episode_module
-from p2p_tamp.planner.episode import look_into, predicted_clouds, run_episode, witness
+from p2p_tamp.planner.episode import (
+    REPLAN_DISTANCE,
+    look_into,
+    predicted_clouds,
+    run_episode,
+    witness,
+)
 from p2p_tamp.planner.execution import positions, run_step
 from p2p_tamp.planner.methods import Method, register_method
 from p2p_tamp.planner.plan import Planner, PlannerConfig
@@ -474,6 +480,20 @@ def test_closed_loop_memory_holds_only_objects_that_were_seen(tmp_path: Path) ->
     assert len(planner.calls) == 2
     memory = planner.calls[1][0]
     assert memory is not None and "box_1" not in memory
+
+
+def test_a_partly_hidden_object_does_not_diverge_but_a_moved_one_does() -> None:
+    """Closed loop's divergence: the half of the predicted cloud that is still in view is no
+    divergence (its box centre is 2.5 cm off), the whole cloud 5 cm away along its length is."""
+    rng = np.random.default_rng(0)
+    predicted = rng.uniform((0.0, 0.0, 0.0), (0.1, 0.06, 0.08), size=(128, 3)).astype(np.float32)
+    front = predicted[predicted[:, 0] < 0.05]
+    half = np.resize(front, (128, 3))  # a cloud keeps P points; the hidden part's are resampled
+    moved = predicted + np.float32([0.05, 0.0, 0.0])
+    names, expected = ("box_1",), {"box_1": predicted}
+    assert episode_module._divergence(names, half[None], [], expected) == 0.0
+    assert episode_module._divergence(names, moved[None], [], expected) > REPLAN_DISTANCE
+    assert episode_module._divergence(names, moved[None], ["box_1"], expected) == 0.0
 
 
 def test_predicted_clouds() -> None:
