@@ -206,7 +206,6 @@ def _trajectory(
     """The predicted states of candidate `row`, step by step."""
     names = problem.detection.names
     present = problem.detection.scene.mask[0].numpy()
-    drawers = problem.detection.relations.relation("is_drawer") > 0.5
     scored, _ = scored_goal(problem)
     out = []
     for t, step in enumerate(problem.steps):
@@ -215,7 +214,7 @@ def _trajectory(
             names, rel.unary[row].numpy(), rel.spatial[row].numpy(), rel.feasibility[row].numpy()
         )
         facts = facts_from_relations(
-            arrays, problem.thresholds, problem.movable & present, drawers & present
+            arrays, problem.thresholds, problem.movable & present, problem.drawers & present
         )
         disp = evaluation.rollout.displacements[row, t + 1].numpy()
         moved = {

@@ -89,10 +89,18 @@ def evaluate(
     scene = detection.scene.expand(k)
     steps = [(s.primitive, s.obj, s.target) for s in problem.steps]
     actions = action_rows(names, steps, params)
-    result = rollout(
-        strategy, model, scene.points, scene.mask, actions, scene.slots, detection.features
-    )
     present = detection.scene.mask[0]
+    articulated = torch.as_tensor(problem.drawers) & present
+    result = rollout(
+        strategy,
+        model,
+        scene.points,
+        scene.mask,
+        actions,
+        scene.slots,
+        detection.features,
+        articulated,
+    )
     movable = torch.as_tensor(problem.movable) & present
     thresholds = problem.thresholds
     points = detection.scene.points[0]

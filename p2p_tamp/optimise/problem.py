@@ -68,6 +68,12 @@ class OptimisationProblem:
     def horizon(self) -> int:
         return len(self.steps)
 
+    @property
+    def drawers(self) -> np.ndarray:
+        """(M,) bool: the objects the first observation's decoded is_drawer calls drawers."""
+        drawers: np.ndarray = self.detection.relations.relation("is_drawer") > 0.5
+        return drawers
+
 
 def cloud_boxes(points: np.ndarray, present: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(M, 3) lower and upper corners of each present cloud (absent: +inf / −inf)."""

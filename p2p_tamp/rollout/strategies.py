@@ -2,7 +2,9 @@
 
 hybrid: z_t = E(o_t); δz = T(z_t, ψ_t); δp = D_p(δz); o_t+1 = ω(δp)·o_t; re-encode. Only the clouds
         that moved are re-encoded. Interleaving geometry and latent space stops latent errors from
-        compounding (paper Fig. "hybrid rollout").
+        compounding (paper Fig. "hybrid rollout"). An articulated part (a drawer) keeps the
+        dynamics' latent instead: a drawer pulled open shows its inside, which a translated copy
+        of its shut cloud does not, so the re-encoded copy still reads as shut.
 latent: z_t+1 = z_t + δz (or the absolute prediction) without re-encoding: the eRDTransformer way.
 
 Both take K candidate action sequences at once (a CEM population) and report, for every step,
@@ -40,10 +42,12 @@ class RolloutResult:
     points_final: Tensor | None  # hybrid only: the moved clouds o_H+1
 
 
-#: (model, points, mask, actions, slots, features, shared): shared, when the K candidates start
-#: from one observation, points[0] (the hybrid rollout then re-encodes moved clouds with the
-#: observed clouds' geometry, `PointConvEncoder.geometry`).
-RolloutFn = Callable[[RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor, bool], RolloutResult]
+#: (model, points, mask, actions, slots, features, articulated, shared): articulated (M,) bool;
+#: shared, when the K candidates start from one observation, points[0] (the hybrid rollout then
+#: re-encodes moved clouds with the observed clouds' geometry, `PointConvEncoder.geometry`).
+RolloutFn = Callable[
+    [RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor, Tensor, bool], RolloutResult
+]
 _STRATEGIES: dict[str, RolloutFn] = {}
 
 
@@ -69,12 +73,14 @@ def rollout(
     actions: ActionSequence,
     slots: Tensor | None = None,
     features: Tensor | None = None,
+    articulated: Tensor | None = None,
 ) -> RolloutResult:
     """Roll `model` over `actions` from clouds points (K, M, 128, 3) with mask (K, M).
 
     features: PointConv features of the first observation, (1, M, F) or (K, M, F); pass them when
     the K candidates share one observation, so it is encoded once and broadcast (an expanded
-    `points` costs no memory either). Runs without autograd.
+    `points` costs no memory either). articulated: (M,) bool, the drawers (default none).
+    Runs without autograd.
     """
     fn = _STRATEGIES.get(strategy)
     if fn is None:
@@ -82,11 +88,13 @@ def rollout(
     k, m = mask.shape
     slots = default_slots(mask) if slots is None else slots
     shared = features is not None and features.shape[0] == 1
+    if articulated is None:
+        articulated = torch.zeros(m, dtype=torch.bool, device=mask.device)
     with torch.no_grad():
         if features is None:
             features = model.encode_features(points, mask)
         features = features.expand(k, m, features.shape[-1])
-        return fn(model, points, mask, actions, slots, features, shared)
+        return fn(model, points, mask, actions, slots, features, articulated, shared)
 
 
 def _centres(points: Tensor) -> Tensor:
@@ -106,6 +114,7 @@ def hybrid_rollout(
     actions: ActionSequence,
     slots: Tensor,
     features: Tensor,
+    articulated: Tensor,
     shared: bool,
 ) -> RolloutResult:
     k = mask.shape[0]
@@ -120,7 +129,8 @@ def hybrid_rollout(
     for t in range(actions.horizon):
         primitive, moved, surface, params = _step_inputs(actions, t)
         params = action_input(model, points, primitive, moved, params)
-        dp = model.step(z, mask, primitive, moved, surface, params, slots).dp
+        out = model.step(z, mask, primitive, moved, surface, params, slots)
+        dp = out.dp
         moving = (dp.norm(dim=-1) > MOVE_THRESHOLD) & mask
         shift = torch.zeros_like(points[..., 0, :])  # (K, M, 3)
         shift[..., :2] = dp * moving.unsqueeze(-1)
@@ -133,11 +143,14 @@ def hybrid_rollout(
             shift[r, obj, 2] = top - bottom
             moving[r, obj] = True
         points = points + shift.unsqueeze(-2)
-        if bool(moving.any()):
+        encode = moving & ~articulated
+        if bool(encode.any()):
             features = features.clone()  # the first step turns the broadcast view into K rows
-            moved_geometry = None if geometry is None else geometry.select(moving.nonzero()[:, 1])
-            features[moving] = model.encode_clouds(points[moving], moved_geometry)
+            moved_geometry = None if geometry is None else geometry.select(encode.nonzero()[:, 1])
+            features[encode] = model.encode_clouds(points[encode], moved_geometry)
         z = model.attach_slots(features, mask, slots)
+        if bool(articulated.any()):
+            z = torch.where((articulated & mask)[..., None], out.z_next, z)
         relations.append(model.decode(z))
         displacements.append(_centres(points) - start)
     return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, points)
@@ -151,6 +164,7 @@ def latent_rollout(
     actions: ActionSequence,
     slots: Tensor,
     features: Tensor,
+    articulated: Tensor,
     shared: bool,
 ) -> RolloutResult:
     z = model.attach_slots(features, mask, slots)
@@ -181,6 +195,7 @@ def commanded_rollout(
     actions: ActionSequence,
     slots: Tensor,
     features: Tensor,
+    articulated: Tensor,
     shared: bool,
 ) -> RolloutResult:
     """No dynamics: the manipulated object goes where it is commanded (its cloud centre to the

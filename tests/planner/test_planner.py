@@ -48,6 +48,8 @@ from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.bindings import bindings_path_for, load_bindings
 from p2p_tamp.symbolic.pddl import PddlError, load_task
 from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, Skeleton
+from p2p_tamp.translate import action_rows
+from p2p_tamp.vocabulary import MAX_PARAMETERS
 from tests.conftest import KITCHEN, PROBLEMS
 
 ROOT = PROBLEMS.parent
@@ -301,6 +303,42 @@ def catalogue_drawer_problem(tmp_path: Path, opening: float) -> PlanningProblem:
     task = load_task(KITCHEN, path)
     bindings = load_bindings(bindings_path_for(KITCHEN), task.problem)
     return PlanningProblem(task, bindings, drawer_scene(opening))
+
+
+@pytest.mark.sim
+def test_the_hybrid_rollout_sees_a_shut_drawer_open_once_it_is_pulled(
+    planner: Planner, tmp_path: Path
+) -> None:
+    """A shut drawer's cloud, translated by the predicted opening, still reads as shut: the
+    hybrid rollout gives the drawer the dynamics' latent, so `open` then `close` read right."""
+    from p2p_tamp.optimise.evaluate import evaluate
+    from p2p_tamp.rollout.strategies import rollout
+
+    problem = catalogue_drawer_problem(tmp_path, 0.0)
+    skeleton = Skeleton((GroundAction("open", ("drawer_1",)), GroundAction("close", ("drawer_1",))))
+    steps = problem.bindings.to_primitives(skeleton)
+    with World(problem.scene) as world:
+        detection = planner.observe(problem, world, seed=0)
+    opt = planner.optimisation_problem(problem, detection, steps, [])
+    d = detection.names.index("drawer_1")
+    assert opt.drawers.tolist() == [n == "drawer_1" for n in detection.names]
+    params = torch.zeros(2, 2, MAX_PARAMETERS)
+    params[:, 0, 0] = steps[0].parameters[0].high  # open all the way
+    params[:, 1, 0] = torch.tensor([steps[1].parameters[0].low, steps[1].parameters[0].high])
+    relations = evaluate(planner.checkpoint.model, "hybrid", opt, params).rollout.relations
+    opened = [r.get("drawer_open", d) for r in relations]
+    assert float(opened[0][0]) < 0.5 and bool((opened[1] > 0.5).all())
+    assert float(opened[2][0]) > 0.5 > float(opened[2][1])  # pushed back a little / all the way
+    # Without it, the re-encoded translated copy reads as shut after the open.
+    scene = detection.scene.expand(2)
+    actions = action_rows(
+        detection.names, [(s.primitive, s.obj, s.target) for s in opt.steps], params
+    )
+    plain = rollout(
+        "hybrid", planner.checkpoint.model, scene.points, scene.mask, actions, scene.slots,
+        detection.features,
+    )  # fmt: skip
+    assert bool((plain.relations[1].get("drawer_open", d) < 0.5).all())
 
 
 @pytest.mark.sim
