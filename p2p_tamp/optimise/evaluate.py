@@ -90,7 +90,8 @@ def evaluate(
     steps = [(s.primitive, s.obj, s.target) for s in problem.steps]
     actions = action_rows(names, steps, params)
     present = detection.scene.mask[0]
-    articulated = torch.as_tensor(problem.drawers) & present
+    # A shut drawer's translated cloud shows no inside when pulled open (the rollout's note).
+    articulated = torch.as_tensor(problem.shut_drawers) & present
     result = rollout(
         strategy,
         model,

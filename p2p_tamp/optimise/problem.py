@@ -74,6 +74,12 @@ class OptimisationProblem:
         drawers: np.ndarray = self.detection.relations.relation("is_drawer") > 0.5
         return drawers
 
+    @property
+    def shut_drawers(self) -> np.ndarray:
+        """(M,) bool: the drawers the first observation's decoded drawer_open calls shut."""
+        shut: np.ndarray = self.detection.relations.relation("drawer_open") <= 0.5
+        return self.drawers & shut
+
 
 def cloud_boxes(points: np.ndarray, present: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(M, 3) lower and upper corners of each present cloud (absent: +inf / −inf)."""

@@ -2,9 +2,11 @@
 
 hybrid: z_t = E(o_t); δz = T(z_t, ψ_t); δp = D_p(δz); o_t+1 = ω(δp)·o_t; re-encode. Only the clouds
         that moved are re-encoded. Interleaving geometry and latent space stops latent errors from
-        compounding (paper Fig. "hybrid rollout"). An articulated part (a drawer) keeps the
-        dynamics' latent instead: a drawer pulled open shows its inside, which a translated copy
-        of its shut cloud does not, so the re-encoded copy still reads as shut.
+        compounding (paper Fig. "hybrid rollout"). The `articulated` parts (the planner passes
+        the drawers seen shut) take the dynamics' latent when they move instead: a drawer
+        pulled open shows its inside, which a translated copy of its shut cloud does not, so the
+        re-encoded copy still reads as shut. (A drawer seen open and pushed shut re-encodes
+        well: its copy's inside goes into the cabinet.)
 latent: z_t+1 = z_t + δz (or the absolute prediction) without re-encoding: the eRDTransformer way.
 
 Both take K candidate action sequences at once (a CEM population) and report, for every step,
@@ -79,7 +81,8 @@ def rollout(
 
     features: PointConv features of the first observation, (1, M, F) or (K, M, F); pass them when
     the K candidates share one observation, so it is encoded once and broadcast (an expanded
-    `points` costs no memory either). articulated: (M,) bool, the drawers (default none).
+    `points` costs no memory either). articulated: (M,) bool, parts whose latent comes from
+    the dynamics when they move (hybrid; default none).
     Runs without autograd.
     """
     fn = _STRATEGIES.get(strategy)
@@ -148,9 +151,11 @@ def hybrid_rollout(
             features = features.clone()  # the first step turns the broadcast view into K rows
             moved_geometry = None if geometry is None else geometry.select(encode.nonzero()[:, 1])
             features[encode] = model.encode_clouds(points[encode], moved_geometry)
+        held = z  # a drawer's latent changes only when it moves, as a re-encode would
         z = model.attach_slots(features, mask, slots)
         if bool(articulated.any()):
-            z = torch.where((articulated & mask)[..., None], out.z_next, z)
+            drawer = (articulated & mask)[..., None]
+            z = torch.where(drawer, torch.where(moving[..., None], out.z_next, held), z)
         relations.append(model.decode(z))
         displacements.append(_centres(points) - start)
     return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, points)

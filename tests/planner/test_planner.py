@@ -321,7 +321,11 @@ def test_the_hybrid_rollout_sees_a_shut_drawer_open_once_it_is_pulled(
         detection = planner.observe(problem, world, seed=0)
     opt = planner.optimisation_problem(problem, detection, steps, [])
     d = detection.names.index("drawer_1")
-    assert opt.drawers.tolist() == [n == "drawer_1" for n in detection.names]
+    assert (
+        opt.drawers.tolist()
+        == opt.shut_drawers.tolist()
+        == [n == "drawer_1" for n in detection.names]
+    )
     params = torch.zeros(2, 2, MAX_PARAMETERS)
     params[:, 0, 0] = steps[0].parameters[0].high  # open all the way
     params[:, 1, 0] = torch.tensor([steps[1].parameters[0].low, steps[1].parameters[0].high])
@@ -339,6 +343,13 @@ def test_the_hybrid_rollout_sees_a_shut_drawer_open_once_it_is_pulled(
         detection.features,
     )  # fmt: skip
     assert bool((plain.relations[1].get("drawer_open", d) < 0.5).all())
+    # A drawer seen open re-encodes as before: pushed shut, its copy reads as shut.
+    ajar = catalogue_drawer_problem(tmp_path, 0.2)
+    with World(ajar.scene) as world:
+        seen_open = planner.observe(ajar, world, seed=0)
+    (close,) = ajar.bindings.to_primitives(Skeleton((GroundAction("close", ("drawer_1",)),)))
+    opt_open = planner.optimisation_problem(ajar, seen_open, [close], [])
+    assert opt_open.drawers.any() and not opt_open.shut_drawers.any()
 
 
 @pytest.mark.sim
