@@ -97,6 +97,13 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ev.add_argument("--iterations", type=positive_int, default=4, help="CEM iterations I")
     ev.add_argument("--timeout", type=positive, default=120.0, help="seconds per plan")
     ev.add_argument(
+        "--clearance",
+        type=positive,
+        default=None,
+        help="gap (m) the optimiser keeps between predicted footprints (default: the planner's, "
+        "4 mm)",
+    )
+    ev.add_argument(
         "--skeletons",
         type=positive_int,
         default=None,
@@ -211,6 +218,7 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         args.timeout,
         llm,
         skeleton_budget(args.suite, args.skeletons),
+        args.clearance,
     )
     fingerprint = {
         "suite": args.suite,

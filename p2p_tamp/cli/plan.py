@@ -64,6 +64,13 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     pl.add_argument("--iterations", type=positive_int, default=4, help="CEM iterations I")
     pl.add_argument("--elites", type=positive_int, default=16, help="CEM elites E")
     pl.add_argument("--success", type=float, default=0.9, help="ε_s on the goal score")
+    pl.add_argument(
+        "--clearance",
+        type=positive,
+        default=None,
+        help="gap (m) the optimiser keeps between a placed object's predicted footprint and "
+        "the others' (default: PlannerConfig's, 4 mm)",
+    )
     pl.add_argument("--depth", type=positive_int, default=12, help="most PDDL actions per plan")
     pl.add_argument("--skeletons", type=positive_int, default=4, help="per proposer, at most")
     pl.add_argument("--seed", type=int, default=0)
@@ -122,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
         feasibility_facts=not args.no_feasibility_facts,
         mask_kernel=args.mask_kernel,
         clean_masks=args.clean_masks,
+        **({} if args.clearance is None else {"clearance": args.clearance}),
     )
     planner = Planner(config, args.model_dir)
     with World(problem.scene) as world:

@@ -3,6 +3,8 @@
 Per movable object of each scene and per noise draw: the largest per-axis error (m) of the
 cloud's extent (its axis-aligned bounding box size, world frame) against the cloud of the exact
 mask. Surfaces are cleaned as the planner cleans them, but only the movable objects are scored.
+Per object class (the name before its number), also how often the cloud comes out narrower in x
+or y than the exact one by more than NARROWER (m): what lets a placement interpenetrate.
 """
 
 from __future__ import annotations
@@ -19,6 +21,9 @@ from p2p_tamp.planner.plan import CLEANING_KINDS
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.sim.world import World
 
+#: A cloud narrower than the exact mask's by more than this (m, in x or y) is counted.
+NARROWER = 0.01
+
 
 def extent_errors(
     problems: Sequence[Path], kernels: Sequence[int], draws: int = 3
@@ -27,6 +32,7 @@ def extent_errors(
     cleaned, over `problems` × `draws` noise draws, and the mean seconds of one segmentation
     (all masks of a view) either way."""
     errors: dict[tuple[int, bool], list[float]] = {}
+    narrowing: dict[tuple[int, bool, str], list[float]] = {}
     seconds: dict[bool, list[float]] = {False: [], True: []}
     for path in problems:
         problem = load_planning_problem(path)
@@ -54,6 +60,10 @@ def extent_errors(
                             errors.setdefault((kernel, cleaned), []).append(
                                 float(np.abs(size).max())
                             )
+                            cls = name.rsplit("_", 1)[0]
+                            narrowing.setdefault((kernel, cleaned, cls), []).append(
+                                float(size[:2].min())
+                            )
     rows = {}
     for kernel in kernels:
         row = {}
@@ -62,6 +72,11 @@ def extent_errors(
             row[label] = {
                 "median_cm": round(float(np.median(values)), 2),
                 "p90_cm": round(float(np.quantile(values, 0.9)), 2),
+                "narrower_share_by_class": {
+                    cls: round(float(np.mean(np.array(v) < -NARROWER)), 2)
+                    for (k, c, cls), v in sorted(narrowing.items())
+                    if k == kernel and c == cleaned
+                },
             }
         rows[str(kernel)] = row
     return {

@@ -66,6 +66,7 @@ class PlannerSettings:
     timeout: float = 120.0
     llm: LlmSettings | None = None
     skeletons: int = PLANNER_SKELETONS  # per proposer (PlannerConfig.skeletons)
+    clearance: float | None = None  # PlannerConfig.clearance (m); None: the planner's
 
     def fingerprint(self) -> dict[str, Any]:
         """The settings a resumed run must share (the llm endpoint by URL and model only)."""
@@ -77,6 +78,8 @@ class PlannerSettings:
             "timeout": self.timeout,
             "skeletons": self.skeletons,
             "llm": llm,
+            # only when set, so that runs made before it existed still resume
+            **({"clearance": self.clearance} if self.clearance is not None else {}),
         }
 
 
@@ -190,6 +193,7 @@ def planner_config(spec: TrialSpec, settings: PlannerSettings) -> PlannerConfig:
         feasibility_facts=cell.feasibility_facts,
         mask_kernel=cell.mask_kernel,
         clean_masks=cell.clean_masks,
+        **({} if settings.clearance is None else {"clearance": settings.clearance}),
     )
 
 

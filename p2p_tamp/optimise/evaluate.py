@@ -3,7 +3,7 @@
 Constraints, per candidate and step t (the step's action a_t):
 * ``blocked``: a feasibility predicate on the object a_t manipulates exceeds its calibrated
   threshold in z_t, i.e. some other object blocks it (blocking_behind ∨ blocking_inside);
-* ``collision``: after a_t the placed object's predicted footprint comes within CLEARANCE of
+* ``collision``: after a_t the placed object's predicted footprint comes within the clearance of
   another movable object's footprint (and their z ranges overlap), objects inside it excepted;
 * ``off-surface``: after a_t the placed object's cloud box leaves its target's free region.
 A footprint is the cloud's minimum-area xy rectangle (orientation searched in 5° steps: a box
@@ -29,9 +29,6 @@ from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.translate import action_rows
 
 CONSTRAINTS: Final = ("blocked", "collision", "off-surface")
-#: Gap required between two predicted cloud boxes in xy (m): partial-view clouds are smaller
-#: than the objects by a few millimetres, and execution tolerates 5 mm of interpenetration.
-CLEARANCE: Final = 0.004
 #: Angle step (degrees) of the footprint rectangles' orientation search.
 FOOTPRINT_STEP: Final = 5.0
 #: How far a placed footprint may stick out of its region (m).
@@ -135,9 +132,9 @@ def evaluate(
         )
         carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m): travels with m
         near = overlap_z & others & ~carried
-        hits = (gap < CLEARANCE) & near
+        hits = (gap < problem.clearance) & near
         violations["collision"][:, t] = hits.any(-1)
-        shortfall += ((CLEARANCE - gap).clamp(min=0) * near).sum(-1)
+        shortfall += ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
         r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
         r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE
         outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)

@@ -6,7 +6,8 @@ score, no look-ahead.
 
 Collisions are checked with python-fcl on the observed clouds: each movable object is the
 convex hull of its cloud, the placed one moved by its commanded displacement and set on its
-target's top; a placement collides when it comes within CLEARANCE of another object's hull.
+target's top; a placement collides when it comes within the problem's clearance of another
+object's hull.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import torch
 
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.cem import OptimiseResult, OptimiseStatus
-from p2p_tamp.optimise.evaluate import CLEARANCE, CONSTRAINTS, evaluate
+from p2p_tamp.optimise.evaluate import CONSTRAINTS, evaluate
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.sim.geometry import convex_geometry, convex_hull
 from p2p_tamp.vocabulary import MAX_PARAMETERS
@@ -58,7 +59,9 @@ def greedy(
             rejections["off-surface"][t] += off_surface
             if off_surface:
                 continue
-            if step.region is not None and _collides(hulls, offsets, m, moves[k]):
+            if step.region is not None and _collides(
+                hulls, offsets, m, moves[k], problem.clearance
+            ):
                 rejections["collision"][t] += 1
                 continue
             row = k
@@ -100,15 +103,16 @@ def _collides(
     offsets: dict[int, np.ndarray],
     moved: int,
     move: np.ndarray,
+    clearance: float,
 ) -> bool:
     """Whether object `moved`, displaced by `move` (3,) from where it was observed, comes within
-    CLEARANCE of another object's hull where the plan so far has put it."""
+    `clearance` (m) of another object's hull where the plan so far has put it."""
     shape, centre = hulls[moved]
     placed = fcl.CollisionObject(shape, fcl.Transform(centre + move))
     for other, (geometry, where) in hulls.items():
         if other == moved:
             continue
         obstacle = fcl.CollisionObject(geometry, fcl.Transform(where + offsets[other]))
-        if fcl.distance(placed, obstacle, _DISTANCE, fcl.DistanceResult()) < CLEARANCE:
+        if fcl.distance(placed, obstacle, _DISTANCE, fcl.DistanceResult()) < clearance:
             return True
     return False

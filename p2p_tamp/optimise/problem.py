@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
@@ -54,15 +55,23 @@ class StepSpec:
         return f"{self.primitive}({', '.join(a for a in (self.obj, self.target) if a)})"
 
 
+#: Gap required between two predicted cloud boxes in xy (m), by default: partial-view clouds are
+#: smaller than the objects by a few millimetres, and execution tolerates 5 mm of
+#: interpenetration.
+CLEARANCE: Final = 0.004
+
+
 @dataclass(frozen=True, eq=False)
 class OptimisationProblem:
-    """A skeleton's steps over a detection, the goal facts to score and the thresholds."""
+    """A skeleton's steps over a detection, the goal facts to score and the thresholds;
+    clearance: the gap (m) a placement must keep from every other movable object."""
 
     detection: Detection
     steps: tuple[StepSpec, ...]
     goal: tuple[Fact, ...]
     thresholds: FactThresholds
     movable: np.ndarray  # (M,) bool
+    clearance: float = CLEARANCE
 
     @property
     def horizon(self) -> int:
@@ -118,6 +127,7 @@ def build_problem(
     movable: np.ndarray,
     fixed_centres: Mapping[str, Sequence[float]],
     mapped_footprints: Mapping[str, tuple[np.ndarray, np.ndarray]],
+    clearance: float = CLEARANCE,
 ) -> OptimisationProblem:
     """StepSpecs for `steps`. fixed_centres: xy(z) of unobserved targets (the bin);
     mapped_footprints: xy lower and upper corners of surfaces the map knows (the shelves), which
@@ -161,4 +171,4 @@ def build_problem(
             StepSpec(step.primitive, step.object, step.target, lo, hi, len(step.parameters), region)
         )
     assert all(s.low.shape == (MAX_PARAMETERS,) for s in specs)
-    return OptimisationProblem(detection, tuple(specs), tuple(goal), thresholds, movable)
+    return OptimisationProblem(detection, tuple(specs), tuple(goal), thresholds, movable, clearance)

@@ -16,7 +16,7 @@ from typing import Final
 import numpy as np
 import torch
 
-from p2p_tamp.optimise.evaluate import CLEARANCE, footprints, separation
+from p2p_tamp.optimise.evaluate import footprints, separation
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
@@ -72,7 +72,7 @@ def packing_seed(problem: OptimisationProblem) -> tuple[np.ndarray, np.ndarray] 
                 gap = separation(
                     centre[i] + shift, axes[i], half[i], others, axes[placed], half[placed]
                 )
-                ok &= gap.amin(-1) >= CLEARANCE + MARGIN
+                ok &= gap.amin(-1) >= problem.clearance + MARGIN
             hits = torch.nonzero(ok).flatten()
             if not len(hits):
                 continue  # no room left for this one in the packing: CEM searches it alone

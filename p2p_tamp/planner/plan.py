@@ -24,7 +24,7 @@ from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
 from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus, optimise
 from p2p_tamp.optimise.evaluate import scored_goal
 from p2p_tamp.optimise.greedy import greedy
-from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
+from p2p_tamp.optimise.problem import CLEARANCE, OptimisationProblem, build_problem
 from p2p_tamp.perception.cleaning import MaskCleaning
 from p2p_tamp.perception.clouds import SceneClouds
 from p2p_tamp.perception.completion import complete_surface
@@ -66,7 +66,8 @@ class PlannerConfig:
     square kernel of this many pixels (0 none; the paper's appendix uses 5 and 10);
     clean_masks: clean every observation's masks with depth before making clouds
     (:mod:`~p2p_tamp.perception.cleaning`): movable objects as objects, fixed ones (the table,
-    shelves) as surfaces, drawers not at all."""
+    shelves) as surfaces, drawers not at all; clearance: the gap (m) the optimiser keeps between
+    a placed object's predicted footprint and every other movable object's."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -80,9 +81,12 @@ class PlannerConfig:
     feasibility_facts: bool = True
     mask_kernel: int = 0
     clean_masks: bool = False
+    clearance: float = CLEARANCE
 
     def __post_init__(self) -> None:
         get_method(self.method)
+        if not self.clearance >= 0.0:
+            raise ValueError(f"clearance: must be ≥ 0 m, got {self.clearance}")
         if self.mask_kernel < 0:
             raise ValueError(f"mask_kernel: must be ≥ 0 pixels, got {self.mask_kernel}")
         for name in self.proposers:
@@ -180,6 +184,7 @@ class Planner:
             movable,
             problem.fixed_centres(),
             problem.shelf_footprints(),
+            self.config.clearance,
         )
 
     def plan(

@@ -34,6 +34,7 @@ from p2p_tamp.optimise.evaluate import (
     scored_goal,
 )
 from p2p_tamp.optimise.problem import (
+    CLEARANCE,
     EDGE_MARGIN,
     FRONT_STRIP,
     OptimisationProblem,
@@ -177,6 +178,16 @@ def test_placements_on_the_table() -> None:
         "feasible": [True, False, True, False, True, False],
     }, dict(zip(candidates, zip(*result.values(), strict=True), strict=True))
     assert pytest.approx(0.01) == SURFACE_TOLERANCE  # the edge cases above assume it
+
+
+def test_a_larger_clearance_rejects_a_placement_the_default_keeps() -> None:
+    """The 1 cm gap beside box_2 passes the default 4 mm clearance and fails a 1.5 cm one."""
+    model, problem = problem_for([place("box_1", "table")])
+    beside = [[(0.07, -0.2)]]
+    assert problem.clearance == CLEARANCE
+    assert verdicts(run(model, problem, beside))["collision"] == [False]
+    wide = replace(problem, clearance=0.015)
+    assert verdicts(run(model, wide, beside))["collision"] == [True]
 
 
 def test_placements_on_the_shelf_are_checked_at_the_shelf_height() -> None:

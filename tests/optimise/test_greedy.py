@@ -12,7 +12,7 @@ from scipy.spatial import QhullError
 
 from p2p_tamp.optimise.cem import OptimiseStatus
 from p2p_tamp.optimise.greedy import _cloud_hulls, _collides, greedy
-from p2p_tamp.optimise.problem import OptimisationProblem
+from p2p_tamp.optimise.problem import CLEARANCE, OptimisationProblem
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.sim.world import World
@@ -56,11 +56,11 @@ def test_hulls_collide_where_the_clouds_meet(setup: tuple[Planner, OptimisationP
     assert set(hulls) == {mug, cylinder}  # movable objects only: no shelves, no table
     offsets = {i: np.zeros(3) for i in hulls}
     onto = hulls[mug][1] - hulls[cylinder][1]  # the cylinder moved onto the mug's centre
-    assert _collides(hulls, offsets, cylinder, onto)
-    assert not _collides(hulls, offsets, cylinder, onto + np.array([0.5, 0.0, 0.0]))
+    assert _collides(hulls, offsets, cylinder, onto, CLEARANCE)
+    assert not _collides(hulls, offsets, cylinder, onto + np.array([0.5, 0.0, 0.0]), CLEARANCE)
     # where the plan so far has put the mug counts, not where it was observed
     offsets[mug] = np.array([0.5, 0.0, 0.0])
-    assert not _collides(hulls, offsets, cylinder, onto)
+    assert not _collides(hulls, offsets, cylinder, onto, CLEARANCE)
 
 
 @pytest.mark.sim
@@ -94,5 +94,5 @@ def test_a_flat_cloud_still_gets_a_hull() -> None:
         1: (convex_geometry(vertices, triangles), np.zeros(3)),
     }
     offsets = {0: np.zeros(3), 1: np.zeros(3)}
-    assert _collides(hulls, offsets, 1, np.zeros(3))
-    assert not _collides(hulls, offsets, 1, np.array([0.1, 0.0, 0.0]))
+    assert _collides(hulls, offsets, 1, np.zeros(3), CLEARANCE)
+    assert not _collides(hulls, offsets, 1, np.array([0.1, 0.0, 0.0]), CLEARANCE)

@@ -321,6 +321,7 @@ def test_the_hybrid_rollout_sees_a_shut_drawer_open_once_it_is_pulled(
         detection = planner.observe(problem, world, seed=0)
     opt = planner.optimisation_problem(problem, detection, steps, [])
     d = detection.names.index("drawer_1")
+    assert opt.clearance == planner.config.clearance
     assert (
         opt.drawers.tolist()
         == opt.shut_drawers.tolist()

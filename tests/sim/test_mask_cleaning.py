@@ -24,6 +24,8 @@ def test_cleaning_brings_noisy_clouds_back_near_the_exact_ones() -> None:
         assert cleaned["p90_cm"] < 0.5 * raw["p90_cm"]
     # Exact masks are left almost as they are.
     assert figures["kernels"]["0"]["cleaned"]["median_cm"] < 0.5
+    exact = figures["kernels"]["0"]["as_given"]["narrower_share_by_class"]
+    assert set(exact) == {"mug", "cylinder", "cup"} and set(exact.values()) == {0.0}
 
 
 def test_bench_cleaning_refuses_a_bad_count() -> None:
