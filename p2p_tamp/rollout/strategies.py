@@ -133,7 +133,7 @@ def hybrid_rollout(
         primitive, moved, surface, params = _step_inputs(actions, t)
         params = action_input(model, points, primitive, moved, params)
         out = model.step(z, mask, primitive, moved, surface, params, slots)
-        dp = out.dp
+        dp = out.dp  # (K, M, 2)
         moving = (dp.norm(dim=-1) > MOVE_THRESHOLD) & mask
         shift = torch.zeros_like(points[..., 0, :])  # (K, M, 3)
         shift[..., :2] = dp * moving.unsqueeze(-1)
@@ -151,11 +151,12 @@ def hybrid_rollout(
             features = features.clone()  # the first step turns the broadcast view into K rows
             moved_geometry = None if geometry is None else geometry.select(encode.nonzero()[:, 1])
             features[encode] = model.encode_clouds(points[encode], moved_geometry)
-        held = z  # a drawer's latent changes only when it moves, as a re-encode would
-        z = model.attach_slots(features, mask, slots)
+        encoded = model.attach_slots(features, mask, slots)
         if bool(articulated.any()):
-            drawer = (articulated & mask)[..., None]
-            z = torch.where(drawer, torch.where(moving[..., None], out.z_next, held), z)
+            # a drawer's latent changes only when it moves, as a re-encode would
+            latent = torch.where(moving[..., None], out.z_next, z)
+            encoded = torch.where((articulated & mask)[..., None], latent, encoded)
+        z = encoded
         relations.append(model.decode(z))
         displacements.append(_centres(points) - start)
     return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, points)
