@@ -310,12 +310,8 @@ def judge_skeleton(
     actions = [GroundAction.parse(a.strip()) for a in text.split("→") if a.strip()]
     task = load_planning_problem(scene, domain).task
     with TransitionModel(task) as transitions:
-        state = transitions.initial_state()
-        for action in actions:
-            if action not in transitions.applicable(state):
-                return text, False
-            state = transitions.successor(state, action)
-    return text, task.goal().satisfied_by(state)
+        _, state = transitions.replay(actions)
+    return text, state is not None and task.goal().satisfied_by(state)
 
 
 # --- scenes ----------------------------------------------------------------------------------

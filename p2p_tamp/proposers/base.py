@@ -104,8 +104,7 @@ class Proposer(abc.ABC):
             if skeleton in seen:
                 continue
             seen.add(skeleton)
-            # A validated plan of the task's goal needs no replay: the pddlgym model it would
-            # take costs 2-5 s to build, more than the planner itself.
+            # A validated plan of the task's goal needs no replay.
             replay = not (proposal.validated and proposal.goal is None)
             reason, state = self._check(skeleton, bindings, transitions if replay else None)
             if reason:
@@ -133,13 +132,7 @@ class Proposer(abc.ABC):
             return str(error), None
         if transitions is None:
             return "", None
-        state = transitions.initial_state()
-        for t, action in enumerate(skeleton.actions):
-            try:
-                state = transitions.successor(state, action)
-            except ValueError as error:
-                return f"step {t + 1}: {error}", None
-        return "", state
+        return transitions.replay(skeleton.actions)
 
     def drop(self, candidate: str, reason: str) -> None:
         self.dropped.append(Dropped(candidate, self.name, reason))

@@ -6,6 +6,10 @@ to parse. Domains that are plain STRIPS (the IPC classics) are loaded as they ar
 such as our kitchen domain, are first compiled by unified-planning (quantifiers removed, grounded,
 conditional effects and disjunctions removed) and written back as PDDL, so pddlgym sees an
 equivalent grounded STRIPS task; ground action names are mapped back to the original actions.
+
+Replaying one given sequence (`TransitionModel.replay`, the proposers' precondition check) needs
+no grounding: unified-planning's sequential simulator evaluates the lifted actions directly, set
+up in milliseconds against the 2–5 s the grounded pddlgym task takes to build.
 """
 
 from __future__ import annotations
@@ -24,7 +28,9 @@ with contextlib.redirect_stderr(io.StringIO()):
     from pddlgym.structs import Literal, State
 from unified_planning.engines import CompilationKind
 from unified_planning.io import PDDLWriter
+from unified_planning.model import FNode
 from unified_planning.plans import ActionInstance
+from unified_planning.shortcuts import SequentialSimulator
 
 from p2p_tamp.symbolic.pddl import PddlTask
 from p2p_tamp.symbolic.planning import compile_problem
@@ -66,6 +72,8 @@ class TransitionModel:
         self._ground_names: dict[str, GroundAction] = {}
         self._workdir: Path | None = None
         self._env: PDDLEnv | None = None
+        self._simulator: SequentialSimulator | None = None
+        self._fluents: tuple[tuple[FNode, Fact], ...] = ()
 
     @property
     def built(self) -> bool:
@@ -120,6 +128,9 @@ class TransitionModel:
         return env
 
     def close(self) -> None:
+        if self._simulator is not None:
+            self._simulator.destroy()
+            self._simulator = None
         if self._workdir is not None:
             shutil.rmtree(self._workdir, ignore_errors=True)
 
@@ -132,6 +143,33 @@ class TransitionModel:
     def initial_state(self) -> SymbolicState:
         self._build()
         return SymbolicState(frozenset(self._initial))
+
+    def replay(self, actions: Iterable[GroundAction]) -> tuple[str, SymbolicState | None]:
+        """Apply `actions` in turn from the initial state: ("", the state reached), or (why the
+        first inapplicable one is, None). The same states `successor` gives, without building
+        the pddlgym model (unified-planning's simulator on the lifted task)."""
+        if self._simulator is None:
+            problem = self._task.problem
+            self._simulator = SequentialSimulator(problem=problem)
+            # Every ground boolean fluent, to read a state back as closed-world facts.
+            self._fluents = tuple(
+                (exp, Fact(exp.fluent().name, tuple(str(a) for a in exp.args)))
+                for exp in problem.initial_values
+                if exp.fluent().type.is_bool_type()
+            )
+        simulator = self._simulator
+        state = simulator.get_initial_state()
+        for t, action in enumerate(actions):
+            try:
+                instance = self._task.action_instance(action)
+            except ValueError as error:
+                return f"step {t + 1}: {error}", None
+            if not simulator.is_applicable(state, instance):
+                return f"step {t + 1}: {action} is not applicable", None
+            state = simulator.apply_unsafe(state, instance)
+        return "", SymbolicState(
+            frozenset(f for exp, f in self._fluents if state.get_value(exp).is_true())
+        )
 
     def _from_literals(self, literals: Iterable[Literal]) -> set[Fact]:
         return {

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import functools
 import itertools
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -27,7 +27,7 @@ from p2p_tamp.proposers.enumerate import count_sequences
 from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
 from p2p_tamp.symbolic.pddl import PddlTask, load_task
 from p2p_tamp.symbolic.planning import validate
-from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton
+from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
 from tests.conftest import KITCHEN, PROBLEMS
 
@@ -157,19 +157,29 @@ def test_pddl_proposer_packing_three_objects(transitions_for: Transitions) -> No
 
 
 def test_a_validated_planner_plan_is_not_replayed() -> None:
-    """The planner's plan comes validated: it reaches the goal without the pddlgym model being
-    made; asking for the next one replays the plan's reorderings, which makes it."""
+    """The planner's plan comes validated: it reaches the goal without a replay; asking for the
+    next one replays the plan's reorderings, with the lifted simulator, never building the
+    grounded pddlgym model."""
     task, bindings = task_and_bindings(RETRIEVAL_2)
     with TransitionModel(task) as transitions:
+        replayed: list[int] = []
+        replay = transitions.replay
+
+        def counted(actions: Sequence[GroundAction]) -> tuple[str, SymbolicState | None]:
+            replayed.append(len(actions))
+            return replay(actions)
+
+        transitions.replay = counted  # type: ignore[method-assign]
         proposals = build_proposer("pddl", ProposerConfig(timeout=60)).propose(
             task, bindings, transitions
         )
         first = next(proposals)
         assert first.validated and first.reaches_goal and reaches_goal(task, first.skeleton)
-        assert not transitions.built
+        assert replayed == []
         second = next(proposals)
-        assert transitions.built  # retrieval-2-0's reorderings were replayed (and dropped)
+        assert replayed  # retrieval-2-0's reorderings were replayed (and dropped)
         assert second.reaches_goal == reaches_goal(task, second.skeleton)
+        assert not transitions.built
 
 
 @pytest.fixture(scope="module")

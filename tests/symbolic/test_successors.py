@@ -119,3 +119,55 @@ def test_transition_model_runs_on_logistics() -> None:
         load = next(a for a in actions if a.name.lower() == "fly-airplane")
         after = model.successor(state, load)
         assert Fact("at", ("a0", load.args[2])) in after.facts
+
+
+def _grounded_replay(
+    model: TransitionModel, actions: tuple[GroundAction, ...]
+) -> tuple[str, object]:
+    state = model.initial_state()
+    for t, action in enumerate(actions):
+        try:
+            state = model.successor(state, action)
+        except ValueError as error:
+            return f"step {t + 1}: {error}", None
+    return "", state
+
+
+@pytest.mark.parametrize("path", KITCHEN_PROBLEMS, ids=lambda p: p.stem)
+def test_replay_gives_the_grounded_models_states(path: Path) -> None:
+    """`replay` (unified-planning's simulator, lifted) against pddlgym's successors, on random
+    walks and on those walks' actions shuffled (mostly inapplicable somewhere)."""
+    task = load_task(KITCHEN, path)
+    rng = np.random.default_rng(0)
+    with TransitionModel(task) as model:
+        sequences = []
+        for _ in range(3):
+            state, walk = model.initial_state(), []
+            for _ in range(8):
+                options = model.applicable(state)
+                if not options:
+                    break
+                walk.append(options[rng.integers(len(options))])
+                state = model.successor(state, walk[-1])
+            sequences += [tuple(walk), tuple(rng.permutation(np.array(walk, dtype=object)))]
+        failed = 0
+        for actions in sequences:
+            expected = _grounded_replay(model, actions)
+            assert model.replay(actions) == expected, actions
+            failed += expected[1] is None
+    assert failed >= 1  # the shuffles reach the inapplicable branch
+
+
+def test_replay_names_the_first_inapplicable_step() -> None:
+    task = load_task(KITCHEN, PROBLEMS / "test" / "retrieval" / "retrieval-3-1.pddl")
+    with TransitionModel(task) as model:
+        reason, state = model.replay(
+            (
+                GroundAction("pick", ("cup_1", "shelf_low")),
+                GroundAction("pick", ("cup_2", "shelf_low")),
+            )
+        )
+        assert (reason, state) == ("step 2: pick(cup_2, shelf_low) is not applicable", None)
+        reason, state = model.replay((GroundAction("pick", ("cup_1", "shelf_low")),))
+        assert reason == "" and state is not None and Fact("holding", ("cup_1",)) in state.facts
+        assert not model.built  # the grounded pddlgym model was not needed
