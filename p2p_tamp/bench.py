@@ -122,6 +122,32 @@ def bench_plan(problems: int = 5, samples: int = 256) -> BenchFigure:
     )
 
 
+def bench_stopping(problems: int = 3) -> BenchFigure:
+    """points2plans planning time on the first `problems` shipped 5- and 6-object packing
+    problems, with the CEM stopping candidates that can no longer become elites and with every
+    candidate rolled to the end, each problem both ways in turn: the median speed-up, and how
+    many plans are the same."""
+    _check_count(problems, "--problems")
+    from pathlib import Path
+
+    from p2p_tamp.planner.bench import bench_stopping as run
+    from p2p_tamp.planner.plan import PlannerConfig
+
+    folder = Path("problems/test/packing")
+    paths = [folder / f"packing-{n}-{i}.pddl" for n in (5, 6) for i in range(problems)]
+    missing = [str(p) for p in paths if not p.exists()]
+    if missing:
+        raise ValueError(f"bench stopping runs in the repository root: no {missing[0]}")
+    result = run(paths, PlannerConfig())
+    return BenchFigure(
+        "stopping",
+        float(result["median_speedup"]),  # type: ignore[arg-type]
+        "× median planning speed-up from stopping candidates",
+        f"the same plans ({len(paths)} of {len(paths)})",
+        {k: v for k, v in result.items() if k != "median_speedup"},
+    )
+
+
 def bench_cleaning(problems: int = 5) -> BenchFigure:
     """Mask cleaning on the first `problems` shipped 4-object packing and retrieval scenes: the
     movable objects' cloud extent error against exact masks, as given and cleaned, per mask
@@ -205,4 +231,5 @@ BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "plan": lambda a: bench_plan(a.problems, a.samples),
     "cleaning": lambda a: bench_cleaning(a.problems),
     "symbolic": lambda a: bench_symbolic(a.problems),
+    "stopping": lambda a: bench_stopping(a.problems),
 }

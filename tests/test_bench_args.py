@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from p2p_tamp.bench import bench_datagen, bench_encoder, bench_symbolic
+from p2p_tamp.bench import bench_datagen, bench_encoder, bench_stopping, bench_symbolic
 from p2p_tamp.model.bench import bench_encoder as run_encoder
 
 
@@ -46,3 +46,9 @@ def test_encoder_benchmark_function_refuses_bad_counts(kwargs: dict[str, int]) -
 def test_symbolic_refuses_bad_counts(problems: int) -> None:
     with pytest.raises(ValueError, match="--problems"):
         bench_symbolic(problems)
+
+
+@pytest.mark.parametrize("problems", [0, -1])
+def test_stopping_refuses_bad_counts(problems: int) -> None:
+    with pytest.raises(ValueError, match="--problems"):
+        bench_stopping(problems)

@@ -20,7 +20,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=int,
         default=5,
         help="plan: packing-4 problems timed; cleaning: scenes per family; symbolic: problems "
-        "per family and size",
+        "per family and size; stopping: packing problems per size (5 and 6 objects)",
     )
     bench.add_argument("--samples", type=int, default=256, help="plan: CEM samples K")
     bench.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")

@@ -17,6 +17,7 @@ from typing import Final
 
 import numpy as np
 import torch
+from torch import Tensor
 
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.evaluate import CONSTRAINTS, Evaluation, evaluate, scored_goal
@@ -53,6 +54,9 @@ class CemConfig:
     #: Share of the first population drawn around the packing seed (`optimise.seed`), where
     #: a skeleton places several objects on one surface; 0 samples uniformly only.
     seeded: float = 0.25
+    #: Stop rolling out a candidate once it can no longer be an elite (`evaluate`'s elites);
+    #: False rolls every candidate to the end: the same elites, more model work.
+    stop_candidates: bool = True
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -87,7 +91,8 @@ class PredictedStep:
 @dataclass(frozen=True)
 class OptimiseResult:
     """params (H, MAX_PARAMETERS) world frame of the best candidate; rejections: constraint →
-    candidates that violated it at each step, summed over iterations; history: best score per
+    candidates that violated it at each step, summed over iterations (of those rolled out to
+    that step: `evaluate` stops candidates that cannot become elites); history: best score per
     iteration (feasible candidates only, 0 when none)."""
 
     status: OptimiseStatus
@@ -133,18 +138,10 @@ def optimise(
             around = torch.as_tensor(seed[0]) + SEED_STD * noise[:n]
             has = torch.as_tensor(seed[1])[None, :, None]
             params[:n] = torch.where(has, torch.clamp(around, low, high) * used, params[:n])
-        result = evaluate(model, strategy, problem, params)
+        result = evaluate(model, strategy, problem, params, e if config.stop_candidates else None)
         for c, name in enumerate(CONSTRAINTS):
             rejections[c] += result.violations[name].sum(0)
-        # Feasible candidates rank above infeasible ones, which rank by how many steps they
-        # get through before the first violation, then by how far their placements miss the
-        # clearance and the surfaces (a measure CEM can follow; a count is flat): elites of a
-        # hard problem first fix the early placements, then the later ones.
-        violated = torch.stack(list(result.violations.values())).any(0)  # (K, H)
-        clean = torch.cumprod((~violated).long(), -1).sum(-1)  # leading steps without one
-        closeness = 1.0 / (1.0 + result.shortfall / SHORTFALL_SCALE)  # (0, 1]
-        rank = clean.float() - h - 1 + 0.9 * closeness + 0.1 * result.score
-        key = torch.where(result.feasible, result.score, rank)
+        key = ranking(result)
         order = torch.argsort(key, descending=True)
         elites = params[order[:e]]
         top = int(order[0])
@@ -157,7 +154,9 @@ def optimise(
         if config.stop_early and bool(result.feasible[top]) and feasible_score >= config.success:
             break
         if float(result.score.max()) < config.hopeless:
-            break  # no candidate comes near the goal: the skeleton, not the search, is wrong
+            # No candidate rolled out to the end comes near the goal: the skeleton, not the
+            # search, is wrong.
+            break
     assert best is not None
     _, best_params, evaluation, row = best
     feasible = bool(evaluation.feasible[row])
@@ -181,6 +180,19 @@ def optimise(
         tuple(unscored),
         time.perf_counter() - start,
     )
+
+
+def ranking(result: Evaluation) -> Tensor:
+    """The CEM's sort key (K,), higher is better. Feasible candidates rank above infeasible ones
+    by score; infeasible ones by how many steps they get through before the first violation,
+    then by how far their placements miss the clearance and the surfaces (a measure CEM can
+    follow; a count is flat): elites of a hard problem first fix the early placements, then
+    the later ones."""
+    violated = torch.stack(list(result.violations.values())).any(0)  # (K, H)
+    clean = torch.cumprod((~violated).long(), -1).sum(-1)  # leading steps without one
+    closeness = 1.0 / (1.0 + result.shortfall / SHORTFALL_SCALE)  # (0, 1]
+    rank = clean.float() - violated.shape[1] - 1 + 0.9 * closeness + 0.1 * result.score
+    return torch.where(result.feasible, result.score, rank)
 
 
 def _initial(

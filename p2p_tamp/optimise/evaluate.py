@@ -10,6 +10,12 @@ A footprint is the cloud's minimum-area xy rectangle (orientation searched in 5�
 standing diagonally takes the room it takes, not that of its axis-aligned box), moved by the rollout's predicted xy displacement; orientations do not change (pick-
 and-place keeps them). A placed object's z is set on the target's top (as the hybrid rollout and
 the robot do), for every rollout strategy alike. The score is ∏ of the goal facts' probabilities at z_H+1.
+
+The constraints are checked as the rollout goes. Given the CEM's number of elites E, a candidate
+stops being rolled out after the step at which it first violates one, once E others have cleared
+every step so far: the CEM ranks feasible candidates first, then infeasible ones by the steps
+they clear, so it can no longer be among the E elites or the best, and its remaining steps are
+model work for nothing.
 """
 
 from __future__ import annotations
@@ -40,13 +46,16 @@ _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
 class Evaluation:
     """score (K,); violations: constraint → (K, H) bool; feasible (K,) bool; the rollout;
     shortfall (K,): metres by which the placements miss the clearance and the surfaces, summed
-    (0 when no geometric constraint is violated), for ranking infeasible candidates."""
+    (0 when no geometric constraint is violated), for ranking infeasible candidates; stopped
+    (K,) bool: candidates not rolled out to the end (`evaluate`'s elites), whose later steps
+    count no violations and whose score is 0."""
 
     score: Tensor
     violations: dict[str, Tensor]
     feasible: Tensor
     rollout: RolloutResult
     shortfall: Tensor
+    stopped: Tensor
 
 
 def fact_score(relations: Relations, fact: Fact, indices: tuple[int, ...]) -> Tensor:
@@ -77,9 +86,15 @@ def scored_goal(
 
 
 def evaluate(
-    model: RDModel, strategy: str, problem: OptimisationProblem, params: Tensor
+    model: RDModel,
+    strategy: str,
+    problem: OptimisationProblem,
+    params: Tensor,
+    elites: int | None = None,
 ) -> Evaluation:
-    """Roll out K candidates `params` (K, H, MAX_PARAMETERS), world frame, and check them."""
+    """Roll out K candidates `params` (K, H, MAX_PARAMETERS), world frame, and check them.
+    elites: stop candidates that can no longer rank among this many best (module docstring);
+    None rolls every candidate to the end."""
     detection = problem.detection
     names = detection.names
     k, h = params.shape[0], problem.horizon
@@ -87,6 +102,66 @@ def evaluate(
     steps = [(s.primitive, s.obj, s.target) for s in problem.steps]
     actions = action_rows(names, steps, params)
     present = detection.scene.mask[0]
+    movable = torch.as_tensor(problem.movable) & present
+    thresholds = problem.thresholds
+    points = detection.scene.points[0]
+    low0 = torch.where(present[:, None], points.amin(1), torch.inf)  # (M, 3)
+    high0 = torch.where(present[:, None], points.amax(1), -torch.inf)
+    centre0, axes0, half0 = footprints(points[..., :2])
+    z_shift = torch.zeros(len(names))  # placed objects rest on their target's top
+    violations = {c: torch.zeros(k, h, dtype=torch.bool) for c in CONSTRAINTS}
+    shortfall = torch.zeros(k)
+    stopped = torch.zeros(k, dtype=torch.bool)
+
+    def check(t: int, rows: Tensor, rel: Relations, _: Relations, moved: Tensor) -> Tensor:
+        """Step t's constraints for candidates `rows`, from the relations before it and the
+        displacements (K', M, 3) after it; the rows to roll on."""
+        step = problem.steps[t]
+        m = names.index(step.obj)
+        others = movable.clone()
+        others[m] = False
+        blocking = (rel.feasibility[:, :, m, 0] > thresholds.blocking_behind) | (
+            rel.feasibility[:, :, m, 1] > thresholds.blocking_inside
+        )
+        violations["blocked"][rows, t] = (blocking & others).any(-1)
+        if step.primitive in _TRANSLATIONS and step.region is not None:
+            region = step.region
+            z_shift[m] = region.top - low0[m, 2]
+            xy = moved[..., :2]  # (K', M, 2) since t = 1
+            low = torch.cat(
+                [low0[:, :2] + xy, (low0[:, 2] + z_shift).expand(len(rows), -1)[..., None]], -1
+            )
+            high = torch.cat(
+                [high0[:, :2] + xy, (high0[:, 2] + z_shift).expand(len(rows), -1)[..., None]], -1
+            )
+            placed_lo, placed_hi = low[:, m], high[:, m]  # (K', 3)
+            centre = centre0 + xy  # (K', M, 2)
+            gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)  # (K', M)
+            overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
+                placed_lo[:, None, 2], low[..., 2]
+            )
+            carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m): moves with m
+            near = overlap_z & others & ~carried
+            hits = (gap < problem.clearance) & near
+            violations["collision"][rows, t] = hits.any(-1)
+            missed = ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
+            r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
+            r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE
+            outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)
+            violations["off-surface"][rows, t] = outside
+            missed += (r_lo - placed_lo[:, :2]).clamp(min=0).sum(-1)
+            missed += (placed_hi[:, :2] - r_hi).clamp(min=0).sum(-1)
+            shortfall[rows] += missed
+        keep = torch.ones(len(rows), dtype=torch.bool)
+        if elites is None or t == h - 1:
+            return keep
+        clean = ~torch.stack([v[:, : t + 1].any(-1) for v in violations.values()]).any(0)  # (K,)
+        if int(clean.sum()) < elites:
+            return keep
+        keep = clean[rows]
+        stopped[rows[~keep]] = True
+        return keep
+
     # A shut drawer's translated cloud shows no inside when pulled open (the rollout's note).
     articulated = torch.as_tensor(problem.shut_drawers) & present
     result = rollout(
@@ -98,56 +173,16 @@ def evaluate(
         scene.slots,
         detection.features,
         articulated,
+        check,
     )
-    movable = torch.as_tensor(problem.movable) & present
-    thresholds = problem.thresholds
-    points = detection.scene.points[0]
-    low0 = torch.where(present[:, None], points.amin(1), torch.inf)  # (M, 3)
-    high0 = torch.where(present[:, None], points.amax(1), -torch.inf)
-    centre0, axes0, half0 = footprints(points[..., :2])
-    z_shift = torch.zeros(k, len(names))
-    violations = {c: torch.zeros(k, h, dtype=torch.bool) for c in CONSTRAINTS}
-    shortfall = torch.zeros(k)
-    for t, step in enumerate(problem.steps):
-        rel = result.relations[t]
-        m = names.index(step.obj)
-        others = movable.clone()
-        others[m] = False
-        blocking = (rel.feasibility[:, :, m, 0] > thresholds.blocking_behind) | (
-            rel.feasibility[:, :, m, 1] > thresholds.blocking_inside
-        )
-        violations["blocked"][:, t] = (blocking & others).any(-1)
-        if step.primitive not in _TRANSLATIONS or step.region is None:
-            continue
-        region = step.region
-        z_shift[:, m] = region.top - low0[m, 2]
-        xy = result.displacements[:, t + 1, :, :2]  # (K, M, 2) since t = 1
-        low = torch.cat([low0[:, :2] + xy, (low0[:, 2] + z_shift)[..., None]], -1)
-        high = torch.cat([high0[:, :2] + xy, (high0[:, 2] + z_shift)[..., None]], -1)
-        placed_lo, placed_hi = low[:, m], high[:, m]  # (K, 3)
-        centre = centre0 + xy  # (K, M, 2)
-        gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)  # (K, M)
-        overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
-            placed_lo[:, None, 2], low[..., 2]
-        )
-        carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m): travels with m
-        near = overlap_z & others & ~carried
-        hits = (gap < problem.clearance) & near
-        violations["collision"][:, t] = hits.any(-1)
-        shortfall += ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
-        r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
-        r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE
-        outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)
-        violations["off-surface"][:, t] = outside
-        shortfall += (r_lo - placed_lo[:, :2]).clamp(min=0).sum(-1)
-        shortfall += (placed_hi[:, :2] - r_hi).clamp(min=0).sum(-1)
     scored, _ = scored_goal(problem)
     final = result.relations[-1]
     score = torch.ones(k)
     for fact, indices in scored:
         score = score * fact_score(final, fact, indices)
+    score = torch.where(stopped, 0.0, score)
     feasible = ~torch.stack([v.any(-1) for v in violations.values()]).any(0)
-    return Evaluation(score, violations, feasible, result, shortfall)
+    return Evaluation(score, violations, feasible, result, shortfall, stopped)
 
 
 def footprints(xy: Tensor) -> tuple[Tensor, Tensor, Tensor]:

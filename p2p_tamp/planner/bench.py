@@ -4,13 +4,16 @@
   propose, optimise) on shipped test problems, median over problems;
 * rollout: the batched hybrid rollout of one CEM population (first observation encoded once and
   broadcast, only moved clouds re-encoded) against Algorithm 1 as written (a loop over the K
-  candidates that encodes o_1 and re-encodes every object after every step), same model, same K.
+  candidates that encodes o_1 and re-encodes every object after every step), same model, same K;
+* stopping: `Planner.plan` with the CEM stopping candidates that can no longer become elites
+  against rolling every candidate to the end, problem by problem in turn.
 """
 
 from __future__ import annotations
 
 import statistics
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +51,50 @@ def bench_plan(
         "median_seconds": statistics.median(seconds),
         "seconds": [round(s, 3) for s in seconds],
         "statuses": statuses,
+    }
+
+
+def bench_stopping(
+    problems: list[Path], config: PlannerConfig, model_dir: str = "learned_models"
+) -> dict[str, object]:
+    """Seconds of `Planner.plan` on each of `problems` with `config.cem.stop_candidates` off and
+    on, one after the other (after a warm-up), and whether the two plans are the same."""
+    planner = Planner(config, model_dir)
+    modes = {
+        "all_rolled": replace(config, cem=replace(config.cem, stop_candidates=False)),
+        "stopped": replace(config, cem=replace(config.cem, stop_candidates=True)),
+    }
+    seconds: dict[str, list[float]] = {name: [] for name in modes}
+    same: list[bool] = []
+    for index, path in enumerate(problems):
+        problem = load_planning_problem(path)
+        plans = []
+        with World(problem.scene) as world:
+            if index == 0:
+                planner.plan(problem, world)  # first call: lazy imports, allocator warm-up
+            for name, mode in modes.items():
+                planner.config = mode
+                start = time.perf_counter()
+                result = planner.plan(problem, world)
+                seconds[name].append(time.perf_counter() - start)
+                plans.append(
+                    (result.status, [(s.primitive, s.object, s.params) for s in result.plan])
+                )
+        (status_a, steps_a), (status_b, steps_b) = plans
+        same.append(
+            status_a == status_b
+            and len(steps_a) == len(steps_b)
+            and all(
+                a[:2] == b[:2] and np.allclose(a[2], b[2], atol=1e-5)
+                for a, b in zip(steps_a, steps_b, strict=True)
+            )
+        )
+    ratios = [a / b for a, b in zip(seconds["all_rolled"], seconds["stopped"], strict=True)]
+    return {
+        "median_speedup": statistics.median(ratios),
+        "seconds": {name: [round(v, 2) for v in values] for name, values in seconds.items()},
+        "same_plans": sum(same),
+        "problems": [p.stem for p in problems],
     }
 
 

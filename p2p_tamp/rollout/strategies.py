@@ -44,11 +44,18 @@ class RolloutResult:
     points_final: Tensor | None  # hybrid only: the moved clouds o_H+1
 
 
-#: (model, points, mask, actions, slots, features, articulated, shared): articulated (M,) bool;
-#: shared, when the K candidates start from one observation, points[0] (the hybrid rollout then
-#: re-encodes moved clouds with the observed clouds' geometry, `PointConvEncoder.geometry`).
+#: Called after every step t (0-based) with the rows still rolled out (K',) (indices into the K
+#: candidates), the relations decoded before and after the step and the displacements
+#: (K', M, 3) since t = 1 after it; returns (K',) bool: the rows to roll on (the others stop).
+StepCheck = Callable[[int, Tensor, Relations, Relations, Tensor], Tensor]
+
+#: (model, points, mask, actions, slots, features, articulated, shared, check): articulated (M,)
+#: bool; shared, when the K candidates start from one observation, points[0] (the hybrid
+#: rollout then re-encodes moved clouds with the observed clouds' geometry,
+#: `PointConvEncoder.geometry`); check: the `StepCheck`, or None.
 RolloutFn = Callable[
-    [RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor, Tensor, bool], RolloutResult
+    [RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor, Tensor, bool, StepCheck | None],
+    RolloutResult,
 ]
 _STRATEGIES: dict[str, RolloutFn] = {}
 
@@ -76,13 +83,16 @@ def rollout(
     slots: Tensor | None = None,
     features: Tensor | None = None,
     articulated: Tensor | None = None,
+    check: StepCheck | None = None,
 ) -> RolloutResult:
     """Roll `model` over `actions` from clouds points (K, M, 128, 3) with mask (K, M).
 
     features: PointConv features of the first observation, (1, M, F) or (K, M, F); pass them when
     the K candidates share one observation, so it is encoded once and broadcast (an expanded
     `points` costs no memory either). articulated: (M,) bool, parts whose latent comes from
-    the dynamics when they move (hybrid; default none).
+    the dynamics when they move (hybrid; default none). check: called after every step, it
+    may stop candidates (a row stopped after step t holds zeros from state t + 2 on: relations,
+    displacements, z_final, points_final).
     Runs without autograd.
     """
     fn = _STRATEGIES.get(strategy)
@@ -97,7 +107,7 @@ def rollout(
         if features is None:
             features = model.encode_features(points, mask)
         features = features.expand(k, m, features.shape[-1])
-        return fn(model, points, mask, actions, slots, features, articulated, shared)
+        return fn(model, points, mask, actions, slots, features, articulated, shared, check)
 
 
 def _centres(points: Tensor) -> Tensor:
@@ -105,8 +115,64 @@ def _centres(points: Tensor) -> Tensor:
     return (points.amax(-2) + points.amin(-2)) / 2
 
 
-def _step_inputs(actions: ActionSequence, t: int) -> tuple[Tensor, Tensor, Tensor, Tensor]:
-    return actions.primitive[:, t], actions.moved[:, t], actions.surface[:, t], actions.params[:, t]
+def _step_inputs(
+    actions: ActionSequence, t: int, rows: Tensor
+) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    return (
+        actions.primitive[rows, t],
+        actions.moved[rows, t],
+        actions.surface[rows, t],
+        actions.params[rows, t],
+    )
+
+
+def _relation_rows(relations: Relations, index: Tensor) -> Relations:
+    return Relations(relations.unary[index], relations.spatial[index], relations.feasibility[index])
+
+
+def _scatter(k: int, rows: Tensor, values: Tensor) -> Tensor:
+    """values (K', ...) of `rows` into a (K, ...) tensor of zeros (values itself when K' = K)."""
+    if len(rows) == k:
+        return values
+    full = values.new_zeros(k, *values.shape[1:])
+    full[rows] = values
+    return full
+
+
+class _Trace:
+    """The states of the rows still rolled out, step by step, and the `StepCheck` that may stop
+    some; `result` puts every state back into K rows."""
+
+    def __init__(self, k: int, relations: Relations, displacement: Tensor) -> None:
+        self.k = k
+        self.rows = torch.arange(k, device=displacement.device)
+        self.current = relations
+        self.states = [(self.rows, relations, displacement)]
+
+    def step(
+        self, check: StepCheck | None, t: int, relations: Relations, displacement: Tensor
+    ) -> Tensor | None:
+        """Record the state after step t and run `check`: the (K',) rows to keep when it stops
+        some, else None."""
+        before, self.current = self.current, relations
+        self.states.append((self.rows, relations, displacement))
+        if check is None:
+            return None
+        keep = check(t, self.rows, before, relations, displacement)
+        if bool(keep.all()):
+            return None
+        self.rows, self.current = self.rows[keep], _relation_rows(relations, keep)
+        return keep
+
+    def result(self, z: Tensor, points: Tensor | None) -> RolloutResult:
+        k = self.k
+        relations = tuple(
+            Relations(*(_scatter(k, rows, v) for v in (r.unary, r.spatial, r.feasibility)))
+            for rows, r, _ in self.states
+        )
+        displacements = torch.stack([_scatter(k, rows, d) for rows, _, d in self.states], 1)
+        final = None if points is None else _scatter(k, self.rows, points)
+        return RolloutResult(relations, displacements, _scatter(k, self.rows, z), final)
 
 
 @register("hybrid")
@@ -119,23 +185,22 @@ def hybrid_rollout(
     features: Tensor,
     articulated: Tensor,
     shared: bool,
+    check: StepCheck | None,
 ) -> RolloutResult:
-    k = mask.shape[0]
-    rows = torch.arange(k, device=mask.device)
     # Every cloud stays a translated copy of its observed one: their centres, neighbours and
     # densities are found once, not at every re-encode (≈ 19 % of an encode).
     geometry = model.encoder.geometry(points[0]) if shared else None
     z = model.attach_slots(features, mask, slots)
-    relations = [model.decode(z)]
     start = _centres(points)
-    displacements = [torch.zeros_like(start)]
+    trace = _Trace(mask.shape[0], model.decode(z), torch.zeros_like(start))
     for t in range(actions.horizon):
-        primitive, moved, surface, params = _step_inputs(actions, t)
+        primitive, moved, surface, params = _step_inputs(actions, t, trace.rows)
+        rows = torch.arange(len(primitive), device=mask.device)
         params = action_input(model, points, primitive, moved, params)
         out = model.step(z, mask, primitive, moved, surface, params, slots)
-        dp = out.dp  # (K, M, 2)
+        dp = out.dp  # (K', M, 2)
         moving = (dp.norm(dim=-1) > MOVE_THRESHOLD) & mask
-        shift = torch.zeros_like(points[..., 0, :])  # (K, M, 3)
+        shift = torch.zeros_like(points[..., 0, :])  # (K', M, 3)
         shift[..., :2] = dp * moving.unsqueeze(-1)
         # z comes from the target surface: the placed object rests on top of its cloud.
         place = (primitive == _PLACE) & (surface >= 0)
@@ -157,9 +222,12 @@ def hybrid_rollout(
             latent = torch.where(moving[..., None], out.z_next, z)
             encoded = torch.where((articulated & mask)[..., None], latent, encoded)
         z = encoded
-        relations.append(model.decode(z))
-        displacements.append(_centres(points) - start)
-    return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, points)
+        keep = trace.step(check, t, model.decode(z), _centres(points) - start)
+        if keep is not None:
+            points, mask, slots, features, z, start = (
+                v[keep] for v in (points, mask, slots, features, z, start)
+            )
+    return trace.result(z, points)
 
 
 @register("latent")
@@ -172,13 +240,13 @@ def latent_rollout(
     features: Tensor,
     articulated: Tensor,
     shared: bool,
+    check: StepCheck | None,
 ) -> RolloutResult:
     z = model.attach_slots(features, mask, slots)
-    relations = [model.decode(z)]
     displacement = points.new_zeros(*mask.shape, 3)
-    displacements = [displacement]
+    trace = _Trace(mask.shape[0], model.decode(z), displacement)
     for t in range(actions.horizon):
-        primitive, moved, surface, params = _step_inputs(actions, t)
+        primitive, moved, surface, params = _step_inputs(actions, t, trace.rows)
         # the latent rollout never moves the clouds: offsets come from o_1 shifted by the
         # displacements predicted so far
         shifted = points.clone()
@@ -188,9 +256,12 @@ def latent_rollout(
         z = out.z_next * mask.unsqueeze(-1).to(out.z_next.dtype)
         displacement = displacement.clone()
         displacement[..., :2] += out.dp
-        relations.append(model.decode(z))
-        displacements.append(displacement)
-    return RolloutResult(tuple(relations), torch.stack(displacements, 1), z, None)
+        keep = trace.step(check, t, model.decode(z), displacement)
+        if keep is not None:
+            points, mask, slots, z, displacement = (
+                v[keep] for v in (points, mask, slots, z, displacement)
+            )
+    return trace.result(z, None)
 
 
 @register("commanded")
@@ -203,25 +274,26 @@ def commanded_rollout(
     features: Tensor,
     articulated: Tensor,
     shared: bool,
+    check: StepCheck | None,
 ) -> RolloutResult:
     """No dynamics: the manipulated object goes where it is commanded (its cloud centre to the
     place/toss xy) and nothing else moves; relations stay those of the first observation. What a
     myopic planner without a dynamics model assumes (the greedy baseline)."""
-    relations = model.decode(model.attach_slots(features, mask, slots))
+    z = model.attach_slots(features, mask, slots)
+    relations = model.decode(z)
     start = _centres(points)
-    rows = torch.arange(mask.shape[0], device=mask.device)
     displacement = torch.zeros_like(start)
-    displacements = [displacement]
+    trace = _Trace(mask.shape[0], relations, displacement)
     for t in range(actions.horizon):
-        primitive, moved, _, params = _step_inputs(actions, t)
+        primitive, moved, _, params = _step_inputs(actions, t, trace.rows)
+        rows = torch.arange(len(primitive), device=mask.device)
         translate = (primitive == _PLACE) | (primitive == PRIMITIVES.index("pick_and_toss"))
         displacement = displacement.clone()
         target = params[:, :2] - start[rows, moved, :2]
         displacement[rows, moved, :2] = torch.where(
             translate.unsqueeze(-1), target, displacement[rows, moved, :2]
         )
-        displacements.append(displacement)
-    z = model.attach_slots(features, mask, slots)
-    return RolloutResult(
-        (relations,) * (actions.horizon + 1), torch.stack(displacements, 1), z, None
-    )
+        keep = trace.step(check, t, trace.current, displacement)
+        if keep is not None:
+            start, displacement, z = start[keep], displacement[keep], z[keep]
+    return trace.result(z, None)

@@ -123,3 +123,47 @@ def test_commanded_moves_only_the_manipulated_object_to_its_command(model: RDMod
         result.displacements[:, -1, 0, :2], acts.params[:, -1] - centre[:, :2], atol=1e-6
     )
     assert torch.all(result.displacements[:, :, 1:] == 0)
+
+
+@pytest.mark.parametrize("strategy", ["hybrid", "latent", "commanded"])
+def test_a_check_stops_rows_and_the_others_roll_on_unchanged(
+    model: RDModel, strategy: str
+) -> None:
+    """A check that stops candidate 0 after the first step: its later states are zeros, every
+    other candidate's states are those of the rollout without a check, and the check sees each
+    step of the rows still rolled out."""
+    k, h = 6, 3
+    points, _ = scene()
+    one, mask = points[:1], torch.ones(1, M, dtype=torch.bool)
+    g = torch.Generator().manual_seed(4)
+    acts = ActionSequence(
+        torch.full((k, h), PRIMITIVES.index("pick_and_place")),
+        torch.zeros(k, h, dtype=torch.long),
+        torch.full((k, h), 2),
+        torch.rand(k, h, 2, generator=g),
+    )
+    wide_points, wide_mask = one.expand(k, M, 128, 3), mask.expand(k, M)
+    features = model.encode_features(one, mask)
+    seen: list[list[int]] = []
+
+    def stop_first(t: int, rows: Tensor, before: object, after: object, moved: Tensor) -> Tensor:
+        seen.append(rows.tolist())
+        assert moved.shape == (len(rows), M, 3)
+        return rows != 0
+
+    full = rollout(strategy, model, wide_points, wide_mask, acts, features=features)
+    cut = rollout(strategy, model, wide_points, wide_mask, acts, features=features, check=stop_first)
+    assert seen == [list(range(k))] + [list(range(1, k))] * (h - 1)
+    for t in range(h + 1):
+        for name in ("unary", "spatial", "feasibility"):
+            a, b = getattr(full.relations[t], name), getattr(cut.relations[t], name)
+            assert torch.allclose(a[1:], b[1:], atol=1e-5)
+            if t <= 1:
+                assert torch.allclose(a[0], b[0], atol=1e-5)
+            else:
+                assert torch.all(b[0] == 0)
+    assert torch.allclose(full.displacements[1:], cut.displacements[1:], atol=1e-6)
+    assert torch.allclose(full.displacements[0, :2], cut.displacements[0, :2], atol=1e-6)
+    assert torch.all(cut.displacements[0, 2:] == 0)
+    assert torch.allclose(full.z_final[1:], cut.z_final[1:], atol=1e-5)
+    assert torch.all(cut.z_final[0] == 0)
