@@ -126,9 +126,7 @@ def test_commanded_moves_only_the_manipulated_object_to_its_command(model: RDMod
 
 
 @pytest.mark.parametrize("strategy", ["hybrid", "latent", "commanded"])
-def test_a_check_stops_rows_and_the_others_roll_on_unchanged(
-    model: RDModel, strategy: str
-) -> None:
+def test_a_check_stops_rows_and_the_others_roll_on_unchanged(model: RDModel, strategy: str) -> None:
     """A check that stops candidate 0 after the first step: its later states are zeros, every
     other candidate's states are those of the rollout without a check, and the check sees each
     step of the rows still rolled out."""
@@ -152,7 +150,9 @@ def test_a_check_stops_rows_and_the_others_roll_on_unchanged(
         return rows != 0
 
     full = rollout(strategy, model, wide_points, wide_mask, acts, features=features)
-    cut = rollout(strategy, model, wide_points, wide_mask, acts, features=features, check=stop_first)
+    cut = rollout(
+        strategy, model, wide_points, wide_mask, acts, features=features, check=stop_first
+    )
     assert seen == [list(range(k))] + [list(range(1, k))] * (h - 1)
     for t in range(h + 1):
         for name in ("unary", "spatial", "feasibility"):
