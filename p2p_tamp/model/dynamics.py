@@ -250,7 +250,13 @@ class ERDDynamics(_PerPrimitiveTransformers):
         params: Tensor,
         identity: Tensor,
     ) -> Tensor:
-        objects = self.object_transformer(z, src_key_padding_mask=~mask)
+        if len(z) > 1 and bool((z == z[:1]).all()) and bool((mask == mask[:1]).all()):
+            # One state for every candidate (a CEM population's first step): the object
+            # transformer, which sees no action, gives every row the same output.
+            objects = self.object_transformer(z[:1], src_key_padding_mask=~mask[:1])
+            objects = objects.expand_as(z)
+        else:
+            objects = self.object_transformer(z, src_key_padding_mask=~mask)
         token = torch.cat(
             [
                 _pick(identity, moved) + _pick(identity, surface),

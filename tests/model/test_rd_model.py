@@ -113,6 +113,23 @@ def test_mixed_primitive_batch_equals_separate_calls(variant: str) -> None:
         assert torch.allclose(oi.z_next, out.z_next[i : i + 1], atol=1e-5)
 
 
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_one_state_for_every_candidate_equals_each_alone(variant: str) -> None:
+    """K candidates from one state with different actions (a CEM population's first step, which
+    the erd dynamics runs its object transformer on once): each row as if it ran alone."""
+    model = _model(variant)
+    x = _inputs(5, 3)
+    x["points"] = x["points"][:1].expand(5, -1, -1, -1)
+    x["primitive"] = torch.full((5,), PRIMITIVES.index("pick_and_place"))
+    mask = torch.ones(5, 3, dtype=torch.bool)
+    _, out, _ = _run(model, x, mask)
+    for i in range(5):
+        xi = {k: v[i : i + 1] for k, v in x.items()}
+        _, oi, _ = _run(model, xi, mask[i : i + 1])
+        assert torch.allclose(oi.z_next, out.z_next[i : i + 1], atol=1e-5)
+    assert not torch.allclose(out.z_next[0], out.z_next[1], atol=1e-4)  # the actions differ
+
+
 def test_action_changes_prediction_and_delta_flags() -> None:
     assert _model("delta").predicts_delta
     assert not _model("absolute").predicts_delta
