@@ -173,9 +173,13 @@ def test_encode_dataset_matches_the_models_encoding() -> None:
     data = _data(5, 0)
     features_t, features_t1 = encode_dataset(model, data, 2, torch.device("cpu"))
     dim = model.config.feature_dim
+    # Batches of 2 against one of 5: GEMM blocking follows the batch size, so float rounding
+    # differs (seen: 4e-7 on features up to 2.2 on an AMD EPYC host).
     with torch.no_grad():
-        assert torch.allclose(features_t, model.encode(data.points_t, data.mask)[..., :dim])
-        assert torch.allclose(features_t1, model.encode(data.points_t1, data.mask)[..., :dim])
+        expected_t = model.encode(data.points_t, data.mask)[..., :dim]
+        expected_t1 = model.encode(data.points_t1, data.mask)[..., :dim]
+        assert torch.allclose(features_t, expected_t, atol=1e-6)
+        assert torch.allclose(features_t1, expected_t1, atol=1e-6)
 
 
 def test_freezing_the_encoder_needs_a_checkpoint_to_start_from() -> None:
