@@ -99,6 +99,16 @@ def test_permuting_objects_with_their_slots_permutes_outputs(variant: str) -> No
     assert torch.allclose(prel.unary, rel.unary[:, perm], atol=1e-6)
 
 
+def _assert_rows_as_alone(model: RDModel, x: dict[str, torch.Tensor], mask: torch.Tensor):
+    """Each row's dynamics output in the batch equals its output run alone; the batch's."""
+    _, out, _ = _run(model, x, mask)
+    for i in range(len(mask)):
+        xi = {k: v[i : i + 1] for k, v in x.items()}
+        _, oi, _ = _run(model, xi, mask[i : i + 1])
+        assert torch.allclose(oi.z_next, out.z_next[i : i + 1], atol=1e-5)
+    return out
+
+
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_mixed_primitive_batch_equals_separate_calls(variant: str) -> None:
     model = _model(variant)
@@ -106,11 +116,7 @@ def test_mixed_primitive_batch_equals_separate_calls(variant: str) -> None:
     x["primitive"] = torch.tensor([0, 2, 0, 3])
     x["surface"] = torch.tensor([1, -1, 2, -1])
     mask = torch.ones(4, 3, dtype=torch.bool)
-    _, out, _ = _run(model, x, mask)
-    for i in range(4):
-        xi = {k: v[i : i + 1] for k, v in x.items()}
-        _, oi, _ = _run(model, xi, mask[i : i + 1])
-        assert torch.allclose(oi.z_next, out.z_next[i : i + 1], atol=1e-5)
+    _assert_rows_as_alone(model, x, mask)
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -122,11 +128,7 @@ def test_one_state_for_every_candidate_equals_each_alone(variant: str) -> None:
     x["points"] = x["points"][:1].expand(5, -1, -1, -1)
     x["primitive"] = torch.full((5,), PRIMITIVES.index("pick_and_place"))
     mask = torch.ones(5, 3, dtype=torch.bool)
-    _, out, _ = _run(model, x, mask)
-    for i in range(5):
-        xi = {k: v[i : i + 1] for k, v in x.items()}
-        _, oi, _ = _run(model, xi, mask[i : i + 1])
-        assert torch.allclose(oi.z_next, out.z_next[i : i + 1], atol=1e-5)
+    out = _assert_rows_as_alone(model, x, mask)
     assert not torch.allclose(out.z_next[0], out.z_next[1], atol=1e-4)  # the actions differ
 
 

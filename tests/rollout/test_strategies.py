@@ -42,6 +42,17 @@ def actions(primitive: str, surface: int) -> ActionSequence:
     )
 
 
+def placements(k: int, h: int, seed: int) -> ActionSequence:
+    """k candidates placing object 0 on object 2 h times, at random parameters."""
+    g = torch.Generator().manual_seed(seed)
+    return ActionSequence(
+        torch.full((k, h), PRIMITIVES.index("pick_and_place")),
+        torch.zeros(k, h, dtype=torch.long),
+        torch.full((k, h), 2),
+        torch.rand(k, h, 2, generator=g),
+    )
+
+
 def test_registry() -> None:
     assert set(rollout_strategies()) == {"hybrid", "latent", "commanded"}
     with pytest.raises(ValueError, match="known: hybrid, latent, commanded"):
@@ -97,13 +108,7 @@ def test_broadcast_features_equal_encoding_every_candidate(model: RDModel, strat
     one = points[:1]
     mask = torch.tensor([[True, False, True]])
     features = model.encode_features(one, mask)
-    g = torch.Generator().manual_seed(3)
-    acts = ActionSequence(
-        torch.full((k, H), PRIMITIVES.index("pick_and_place")),
-        torch.zeros(k, H, dtype=torch.long),
-        torch.full((k, H), 2),
-        torch.rand(k, H, 2, generator=g),
-    )
+    acts = placements(k, H, seed=3)
     wide_points, wide_mask = one.expand(k, M, 128, 3), mask.expand(k, M)
     shared = rollout(strategy, model, wide_points, wide_mask, acts, features=features)
     copies = rollout(strategy, model, wide_points.clone(), wide_mask.clone(), acts)
@@ -133,13 +138,7 @@ def test_a_check_stops_rows_and_the_others_roll_on_unchanged(model: RDModel, str
     k, h = 6, 3
     points, _ = scene()
     one, mask = points[:1], torch.ones(1, M, dtype=torch.bool)
-    g = torch.Generator().manual_seed(4)
-    acts = ActionSequence(
-        torch.full((k, h), PRIMITIVES.index("pick_and_place")),
-        torch.zeros(k, h, dtype=torch.long),
-        torch.full((k, h), 2),
-        torch.rand(k, h, 2, generator=g),
-    )
+    acts = placements(k, h, seed=4)
     wide_points, wide_mask = one.expand(k, M, 128, 3), mask.expand(k, M)
     features = model.encode_features(one, mask)
     seen: list[list[int]] = []
