@@ -113,7 +113,7 @@ def evaluate(
     shortfall = torch.zeros(k)
     stopped = torch.zeros(k, dtype=torch.bool)
 
-    def check(t: int, rows: Tensor, rel: Relations, _: Relations, moved: Tensor) -> Tensor:
+    def check(t: int, rows: Tensor, rel: Relations, moved: Tensor) -> Tensor:
         """Step t's constraints for candidates `rows`, from the relations before it and the
         displacements (K', M, 3) after it; the rows to roll on."""
         step = problem.steps[t]

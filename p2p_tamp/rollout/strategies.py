@@ -45,9 +45,9 @@ class RolloutResult:
 
 
 #: Called after every step t (0-based) with the rows still rolled out (K',) (indices into the K
-#: candidates), the relations decoded before and after the step and the displacements
-#: (K', M, 3) since t = 1 after it; returns (K',) bool: the rows to roll on (the others stop).
-StepCheck = Callable[[int, Tensor, Relations, Relations, Tensor], Tensor]
+#: candidates), the relations decoded before the step and the displacements (K', M, 3) since
+#: t = 1 after it; returns (K',) bool: the rows to roll on (the others stop).
+StepCheck = Callable[[int, Tensor, Relations, Tensor], Tensor]
 
 #: (model, points, mask, actions, slots, features, articulated, shared, check): articulated (M,)
 #: bool; shared, when the K candidates start from one observation, points[0] (the hybrid
@@ -158,7 +158,7 @@ class _Trace:
         self.states.append((self.rows, relations, displacement))
         if check is None:
             return None
-        keep = check(t, self.rows, before, relations, displacement)
+        keep = check(t, self.rows, before, displacement)
         if bool(keep.all()):
             return None
         self.rows, self.current = self.rows[keep], _relation_rows(relations, keep)

@@ -143,7 +143,7 @@ def test_a_check_stops_rows_and_the_others_roll_on_unchanged(model: RDModel, str
     features = model.encode_features(one, mask)
     seen: list[list[int]] = []
 
-    def stop_first(t: int, rows: Tensor, before: object, after: object, moved: Tensor) -> Tensor:
+    def stop_first(t: int, rows: Tensor, before: object, moved: Tensor) -> Tensor:
         seen.append(rows.tolist())
         assert moved.shape == (len(rows), M, 3)
         return rows != 0
