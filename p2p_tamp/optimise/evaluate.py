@@ -128,12 +128,9 @@ def evaluate(
             region = step.region
             z_shift[m] = region.top - low0[m, 2]
             xy = moved[..., :2]  # (K', M, 2) since t = 1
-            low = torch.cat(
-                [low0[:, :2] + xy, (low0[:, 2] + z_shift).expand(len(rows), -1)[..., None]], -1
-            )
-            high = torch.cat(
-                [high0[:, :2] + xy, (high0[:, 2] + z_shift).expand(len(rows), -1)[..., None]], -1
-            )
+            lift = z_shift.expand(len(rows), -1)  # (K', M)
+            low = torch.cat([low0[:, :2] + xy, (low0[:, 2] + lift)[..., None]], -1)
+            high = torch.cat([high0[:, :2] + xy, (high0[:, 2] + lift)[..., None]], -1)
             placed_lo, placed_hi = low[:, m], high[:, m]  # (K', 3)
             centre = centre0 + xy  # (K', M, 2)
             gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)  # (K', M)
