@@ -89,6 +89,11 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
     ghost.write_text(text.replace("(on mug_1 shelf_low)", "(on ghost_1 shelf_low)"))
     shutil.copy(PACKING.with_name("packing-1-0.scene.json"), ghost.parent)
 
+    outside = tmp / "outside" / "packing"  # a catalogue folder with no domains/ above it
+    outside.mkdir(parents=True)
+    for name in ("packing-1-0.pddl", "packing-1-0.scene.json"):
+        shutil.copy(PACKING.with_name(name), outside)
+
     models = tmp / "models"  # learned_models/ with a corrupt delta checkpoint
     (models / "delta").mkdir(parents=True)
     shutil.copy(ROOT / "learned_models" / "delta" / "config.json", models / "delta")
@@ -123,7 +128,17 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
             "--closed-loop needs --execute",
         ),
         "detect-missing-problem": (["detect", "missing.pddl"], "missing.pddl: file not found"),
+        # raised in a sweep worker process and carried back whole
+        "sweep-no-domain": (
+            [*_sweep(outside.parent), "--workers", "1"],
+            f"{outside / 'packing-1-0.pddl'}: no domains/kitchen.pddl beside it or above",
+        ),
     }
+
+
+def _sweep(problems: Path) -> list[str]:
+    return ["sweep", "--family", "packing", "--objects", "1", "--problems", str(problems),
+            "--method", "greedy"]  # fmt: skip
 
 
 #: cases where argparse prints its usage before the error line
@@ -144,6 +159,7 @@ def batch(tmp_path_factory: pytest.TempPathFactory) -> Batch:
         "json-bad-input": ["plan", "missing.pddl", "--json"],
         "detect-json": ["detect", str(DRAWER), "--json"],
         "help": ["plan", "--help"],
+        "sweep-domain": [*_sweep(tmp / "outside"), "--domain", str(KITCHEN), "--json"],
     }
     names = [*cases, *extra]
     commands = [cases[n][0] for n in cases] + list(extra.values())
@@ -164,6 +180,7 @@ _CASES = (
     "detect-missing-problem",
     "llm-without-endpoint",
     "unparsable-goal-text",
+    "sweep-no-domain",
 )
 
 
@@ -201,6 +218,16 @@ def test_bad_input_with_json_prints_one_json_object(batch: Batch) -> None:
         "error": "missing.pddl: file not found",
     }
     assert run.stderr.strip() == "p2p: error: missing.pddl: file not found"
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_sweep_plans_a_catalogue_outside_the_repository_with_domain(batch: Batch) -> None:
+    run = batch.runs["sweep-domain"]
+    assert run.returncode == 0, run.stderr
+    result = json.loads(run.stdout)
+    trials = [(t["problem"], t["reason"]) for t in result["per_problem"]]
+    assert trials == [("packing-1-0", "success")]
 
 
 @pytest.mark.slow

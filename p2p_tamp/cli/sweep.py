@@ -18,6 +18,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sw.add_argument("--family", required=True, choices=sorted(FAMILY_SIZES))
     sw.add_argument("--objects", type=positive_int, required=True, help="movable objects")
     sw.add_argument("--problems", default="problems/test", help="catalogue folder")
+    sw.add_argument(
+        "--domain", help="domain file (default: domains/<name>.pddl beside or above each problem)"
+    )
     sw.add_argument("--method", choices=method_names(), default="points2plans")
     sw.add_argument("--proposer", choices=proposer_names(), default="pddl")
     sw.add_argument("--model-dir", default="learned_models")
@@ -55,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
         timeout=args.timeout,
         seed=args.seed,
     )
-    result = sweep(paths, config, args.model_dir, args.workers, None if args.json else sys.stderr)
+    stream = None if args.json else sys.stderr
+    result = sweep(paths, config, args.model_dir, args.workers, stream, args.domain)
     payload = {"status": "ok", "family": args.family, "objects": args.objects, **result.to_dict()}
     if args.out:
         Path(args.out).write_text(json.dumps(payload, indent=1, sort_keys=True))

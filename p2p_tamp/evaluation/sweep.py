@@ -185,8 +185,8 @@ def _shut_drawer(
     return history
 
 
-def _trial(path: str) -> Trial:
-    outcome = run_trial(_WORKER["planner"], path)
+def _trial(path: str, domain: str | None) -> Trial:
+    outcome = run_trial(_WORKER["planner"], path, domain=domain)
     plan = outcome.plan
     return Trial(
         plan.problem,
@@ -205,8 +205,10 @@ def sweep(
     model_dir: str = "learned_models",
     workers: int = 2,
     stream: TextIO | None = sys.stderr,
+    domain: str | Path | None = None,
 ) -> SweepResult:
-    """Run one episode per problem (plan + open-loop execution) and count the outcomes."""
+    """Run one episode per problem (plan + open-loop execution) and count the outcomes; each
+    problem's domain is `domain`, or found beside or above it."""
     if workers < 1:
         raise ValueError(f"workers: must be at least 1, got {workers}")
     if not problems:
@@ -218,7 +220,8 @@ def sweep(
     # Not a multiprocessing.Pool: its daemonic workers may not start the symbolic planner's
     # killable child process.
     with ProcessPoolExecutor(workers, context, _init, (config, model_dir, threads)) as pool:
-        futures = [pool.submit(_trial, str(p)) for p in problems]
+        where = None if domain is None else str(domain)
+        futures = [pool.submit(_trial, str(p), where) for p in problems]
         for future in as_completed(futures):
             trial = future.result()
             trials.append(trial)

@@ -374,6 +374,10 @@ class GoalTextError(ValueError):
         self.phrase = phrase
         self.candidates = tuple(candidates)
 
+    def __reduce__(self) -> tuple[type[GoalTextError], tuple[str, str, tuple[str, ...]]]:
+        # Raised in sweep / evaluate workers: the default pickling would drop phrase and candidates.
+        return type(self), (str(self), self.phrase, self.candidates)
+
 
 @dataclass(frozen=True)
 class ObjectRef:

@@ -30,8 +30,13 @@ class BindingsError(ValueError):
     def __init__(self, path: Path, message: str, line: int | None = None) -> None:
         self.path = path
         self.line = line
+        self.reason = message
         where = f"{path}:{line}" if line is not None else str(path)
         super().__init__(f"{where}: {message}")
+
+    def __reduce__(self) -> tuple[type[BindingsError], tuple[Path, str, int | None]]:
+        # Raised in sweep / evaluate workers: the default pickling passes only str(self) back.
+        return type(self), (self.path, self.reason, self.line)
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,10 @@ class PddlError(ValueError):
         where = f"{self.path}:{line}" if line is not None else str(self.path)
         super().__init__(f"{where}: {self.reason}")
 
+    def __reduce__(self) -> tuple[type[PddlError], tuple[Path, str, int | None]]:
+        # Raised in sweep / evaluate workers: the default pickling passes only str(self) back.
+        return type(self), (self.path, self.reason, self.line)
+
 
 def _line_of(message: str) -> int | None:
     for pattern in _LINE_PATTERNS:
