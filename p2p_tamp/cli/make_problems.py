@@ -29,6 +29,13 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar=("LOW", "HIGH"),
         help="packing: the low shelf's depth (m), drawn in this range (training: 0.28 0.36)",
     )
+    mk.add_argument(
+        "--image-size",
+        type=int,
+        metavar="PIXELS",
+        help="packing: the camera's image width and height (training and the shipped catalogue: "
+        "256; the noise suite's mask kernels are in these pixels)",
+    )
     mk.add_argument("--out", required=True, help="output directory")
     mk.add_argument("--json", action="store_true", help="one JSON object on stdout")
     mk.set_defaults(func=run)
@@ -36,17 +43,19 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from p2p_tamp.data.problems import make_problems
-    from p2p_tamp.sim.generate import PACKING_FILL, SceneShift
+    from p2p_tamp.sim.generate import IMAGE_SIZE, PACKING_FILL, SceneShift
 
     shift = None
-    if args.packing_fill is not None or args.shelf_depth is not None:
+    if any(v is not None for v in (args.packing_fill, args.shelf_depth, args.image_size)):
         if args.task != "packing":
             raise ValueError(
-                f"--packing-fill, --shelf-depth: for --task packing only, not {args.task}"
+                "--packing-fill, --shelf-depth, --image-size: for --task packing only, "
+                f"not {args.task}"
             )
         shift = SceneShift(
             shelf_depth=None if args.shelf_depth is None else tuple(args.shelf_depth),
             packing_fill=PACKING_FILL if args.packing_fill is None else tuple(args.packing_fill),
+            image_size=IMAGE_SIZE if args.image_size is None else args.image_size,
         )
     paths = make_problems(args.task, args.objects, args.seed, args.count, args.out, shift)
     payload = {"status": "ok", "problems": [str(p) for p in paths]}

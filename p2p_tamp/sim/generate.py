@@ -48,6 +48,8 @@ _PLACE_EPS: Final = 0.001  # start objects 1 mm above their support
 _MAX_TRIES: Final = 200
 #: The default view's distance (m), azimuth and elevation (degrees) from its target.
 CAMERA_DISTANCE, CAMERA_AZIMUTH, CAMERA_ELEVATION = 1.35, 0.0, 28.0
+#: The views' image width and height (pixels).
+IMAGE_SIZE: Final = 256
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,10 @@ class SceneShift:
     start_offset: the table strip where the objects start is moved this far toward the camera
     (m; training places nothing nearer than 0.4 m in front of the cupboard); packing_fill: the
     range of the share of the shelf board the objects' footprints are drawn to cover (training:
-    PACKING_FILL; higher is tighter, within the board's minimum width, the widest object + 4 cm).
+    PACKING_FILL; higher is tighter, within the board's minimum width, the widest object + 4 cm);
+    image_size: the camera's image width and height (pixels; training: IMAGE_SIZE). The mask
+    noise's kernel is in pixels, so a larger image makes the same kernel a smaller share of
+    each object.
     """
 
     size_scale: float = 1.0
@@ -74,11 +79,14 @@ class SceneShift:
     meshes: tuple[str, ...] = ()
     start_offset: float = 0.0
     packing_fill: tuple[float, float] = PACKING_FILL
+    image_size: int = IMAGE_SIZE
 
     def __post_init__(self) -> None:
         low, high = self.packing_fill
         if not 0.0 < low <= high < 1.0:
             raise ValueError(f"packing_fill: need 0 < low ≤ high < 1, got {self.packing_fill}")
+        if not 32 <= self.image_size <= 2048:
+            raise ValueError(f"image_size: need 32–2048 pixels, got {self.image_size}")
 
 
 def shift_changes(shift: SceneShift) -> str:
@@ -279,13 +287,16 @@ def _bin_beside(cup: CupboardSpec) -> BinSpec:
 
 
 def cupboard_camera(
-    cup: CupboardSpec, azimuth: float = CAMERA_AZIMUTH, elevation: float = CAMERA_ELEVATION
+    cup: CupboardSpec,
+    azimuth: float = CAMERA_AZIMUTH,
+    elevation: float = CAMERA_ELEVATION,
+    size: int = IMAGE_SIZE,
 ) -> CameraSpec:
     """The default view: 1.35 m in front of and 28° above a point between the cupboard's open
     front and the table strip, so both shelf tops, the gap and the start area are visible
-    (azimuth and elevation in degrees: another view of the same point)."""
+    (azimuth and elevation in degrees: another view of the same point), `size` pixels square."""
     target = (cup.centre[0], cup.front_y - 0.1, cup.low_height * 0.8)
-    return look_at_camera(target, CAMERA_DISTANCE, azimuth, elevation)
+    return look_at_camera(target, CAMERA_DISTANCE, azimuth, elevation, width=size, height=size)
 
 
 def _table_strip(cup: CupboardSpec) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -321,7 +332,9 @@ def _packing(n: int, rng: np.random.Generator, shift: SceneShift | None = None) 
         lo, hi = _table_strip(cup)
         lo, hi = (lo[0], lo[1] - shift.start_offset), (hi[0], hi[1] - shift.start_offset)
         placed = _scatter(objs, lo, hi, 0.0, rng)
-        camera = cupboard_camera(cup, shift.camera_azimuth, shift.camera_elevation)
+        camera = cupboard_camera(
+            cup, shift.camera_azimuth, shift.camera_elevation, shift.image_size
+        )
         scene = Scene(tuple(placed), env, camera, name="packing")
         if pack_on_shelf(scene, rng=rng) is not None:
             return scene

@@ -139,6 +139,17 @@ def test_each_generalization_shift_changes_only_what_it_names() -> None:
         random_scene("retrieval", 3, np.random.default_rng(0), SceneShift(size_scale=1.3))
 
 
+def test_a_larger_image_changes_only_the_cameras_pixels() -> None:
+    """`p2p make-problems --image-size 512`: scene k of the split, seen in 512 × 512 pixels."""
+    base = random_scene("packing", 4, np.random.default_rng(3))
+    large = random_scene("packing", 4, np.random.default_rng(3), SceneShift(image_size=512))
+    assert base.camera is not None and large.camera is not None
+    assert (base.camera.width, large.camera.width, large.camera.height) == (256, 512, 512)
+    assert replace(large, camera=replace(large.camera, width=256, height=256)) == base
+    with pytest.raises(ValueError, match="image_size"):
+        SceneShift(image_size=8)
+
+
 def test_a_tighter_packing_covers_more_of_the_shelf() -> None:
     """`p2p make-problems --packing-fill 0.55 0.65 --shelf-depth 0.2 0.24`: shelves the objects
     cover more of (the board is never narrower than the widest object + 4 cm, hence the
