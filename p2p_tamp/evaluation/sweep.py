@@ -185,7 +185,7 @@ def _shut_drawer(
     return history
 
 
-def _trial(path: str, domain: str | None) -> Trial:
+def _trial(path: str, domain: str | Path | None) -> Trial:
     outcome = run_trial(_WORKER["planner"], path, domain=domain)
     plan = outcome.plan
     return Trial(
@@ -220,8 +220,7 @@ def sweep(
     # Not a multiprocessing.Pool: its daemonic workers may not start the symbolic planner's
     # killable child process.
     with ProcessPoolExecutor(workers, context, _init, (config, model_dir, threads)) as pool:
-        where = None if domain is None else str(domain)
-        futures = [pool.submit(_trial, str(p), where) for p in problems]
+        futures = [pool.submit(_trial, str(p), domain) for p in problems]
         for future in as_completed(futures):
             trial = future.result()
             trials.append(trial)
