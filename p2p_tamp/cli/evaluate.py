@@ -39,6 +39,7 @@ from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
 
 if TYPE_CHECKING:
+    from p2p_tamp.evaluation.runner import PlannerSettings
     from p2p_tamp.evaluation.suites import TrialSpec
 
 #: Seed of the horizon suite's trajectories for suite seed 0: that of the shipped evaluation's
@@ -47,6 +48,8 @@ HORIZON_DATA_SEED: Final = 2
 HORIZON_STEPS: Final = 8
 #: Exit status of a run stopped by Ctrl-C or SIGTERM (after writing its partial report).
 EXIT_INTERRUPTED: Final = 130
+#: The folder under --out where the workers share the symbolic planner's outcomes.
+PLAN_CACHE: Final = "plan-cache"
 
 
 def _non_negative_int(text: str) -> int:
@@ -110,6 +113,14 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="skeletons each proposer may offer the optimiser (default: the suite's; the "
         "planner's 4, except proposers: as many as the timeout allows; cells marked 'search', "
         "enumerate in retrieval, always search until the timeout)",
+    )
+    ev.add_argument(
+        "--no-plan-cache",
+        action="store_true",
+        help=f"run the symbolic planner in every trial; by default the workers share its "
+        f"outcomes through <out>/{PLAN_CACHE} (the methods of a scene mostly detect the same "
+        "state, and the planner is deterministic), except in the proposers suite, which "
+        "times planning",
     )
     ev.add_argument(
         "--report-only",
@@ -189,10 +200,30 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
+def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSettings:
+    """What every trial's planner shares, from the command line; the workers share the
+    planner's outcomes through `<out>/PLAN_CACHE` unless the suite times planning or
+    --no-plan-cache is given."""
+    from p2p_tamp.evaluation.runner import PlannerSettings
+    from p2p_tamp.evaluation.suites import SUITES, skeleton_budget
+
+    cache = not args.no_plan_cache and SUITES[args.suite].cache_plans
+    return PlannerSettings(
+        args.model_dir,
+        args.samples,
+        args.iterations,
+        args.timeout,
+        llm,
+        skeleton_budget(args.suite, args.skeletons),
+        args.clearance,
+        str(out / PLAN_CACHE) if cache else None,
+    )
+
+
 def _run_trials(args: argparse.Namespace, out: Path) -> int:
     from p2p_tamp.evaluation.report import build_results, write_report, write_results
-    from p2p_tamp.evaluation.runner import PlannerSettings, check_run_settings, run_trials
-    from p2p_tamp.evaluation.suites import SuiteOptions, scenes_used, skeleton_budget, trial_specs
+    from p2p_tamp.evaluation.runner import check_run_settings, run_trials
+    from p2p_tamp.evaluation.suites import SuiteOptions, scenes_used, trial_specs
 
     start = time.perf_counter()
     machine = _machine()  # the code this run starts with (HEAD may move while it runs)
@@ -211,15 +242,7 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         llm=llm is not None,
     )
     specs = trial_specs(args.suite, options, args.problems, out)
-    settings = PlannerSettings(
-        args.model_dir,
-        args.samples,
-        args.iterations,
-        args.timeout,
-        llm,
-        skeleton_budget(args.suite, args.skeletons),
-        args.clearance,
-    )
+    settings = planner_settings(args, out, llm)
     fingerprint = {
         "suite": args.suite,
         "seed": args.seed,

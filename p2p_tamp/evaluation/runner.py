@@ -67,6 +67,10 @@ class PlannerSettings:
     llm: LlmSettings | None = None
     skeletons: int = PLANNER_SKELETONS  # per proposer (PlannerConfig.skeletons)
     clearance: float | None = None  # PlannerConfig.clearance (m); None: the planner's
+    #: ProposerConfig.plan_cache: the workers share the planner's outcomes through it (the
+    #: methods of a scene mostly detect the same state); not part of the fingerprint, since
+    #: it changes timings only.
+    plan_cache: str | None = None
 
     def fingerprint(self) -> dict[str, Any]:
         """The settings a resumed run must share (the llm endpoint by URL and model only)."""
@@ -181,6 +185,7 @@ def planner_config(spec: TrialSpec, settings: PlannerSettings) -> PlannerConfig:
         proposer=ProposerConfig(
             timeout=min(30.0, settings.timeout),
             llm=settings.llm if "llm" in cell.proposers else None,
+            plan_cache=None if settings.plan_cache is None else Path(settings.plan_cache),
         ),
         cem=CemConfig(
             samples=settings.samples,

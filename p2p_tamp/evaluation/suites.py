@@ -169,6 +169,9 @@ class Suite:
     cells: Callable[[SuiteOptions], list[Cell]]
     check_skeleton: bool = False
     skeletons: int = PLANNER_SKELETONS
+    #: The planner's outcomes are shared between trials (`PlannerSettings.plan_cache`); off
+    #: where planning time is what the suite measures.
+    cache_plans: bool = True
 
 
 def _sizes(family: str, default: Sequence[int], options: SuiteOptions) -> list[int]:
@@ -287,6 +290,7 @@ SUITES: Final[dict[str, Suite]] = {
             "planning time against task size, per proposer",
             _proposer_cells,
             skeletons=SEARCH_SKELETONS,
+            cache_plans=False,
         ),
         Suite(
             "feasibility",

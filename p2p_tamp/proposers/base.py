@@ -12,6 +12,7 @@ from __future__ import annotations
 import abc
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar, Final
 
 from p2p_tamp.symbolic.bindings import Bindings
@@ -28,13 +29,16 @@ class ProposerConfig:
     """Options of the proposers. depth: most PDDL actions in a skeleton (a pick-and-place is
     two); timeout: seconds for one call of an external planner; instruction: the user's words,
     for proposers that read language (empty: they phrase the task's goal themselves); llm: the
-    endpoint of the llm proposer."""
+    endpoint of the llm proposer; plan_cache: a folder where the pddl proposer keeps its
+    planner's outcomes and reads them back for the same call (`symbolic.planning.PlanCache`;
+    None plans every time)."""
 
     depth: int = 12
     timeout: float = 30.0
     planner: str = "fast-downward"
     instruction: str = ""
     llm: LlmSettings | None = None
+    plan_cache: Path | None = None
 
     def __post_init__(self) -> None:
         if self.depth < 1:

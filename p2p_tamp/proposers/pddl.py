@@ -19,7 +19,7 @@ from unified_planning.shortcuts import And, Equals, Not
 from p2p_tamp.proposers.base import Proposal, Proposer, ProposerError, register_proposer
 from p2p_tamp.symbolic.bindings import Bindings, PrimitiveStep
 from p2p_tamp.symbolic.pddl import PddlTask
-from p2p_tamp.symbolic.planning import solve
+from p2p_tamp.symbolic.planning import PlanCache, solve
 from p2p_tamp.symbolic.records import GroundAction, PlanStatus, Skeleton
 from p2p_tamp.symbolic.successors import TransitionModel
 
@@ -55,13 +55,17 @@ class PddlProposer(Proposer):
         forbidden: list[tuple[GroundAction, ...]] = [()]
         tried: set[tuple[GroundAction, ...]] = set()
         calls = 0
+        folder = self.config.plan_cache
+        cache = None if folder is None else PlanCache(folder)
         while forbidden and calls <= REPLANS:
             banned = forbidden.pop(0)
             if banned in tried:
                 continue
             tried.add(banned)
             calls += 1
-            result = solve(forbid(task, banned), self.config.planner, self.config.timeout)
+            result = solve(
+                forbid(task, banned), self.config.planner, self.config.timeout, cache=cache
+            )
             if result.status is PlanStatus.ERROR:
                 if banned:
                     continue  # an alternative failed; the plans found so far stand

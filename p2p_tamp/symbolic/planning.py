@@ -4,11 +4,18 @@ Why a worker process: unified-planning's Fast Downward engine runs the planner a
 does not reliably stop it when a timeout fires, and pyperplan runs in-process with no timeout at all.
 Each solve therefore runs in a forked child that leads its own process group; on timeout we kill the
 whole group, so no planner process outlives the call.
+
+A `PlanCache` keeps solved and unsolvable outcomes on disk: the methods of an evaluation plan
+the same scene from the same detected state, and a planner is deterministic, so the second call
+reads the first's plan (≈ 0.5 s of Fast Downward and validation saved).
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
+import hashlib
+import json
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -17,6 +24,10 @@ import signal
 import tempfile
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Final
 
 import unified_planning.model as up_model
 from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
@@ -147,26 +158,134 @@ def validate(task: PddlTask, skeleton: Skeleton) -> tuple[bool, str]:
     return result.status.name == "VALID", str(result.reason or "")
 
 
+#: Bump when what a cache entry holds changes: older entries are then never read.
+_CACHE_FORMAT: Final = 1
+#: The packages whose versions can change a plan (their releases are part of the key).
+_PLANNER_PACKAGES: Final = ("unified-planning", "up-fast-downward", "up-pyperplan")
+_CACHED: Final = (PlanStatus.SOLVED, PlanStatus.INFEASIBLE)
+
+
+@functools.cache
+def _versions() -> dict[str, str]:
+    found = {}
+    for package in _PLANNER_PACKAGES:
+        try:
+            found[package] = version(package)
+        except PackageNotFoundError:
+            found[package] = ""
+    return found
+
+
+_INIT: Final = "initial values = [\n"
+
+
+def _printed(problem: up_model.Problem) -> str:
+    """The problem as unified-planning prints it, its initial values sorted and without those
+    equal to their fluent's default: unified-planning 1.3 writes every default into the
+    explicit values once `initial_values` is read (the validator reads it), so the plain print
+    of one problem changes with what was done with it."""
+    text = str(problem)
+    head, rest = text.split(_INIT, 1)
+    tail = rest[rest.index("]\n\n") :]
+    defaults = problem.fluents_defaults
+    init = sorted(
+        f"  {k} := {v}\n"
+        for k, v in problem.explicit_initial_values.items()
+        if v is not defaults.get(k.fluent())
+    )
+    return head + _INIT + "".join(init) + tail
+
+
+@dataclass(frozen=True)
+class PlanCache:
+    """Planner outcomes in `folder`, one JSON file per call, keyed by a hash of everything the
+    planner reads: the whole task as unified-planning prints it (domain, objects, :init, goal,
+    forbidden actions), the planner, its parameters and the planner packages' versions. Only
+    solved and unsolvable outcomes are kept (a timeout or an error may not recur). Processes
+    may share a folder: an entry is written to a temporary file and renamed into place."""
+
+    folder: Path
+
+    def key(self, task: PddlTask, planner: str, params: Mapping[str, str]) -> str:
+        text = json.dumps(
+            [_CACHE_FORMAT, planner, sorted(params.items()), _versions(), _printed(task.problem)]
+        )
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def load(self, key: str) -> SymbolicPlanResult | None:
+        """The stored outcome (its `seconds`: the original call's), or None."""
+        try:
+            data = json.loads((self.folder / f"{key}.json").read_text())
+        except (OSError, ValueError):
+            return None  # absent, or unreadable: plan again
+        skeleton = data["skeleton"]
+        return SymbolicPlanResult(
+            PlanStatus(data["status"]),
+            data["planner"],
+            None
+            if skeleton is None
+            else Skeleton(tuple(GroundAction(n, tuple(a)) for n, a in skeleton)),
+            data["valid"],
+            data["seconds"],
+            data["message"],
+        )
+
+    def store(self, key: str, result: SymbolicPlanResult) -> None:
+        if result.status not in _CACHED:
+            return
+        skeleton = result.skeleton
+        data = {
+            "status": result.status.value,
+            "planner": result.planner,
+            "skeleton": None if skeleton is None else [[a.name, a.args] for a in skeleton.actions],
+            "valid": result.valid,
+            "seconds": result.seconds,
+            "message": result.message,
+        }
+        self.folder.mkdir(parents=True, exist_ok=True)
+        partial = self.folder / f"{key}.{os.getpid()}.tmp"
+        partial.write_text(json.dumps(data))
+        partial.replace(self.folder / f"{key}.json")
+
+
 def solve(
     task: PddlTask,
     planner: str = "fast-downward",
     timeout: float = 60.0,
     params: Mapping[str, str] | None = None,
+    cache: PlanCache | None = None,
 ) -> SymbolicPlanResult:
     """Plan for `task` with `planner` (one of PLANNERS) within `timeout` seconds, then validate.
     params: the unified-planning engine's parameters (default: ENGINE_PARAMS[planner]; {} is
-    unified-planning's own default, for Fast Downward its lama-first alias)."""
+    unified-planning's own default, for Fast Downward its lama-first alias). cache: an outcome
+    stored there for the same call is returned instead of planning (its `seconds` then the
+    lookup's), and a new one is stored."""
     if planner not in PLANNERS:
         raise ValueError(f"unknown planner {planner!r}; known: {', '.join(PLANNERS)}")
     if timeout <= 0:
         raise ValueError(f"timeout must be positive, got {timeout}")
     start = time.perf_counter()
+    params = ENGINE_PARAMS[planner] if params is None else params
+    if cache is None:
+        return _solve(task, planner, timeout, params, start)
+    key = cache.key(task, planner, params)
+    stored = cache.load(key)
+    if stored is not None:
+        return replace(stored, seconds=time.perf_counter() - start)
+    result = _solve(task, planner, timeout, params, start)
+    cache.store(key, result)
+    return result
+
+
+def _solve(
+    task: PddlTask, planner: str, timeout: float, params: Mapping[str, str], start: float
+) -> SymbolicPlanResult:
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
     workdir = tempfile.mkdtemp(prefix="p2p_planner_")
     child = context.Process(
         target=_solve_in_child,
-        args=(task, planner, ENGINE_PARAMS[planner] if params is None else params, send, workdir),
+        args=(task, planner, params, send, workdir),
         daemon=True,
     )
     child.start()

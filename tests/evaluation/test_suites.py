@@ -148,6 +148,25 @@ def test_the_proposers_suite_lets_each_proposer_search_until_the_timeout() -> No
         skeleton_budget("proposer", None)
 
 
+def test_the_workers_share_planner_outcomes_except_where_planning_is_timed(
+    tmp_path: Path,
+) -> None:
+    from p2p_tamp.evaluation.runner import PlannerSettings, planner_config
+
+    def cache(*argv: str) -> str | None:
+        args = _parse(["--out", str(tmp_path), *argv])
+        return evaluate.planner_settings(args, tmp_path, None).plan_cache
+
+    assert cache("--suite", "packing") == str(tmp_path / evaluate.PLAN_CACHE)
+    assert cache("--suite", "retrieval") == str(tmp_path / evaluate.PLAN_CACHE)
+    assert cache("--suite", "proposers") is None
+    assert cache("--suite", "packing", "--no-plan-cache") is None
+    spec = trial_specs("packing", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)[0]
+    config = planner_config(spec, PlannerSettings(plan_cache=str(tmp_path / "cache")))
+    assert config.proposer.plan_cache == tmp_path / "cache"
+    assert planner_config(spec, PlannerSettings()).proposer.plan_cache is None
+
+
 def test_enumerate_searches_in_the_retrieval_suite() -> None:
     """Retrieval's enumerate cells get the search budget whatever the run's; pddl keeps it."""
     from p2p_tamp.evaluation.runner import PlannerSettings, planner_config
@@ -265,6 +284,7 @@ def test_tiny_suite_end_to_end(tiny_run: Path) -> None:
     assert (tiny_run / "packing.png").read_bytes()[:4] == b"\x89PNG"
     assert len((tiny_run / TRIALS_FILE).read_text().splitlines()) == 2
     assert json.loads((tiny_run / RUN_FILE).read_text())["suite"] == "packing"
+    assert list((tiny_run / evaluate.PLAN_CACHE).glob("*.json"))  # the planner's outcomes
 
 
 @pytest.mark.slow

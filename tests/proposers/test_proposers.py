@@ -182,6 +182,28 @@ def test_a_validated_planner_plan_is_not_replayed() -> None:
         assert not transitions.built
 
 
+def test_the_pddl_proposer_reads_its_planner_calls_from_the_plan_cache(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, transitions_for: Transitions
+) -> None:
+    """With a plan cache, a second run proposes the same skeletons without a planner call."""
+    from p2p_tamp.symbolic import planning
+
+    task, bindings = task_and_bindings(RETRIEVAL_2)
+    calls: list[int] = []
+    real = planning._solve
+    monkeypatch.setattr(planning, "_solve", lambda *a: calls.append(1) or real(*a))
+    config = ProposerConfig(timeout=60, plan_cache=tmp_path / "cache")
+    runs, planned = [], []
+    for _ in range(2):
+        proposer = build_proposer("pddl", config)
+        proposals = proposer.propose(task, bindings, transitions_for(RETRIEVAL_2))
+        runs.append([(p.skeleton, p.note, p.validated) for p in itertools.islice(proposals, 6)])
+        planned.append(len(calls))
+    assert runs[0] == runs[1]
+    assert planned[0] >= 3 and planned[1] == planned[0]  # the second run planned nothing
+    assert len(list((tmp_path / "cache").glob("*.json"))) == planned[0]
+
+
 @pytest.fixture(scope="module")
 def retrieval_proposals(transitions_for: Transitions) -> tuple[PddlTask, list[Proposal]]:
     """The first six pddl proposals for retrieval-2-0 (three planner calls)."""

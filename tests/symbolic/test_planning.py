@@ -5,8 +5,9 @@ from pathlib import Path
 
 import pytest
 
+from p2p_tamp.symbolic import planning
 from p2p_tamp.symbolic.pddl import load_task
-from p2p_tamp.symbolic.planning import PLANNERS, solve, validate
+from p2p_tamp.symbolic.planning import PLANNERS, PlanCache, solve, validate
 from p2p_tamp.symbolic.records import GroundAction, PlanStatus, Skeleton
 from tests.conftest import KITCHEN, PROBLEMS
 
@@ -116,3 +117,60 @@ def test_bad_arguments() -> None:
         solve(task, "lama", timeout=1)
     with pytest.raises(ValueError, match="positive"):
         solve(task, "pyperplan", timeout=0)
+
+
+def _counted_planner(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """Record every real planner call (the problem's name) made through `solve`."""
+    calls: list[str] = []
+    real = planning._solve
+
+    def counted(task, *args):  # type: ignore[no-untyped-def]
+        calls.append(task.name)
+        return real(task, *args)
+
+    monkeypatch.setattr(planning, "_solve", counted)
+    return calls
+
+
+def test_the_plan_cache_returns_the_planners_outcome_without_planning_again(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls = _counted_planner(monkeypatch)
+    cache = PlanCache(tmp_path / "cache")
+    retrieval = load_task(KITCHEN, PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl")
+    first = solve(retrieval, cache=cache)
+    again = solve(load_task(KITCHEN, retrieval.problem_path), cache=cache)  # parsed anew
+    assert calls == ["retrieval-2-0"]
+    assert again.status is first.status is PlanStatus.SOLVED
+    assert again.skeleton == first.skeleton and again.valid is first.valid is True
+    assert again.seconds < first.seconds
+    solve(retrieval.with_goal(retrieval.goal()), cache=cache)  # a copy, the same goal: a hit
+    assert retrieval.problem.initial_values  # reading it writes the defaults into the explicit
+    solve(retrieval, cache=cache)  # values; still the same call
+    # Another problem, another planner or other parameters are other calls.
+    packing = load_task(KITCHEN, PROBLEMS / "test" / "packing" / "packing-1-0.pddl")
+    solve(packing, cache=cache)
+    solve(retrieval, "pyperplan", cache=cache)
+    solve(retrieval, params={}, cache=cache)
+    assert calls == ["retrieval-2-0", "packing-1-0", "retrieval-2-0", "retrieval-2-0"]
+    assert len(list(cache.folder.glob("*.json"))) == 4
+
+
+def test_the_plan_cache_keeps_unsolvable_outcomes_but_not_timeouts(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls = _counted_planner(monkeypatch)
+    cache = PlanCache(tmp_path / "cache")
+    path = tmp_path / "stuck.pddl"
+    path.write_text(UNSOLVABLE)
+    stuck = load_task(KITCHEN, path)
+    assert solve(stuck, cache=cache).status is PlanStatus.INFEASIBLE
+    assert solve(stuck, cache=cache).status is PlanStatus.INFEASIBLE
+    packing = load_task(KITCHEN, PROBLEMS / "test" / "packing" / "packing-6-0.pddl")
+    assert solve(packing, timeout=0.05, cache=cache).status is PlanStatus.TIMEOUT
+    assert len(calls) == 2 and len(list(cache.folder.glob("*.json"))) == 1
+    # An entry that cannot be read is planned again (and rewritten).
+    (entry,) = cache.folder.glob("*.json")
+    entry.write_text("{")
+    assert solve(stuck, cache=cache).status is PlanStatus.INFEASIBLE
+    assert len(calls) == 3 and entry.read_text().startswith('{"status"')
