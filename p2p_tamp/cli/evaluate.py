@@ -275,6 +275,7 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
             "scenes_generated": progress.scenes_made,
             "workers": args.workers,
             "threads": _threads(args),
+            "plan_cache": settings.plan_cache is not None,
         },
         scenes=scenes_used(specs),
         notes=notes,

@@ -310,6 +310,12 @@ def _header(results: Mapping[str, Any], title: str) -> list[str]:
             f"- **partial run: {finished} of {planned} trials finished** (the run was stopped; "
             "the same command continues it)"
         )
+    if run.get("plan_cache"):
+        lines.append(
+            "- symbolic planner: this invocation's trials shared its outcomes (`plan-cache/`; "
+            "the planner is deterministic, so a trial that finds its call there gets the same "
+            "plan and records only the lookup as proposing time)"
+        )
     settings = results.get("settings", {})
     if settings:
         lines.append("- settings: " + ", ".join(f"{k} {v}" for k, v in sorted(settings.items())))

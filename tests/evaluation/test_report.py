@@ -167,6 +167,9 @@ def test_the_report_says_when_a_run_is_partial_or_of_several_commits() -> None:
     counted = sum(1 for i in range(len(trials)) if i % 3)
     assert f"`abc1234` {counted}" in text
     assert f"not recorded (before commits were) {len(trials) - counted}" in text
+    assert "symbolic planner" not in text
+    results["run"]["plan_cache"] = True
+    assert "this invocation's trials shared its outcomes" in report_markdown(results)
 
 
 def test_plots_of_the_other_suites(tmp_path: Path) -> None:
