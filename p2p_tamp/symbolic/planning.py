@@ -182,7 +182,7 @@ _INIT: Final = "initial values = [\n"
 def _printed(problem: up_model.Problem) -> str:
     """The problem as unified-planning prints it, its initial values sorted and without those
     equal to their fluent's default: unified-planning 1.3 writes every default into the
-    explicit values once `initial_values` is read (the validator reads it), so the plain print
+    explicit values once `initial_values` is read (`TransitionModel` reads it), so the plain print
     of one problem changes with what was done with it."""
     text = str(problem)
     head, rest = text.split(_INIT, 1)
