@@ -206,7 +206,8 @@ def test_the_pddl_proposer_reads_its_planner_calls_from_the_plan_cache(
 
 @pytest.fixture(scope="module")
 def retrieval_proposals(transitions_for: Transitions) -> tuple[PddlTask, list[Proposal]]:
-    """The first six pddl proposals for retrieval-2-0 (three planner calls)."""
+    """The pddl proposals for retrieval-2-0, at most six: there are four (the plan, then three
+    with one more of box_1's places banned; seven planner calls, three of them unsolvable)."""
     return _pddl_proposals(RETRIEVAL_2, 6, transitions_for(RETRIEVAL_2))
 
 
