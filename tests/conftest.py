@@ -38,3 +38,20 @@ def ipc_task_files(request: pytest.FixtureRequest) -> tuple[Path, Path]:
         return base / domain_name, Path(problems)
     files = sorted((base / problems).glob("*.pddl"), key=lambda p: (p.stat().st_size, p.name))
     return base / domain_name, files[0]
+
+
+@pytest.fixture
+def planner_calls(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """The names of the problems the symbolic planner really ran on (not read from a plan
+    cache), in order."""
+    from p2p_tamp.symbolic import planning
+
+    calls: list[str] = []
+    real = planning._solve
+
+    def counted(task, *args):  # type: ignore[no-untyped-def]
+        calls.append(task.name)
+        return real(task, *args)
+
+    monkeypatch.setattr(planning, "_solve", counted)
+    return calls

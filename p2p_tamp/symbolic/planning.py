@@ -264,22 +264,23 @@ def solve(
         raise ValueError(f"unknown planner {planner!r}; known: {', '.join(PLANNERS)}")
     if timeout <= 0:
         raise ValueError(f"timeout must be positive, got {timeout}")
-    start = time.perf_counter()
     params = ENGINE_PARAMS[planner] if params is None else params
     if cache is None:
-        return _solve(task, planner, timeout, params, start)
+        return _solve(task, planner, timeout, params)
+    start = time.perf_counter()
     key = cache.key(task, planner, params)
     stored = cache.load(key)
     if stored is not None:
         return replace(stored, seconds=time.perf_counter() - start)
-    result = _solve(task, planner, timeout, params, start)
+    result = _solve(task, planner, timeout, params)
     cache.store(key, result)
     return result
 
 
 def _solve(
-    task: PddlTask, planner: str, timeout: float, params: Mapping[str, str], start: float
+    task: PddlTask, planner: str, timeout: float, params: Mapping[str, str]
 ) -> SymbolicPlanResult:
+    start = time.perf_counter()
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
     workdir = tempfile.mkdtemp(prefix="p2p_planner_")

@@ -183,15 +183,11 @@ def test_a_validated_planner_plan_is_not_replayed() -> None:
 
 
 def test_the_pddl_proposer_reads_its_planner_calls_from_the_plan_cache(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, transitions_for: Transitions
+    tmp_path: Path, planner_calls: list[str], transitions_for: Transitions
 ) -> None:
     """With a plan cache, a second run proposes the same skeletons without a planner call."""
-    from p2p_tamp.symbolic import planning
-
     task, bindings = task_and_bindings(RETRIEVAL_2)
-    calls: list[int] = []
-    real = planning._solve
-    monkeypatch.setattr(planning, "_solve", lambda *a: calls.append(1) or real(*a))
+    calls = planner_calls
     config = ProposerConfig(timeout=60, plan_cache=tmp_path / "cache")
     runs, planned = [], []
     for _ in range(2):

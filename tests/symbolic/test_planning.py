@@ -5,7 +5,6 @@ from pathlib import Path
 
 import pytest
 
-from p2p_tamp.symbolic import planning
 from p2p_tamp.symbolic.pddl import load_task
 from p2p_tamp.symbolic.planning import PLANNERS, PlanCache, solve, validate
 from p2p_tamp.symbolic.records import GroundAction, PlanStatus, Skeleton
@@ -119,23 +118,10 @@ def test_bad_arguments() -> None:
         solve(task, "pyperplan", timeout=0)
 
 
-def _counted_planner(monkeypatch: pytest.MonkeyPatch) -> list[str]:
-    """Record every real planner call (the problem's name) made through `solve`."""
-    calls: list[str] = []
-    real = planning._solve
-
-    def counted(task, *args):  # type: ignore[no-untyped-def]
-        calls.append(task.name)
-        return real(task, *args)
-
-    monkeypatch.setattr(planning, "_solve", counted)
-    return calls
-
-
 def test_the_plan_cache_returns_the_planners_outcome_without_planning_again(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, planner_calls: list[str]
 ) -> None:
-    calls = _counted_planner(monkeypatch)
+    calls = planner_calls
     cache = PlanCache(tmp_path / "cache")
     retrieval = load_task(KITCHEN, PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl")
     first = solve(retrieval, cache=cache)
@@ -157,9 +143,9 @@ def test_the_plan_cache_returns_the_planners_outcome_without_planning_again(
 
 
 def test_the_plan_cache_keeps_unsolvable_outcomes_but_not_timeouts(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, planner_calls: list[str]
 ) -> None:
-    calls = _counted_planner(monkeypatch)
+    calls = planner_calls
     cache = PlanCache(tmp_path / "cache")
     path = tmp_path / "stuck.pddl"
     path.write_text(UNSOLVABLE)
