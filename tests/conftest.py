@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+#: An absolute path of a machine (/word/...; a URL's "//" is not one), which docs and shipped
+#: files must not name.
+MACHINE_PATH = re.compile(r"(?<![\w/.:])/(work|tmp|root|home|Users|mnt|data)\b")
 KITCHEN = ROOT / "domains" / "kitchen.pddl"
 PROBLEMS = ROOT / "problems"
 

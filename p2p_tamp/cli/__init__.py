@@ -41,6 +41,10 @@ COMMANDS: Final[dict[str, tuple[str, str]]] = {
         "evaluate",
         "run an experiment suite (plan + execute), write results, report, plots",
     ),
+    "compare-runs": (
+        "compare_runs",
+        "two evaluate runs trial by trial: the same outcomes? time per stage",
+    ),
     "bench": ("bench", "measure a speed target and print the figure"),
 }
 

@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import json
-import re
 import shutil
 from pathlib import Path
 
 import pytest
 
 from p2p_tamp.evaluation.model_card import model_card, shown_path
-from tests.conftest import ROOT
+from tests.conftest import MACHINE_PATH, ROOT
 
 SHIPPED = sorted(p.parent for p in (ROOT / "learned_models").glob("*/config.json"))
-# An absolute path in a card, config or report: /word/... (a URL's "//" is not one).
-_ABSOLUTE = re.compile(r"(?<![\w/.:])/(work|tmp|root|home|Users|mnt|data)\b")
 
 
 def test_shown_path(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
@@ -46,5 +43,4 @@ def test_card_shows_paths_relative(monkeypatch: pytest.MonkeyPatch, tmp_path: Pa
 def test_shipped_cards_cite_no_absolute_path(directory: Path) -> None:
     for name in ("MODEL_CARD.md", "config.json", "metrics.json", "eval.json"):
         text = (directory / name).read_text()
-        assert not _ABSOLUTE.search(text), f"{directory.name}/{name}"
-    assert not _ABSOLUTE.search((ROOT / "learned_models" / "README.md").read_text())
+        assert not MACHINE_PATH.search(text), f"{directory.name}/{name}"
