@@ -209,14 +209,14 @@ def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSe
 
     cache = not args.no_plan_cache and SUITES[args.suite].cache_plans
     return PlannerSettings(
-        args.model_dir,
-        args.samples,
-        args.iterations,
-        args.timeout,
-        llm,
-        skeleton_budget(args.suite, args.skeletons),
-        args.clearance,
-        str(out / PLAN_CACHE) if cache else None,
+        model_dir=args.model_dir,
+        samples=args.samples,
+        iterations=args.iterations,
+        timeout=args.timeout,
+        llm=llm,
+        skeletons=skeleton_budget(args.suite, args.skeletons),
+        clearance=args.clearance,
+        plan_cache=str(out / PLAN_CACHE) if cache else None,
     )
 
 
