@@ -93,9 +93,9 @@ def bench_plan(problems: int = 5, samples: int = 256) -> BenchFigure:
     _check_count(samples, "--samples")
     from pathlib import Path
 
+    from p2p_tamp.evaluation.plan_bench import bench_plan as plan
+    from p2p_tamp.evaluation.plan_bench import bench_rollout
     from p2p_tamp.optimise.cem import CemConfig
-    from p2p_tamp.planner.bench import bench_plan as plan
-    from p2p_tamp.planner.bench import bench_rollout
     from p2p_tamp.planner.plan import PlannerConfig
 
     folder = Path("problems/test/packing")
@@ -130,7 +130,7 @@ def bench_stopping(problems: int = 3) -> BenchFigure:
     _check_count(problems, "--problems")
     from pathlib import Path
 
-    from p2p_tamp.planner.bench import bench_stopping as run
+    from p2p_tamp.evaluation.plan_bench import bench_stopping as run
     from p2p_tamp.planner.plan import PlannerConfig
 
     folder = Path("problems/test/packing")

@@ -89,10 +89,16 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
     ghost.write_text(text.replace("(on mug_1 shelf_low)", "(on ghost_1 shelf_low)"))
     shutil.copy(PACKING.with_name("packing-1-0.scene.json"), ghost.parent)
 
-    outside = tmp / "outside" / "packing"  # a catalogue folder with no domains/ above it
+    outside = tmp / "outside" / "packing"  # a catalogue of a domain not shipped, none above
     outside.mkdir(parents=True)
+    pantry = PACKING.read_text().replace("(:domain kitchen)", "(:domain pantry)")
+    (outside / "packing-1-0.pddl").write_text(pantry)
+    shutil.copy(PACKING.with_name("packing-1-0.scene.json"), outside)
+    (tmp / "alone" / "pantry.pddl").write_text(pantry)
+    kitchen = tmp / "kitchen" / "packing"  # a kitchen catalogue with no domains/ above it
+    kitchen.mkdir(parents=True)
     for name in ("packing-1-0.pddl", "packing-1-0.scene.json"):
-        shutil.copy(PACKING.with_name(name), outside)
+        shutil.copy(PACKING.with_name(name), kitchen)
 
     models = tmp / "models"  # learned_models/ with a corrupt delta checkpoint
     (models / "delta").mkdir(parents=True)
@@ -117,7 +123,20 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
             ["plan", str(alone), "--domain", str(KITCHEN)],
             f"{alone.with_name('packing-1-0.scene.json')}: cannot read",
         ),
-        "no-domain": (["plan", str(alone)], "no domains/kitchen.pddl beside it or above"),
+        "no-domain": (
+            ["plan", str(alone.with_name("pantry.pddl"))],
+            "no domains/pantry.pddl beside it or above, and no shipped domain 'pantry'",
+        ),
+        "negative-threads": (["plan", problem, "--threads", "-2"], "must be at least 0, got -2"),
+        "execute-an-observation": (
+            ["plan", problem, "--observation", str(tmp), "--execute"],
+            "--execute needs a simulator scene; --observation has nothing to execute on",
+        ),
+        "map-without-observation": (["plan", problem, "--map", "m.json"], "--map needs"),
+        "missing-observation": (
+            ["plan", problem, "--observation", str(tmp)],
+            f"{tmp / 'observation.npz'}: not found",
+        ),
         "corrupt-checkpoint": (
             ["plan", problem, "--model-dir", str(models)],
             f"{models / 'delta' / 'weights.pt'} is not a plain tensor file",
@@ -131,7 +150,7 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
         # raised in a sweep worker process and carried back whole
         "sweep-no-domain": (
             [*_sweep(outside.parent), "--workers", "1"],
-            f"{outside / 'packing-1-0.pddl'}: no domains/kitchen.pddl beside it or above",
+            f"{outside / 'packing-1-0.pddl'}: no domains/pantry.pddl beside it or above",
         ),
     }
 
@@ -142,7 +161,7 @@ def _sweep(problems: Path) -> list[str]:
 
 
 #: cases where argparse prints its usage before the error line
-_USAGE_FIRST = {"unknown-method", "unknown-proposer", "zero-samples"}
+_USAGE_FIRST = {"unknown-method", "unknown-proposer", "zero-samples", "negative-threads"}
 
 
 @dataclass(frozen=True)
@@ -159,7 +178,8 @@ def batch(tmp_path_factory: pytest.TempPathFactory) -> Batch:
         "json-bad-input": ["plan", "missing.pddl", "--json"],
         "detect-json": ["detect", str(DRAWER), "--json"],
         "help": ["plan", "--help"],
-        "sweep-domain": [*_sweep(tmp / "outside"), "--domain", str(KITCHEN), "--json"],
+        "sweep-domain": [*_sweep(tmp / "kitchen"), "--domain", str(KITCHEN), "--json"],
+        "sweep-shipped-domain": [*_sweep(tmp / "kitchen"), "--json"],
     }
     names = [*cases, *extra]
     commands = [cases[n][0] for n in cases] + list(extra.values())
@@ -181,6 +201,10 @@ _CASES = (
     "llm-without-endpoint",
     "unparsable-goal-text",
     "sweep-no-domain",
+    "negative-threads",
+    "execute-an-observation",
+    "map-without-observation",
+    "missing-observation",
 )
 
 
@@ -223,11 +247,12 @@ def test_bad_input_with_json_prints_one_json_object(batch: Batch) -> None:
 @pytest.mark.slow
 @pytest.mark.sim
 def test_sweep_plans_a_catalogue_outside_the_repository_with_domain(batch: Batch) -> None:
-    run = batch.runs["sweep-domain"]
-    assert run.returncode == 0, run.stderr
-    result = json.loads(run.stdout)
-    trials = [(t["problem"], t["reason"]) for t in result["per_problem"]]
-    assert trials == [("packing-1-0", "success")]
+    for case in ("sweep-domain", "sweep-shipped-domain"):
+        run = batch.runs[case]
+        assert run.returncode == 0, run.stderr
+        result = json.loads(run.stdout)
+        trials = [(t["problem"], t["reason"]) for t in result["per_problem"]]
+        assert trials == [("packing-1-0", "success")], case
 
 
 @pytest.mark.slow

@@ -35,7 +35,8 @@ COMMANDS: Final[dict[str, tuple[str, str]]] = {
     "detect": ("detect", "detected facts with probabilities, against the :init"),
     "goal": ("goal", "read a goal in plain words as PDDL (no LLM)"),
     "propose": ("propose", "list a proposer's skeletons for a problem"),
-    "plan": ("plan", "plan from the scene's point clouds (and execute it)"),
+    "observe": ("observe", "write a scene's observation as files (observation.npz, map.json)"),
+    "plan": ("plan", "plan from point clouds: a scene's or an observation's (and execute it)"),
     "sweep": ("sweep", "plan + execute a family's test problems, count outcomes"),
     "evaluate": (
         "evaluate",

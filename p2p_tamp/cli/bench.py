@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from p2p_tamp.bench import BENCHMARKS
-from p2p_tamp.cli.common import EXIT_OK, emit
+from p2p_tamp.cli.common import EXIT_OK, emit, non_negative_int
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -23,7 +23,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "per family and size; stopping: packing problems per size (5 and 6 objects)",
     )
     bench.add_argument("--samples", type=int, default=256, help="plan: CEM samples K")
-    bench.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
+    bench.add_argument(
+        "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: default)"
+    )
     bench.add_argument("--json", action="store_true", help="one JSON object on stdout")
     bench.set_defaults(func=run)
 

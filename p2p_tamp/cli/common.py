@@ -42,6 +42,13 @@ def positive_int(text: str) -> int:
     return value
 
 
+def non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {text}")
+    return value
+
+
 def add_llm_arguments(parser: argparse.ArgumentParser) -> None:
     """The llm proposer's endpoint flags (environment variables fill what is not given)."""
     group = parser.add_argument_group("llm proposer (any OpenAI-compatible chat endpoint)")

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from p2p_tamp.cli.common import EXIT_OK, emit
 from p2p_tamp.planner.methods import method_names
+from p2p_tamp.shipped import MODELS
 
 if TYPE_CHECKING:
     from p2p_tamp.planner.plan import Planner
@@ -19,7 +20,11 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "problem", nargs="+", help="problem .pddl files (scene beside each), or catalogue folders"
     )
     de.add_argument("--domain", help="domain .pddl (default: domains/<name>.pddl found upwards)")
-    de.add_argument("--model-dir", default="learned_models", help="where the checkpoints are")
+    de.add_argument(
+        "--model-dir",
+        default=str(MODELS),
+        help="folder of the checkpoints (default: the shipped ones)",
+    )
     de.add_argument("--method", choices=method_names(), default="points2plans")
     de.add_argument("--seed", type=int, default=0, help="farthest-point-sampling seed")
     de.add_argument("--json", action="store_true", help="one JSON object on stdout")
@@ -70,13 +75,15 @@ def _many(args: argparse.Namespace, planner: Planner, paths: list[Path]) -> int:
 
 
 def _one(args: argparse.Namespace, planner: Planner, path: Path) -> int:
+    from p2p_tamp.data.problems import load_problem_scene
     from p2p_tamp.detect import compare_facts
     from p2p_tamp.planner.problem import load_planning_problem
-    from p2p_tamp.sim.world import World
+    from p2p_tamp.sim.robot import SimRobot
 
     problem = load_planning_problem(path, args.domain)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, args.seed)
+    with SimRobot(load_problem_scene(path)) as robot:
+        observation = robot.observe()
+    detection = planner.detect(problem, observation, args.seed)
     diff = compare_facts((f.fact for f in detection.facts), problem.true_geometric_facts())
     hidden = [n for n, ok in zip(detection.names, detection.scene.mask[0], strict=True) if not ok]
     payload = {

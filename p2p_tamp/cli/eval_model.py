@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import Any
 
-from p2p_tamp.cli.common import EXIT_OK, emit
+from p2p_tamp.cli.common import EXIT_OK, emit, non_negative_int
 from p2p_tamp.rollout.strategies import rollout_strategies
 
 
@@ -22,7 +22,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ev.add_argument(
         "--rollout", nargs="+", default=["hybrid", "latent"], choices=rollout_strategies()
     )
-    ev.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    ev.add_argument(
+        "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: torch's default)"
+    )
     ev.add_argument(
         "--calibrate", help="held-out transitions: fit per-predicate thresholds first, store them"
     )

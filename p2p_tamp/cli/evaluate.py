@@ -32,11 +32,13 @@ from p2p_tamp.cli.common import (
     add_llm_arguments,
     emit,
     llm_settings,
+    non_negative_int,
     positive,
     positive_int,
 )
 from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
+from p2p_tamp.shipped import MODELS
 
 if TYPE_CHECKING:
     from p2p_tamp.evaluation.runner import PlannerSettings
@@ -50,13 +52,6 @@ HORIZON_STEPS: Final = 8
 EXIT_INTERRUPTED: Final = 130
 #: The folder under --out where the workers share the symbolic planner's outcomes.
 PLAN_CACHE: Final = "plan-cache"
-
-
-def _non_negative_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {text}")
-    return value
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -74,10 +69,10 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="trials (scenes) per cell; horizon: trajectories to generate",
     )
     ev.add_argument(
-        "--workers", type=_non_negative_int, default=2, help="worker processes (0: in this one)"
+        "--workers", type=non_negative_int, default=2, help="worker processes (0: in this one)"
     )
     ev.add_argument(
-        "--threads", type=_non_negative_int, default=0, help="torch threads per worker (0: auto)"
+        "--threads", type=non_negative_int, default=0, help="torch threads per worker (0: auto)"
     )
     ev.add_argument("--seed", type=int, default=0, help="suite seed (planner seeds per trial)")
     ev.add_argument("--out", required=True, help="run folder (results, report, plots, resume)")
@@ -95,7 +90,11 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="only these proposers (suites that compare them)",
     )
     ev.add_argument("--problems", default="problems/test", help="shipped test catalogue")
-    ev.add_argument("--model-dir", default="learned_models")
+    ev.add_argument(
+        "--model-dir",
+        default=str(MODELS),
+        help="folder of the checkpoints (default: the shipped ones)",
+    )
     ev.add_argument("--samples", type=positive_int, default=256, help="CEM samples K")
     ev.add_argument("--iterations", type=positive_int, default=4, help="CEM iterations I")
     ev.add_argument("--timeout", type=positive, default=120.0, help="seconds per plan")

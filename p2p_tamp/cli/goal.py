@@ -23,6 +23,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from p2p_tamp.data.problems import load_problem_scene
     from p2p_tamp.language.goals import SceneVocabulary, heldout_accuracy, parse_goal
     from p2p_tamp.planner.problem import load_planning_problem
 
@@ -51,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
     if args.problem is None or args.text is None:
         raise ValueError("p2p goal needs PROBLEM and TEXT (or --heldout FILE)")
     problem = load_planning_problem(args.problem, args.domain)
-    goal = parse_goal(args.text, SceneVocabulary.from_problem(problem))
+    scene = load_problem_scene(args.problem)
+    goal = parse_goal(args.text, SceneVocabulary.from_problem(problem, scene))
     facts = [f.pddl() for f in sorted(goal.facts)]
     emit(
         args,

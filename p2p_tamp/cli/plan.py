@@ -1,4 +1,5 @@
-"""`p2p plan`: plan from a benchmark problem's point clouds; with --execute, run it in simulation."""
+"""`p2p plan`: plan from a problem's point clouds, those of its simulator scene or an observation's
+files (`--observation`); with --execute, run it in simulation."""
 
 from __future__ import annotations
 
@@ -14,19 +15,34 @@ from p2p_tamp.cli.common import (
     add_llm_arguments,
     emit,
     llm_settings,
+    non_negative_int,
     positive,
     positive_int,
 )
 from p2p_tamp.planner.methods import method_names
 from p2p_tamp.proposers import fallback_chain, proposer_names
+from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.planning import PLANNERS
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     pl = sub.add_parser("plan")
-    pl.add_argument("problem", help="a problem .pddl with its .scene.json beside it")
+    pl.add_argument(
+        "problem", help="a problem .pddl (with its .scene.json beside it, unless --observation)"
+    )
+    pl.add_argument(
+        "--observation",
+        metavar="DIR",
+        help="plan from observation.npz and map.json in DIR (`p2p observe` writes them; "
+        "README: the format), without the simulator",
+    )
+    pl.add_argument("--map", help="with --observation: the map file (default DIR/map.json)")
     pl.add_argument("--domain", help="domain .pddl (default: domains/<name>.pddl found upwards)")
-    pl.add_argument("--model-dir", default="learned_models", help="where the checkpoints are")
+    pl.add_argument(
+        "--model-dir",
+        default=str(MODELS),
+        help="folder of the checkpoints (default: the shipped ones)",
+    )
     pl.add_argument(
         "--proposer",
         choices=proposer_names(),
@@ -75,7 +91,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     pl.add_argument("--skeletons", type=positive_int, default=4, help="per proposer, at most")
     pl.add_argument("--seed", type=int, default=0)
     pl.add_argument("--timeout", type=positive, default=120.0, help="seconds for planning")
-    pl.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: default)")
+    pl.add_argument(
+        "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: default)"
+    )
     pl.add_argument("--execute", action="store_true", help="run the plan in simulation")
     pl.add_argument(
         "--closed-loop",
@@ -89,24 +107,44 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from p2p_tamp.optimise.cem import CemConfig
-    from p2p_tamp.planner.episode import run_episode
+    from p2p_tamp.planner.episode import Episode, run_episode
     from p2p_tamp.planner.plan import Planner, PlannerConfig
     from p2p_tamp.planner.problem import load_planning_problem
     from p2p_tamp.planner.records import PlanStatus
     from p2p_tamp.proposers import ProposerConfig
-    from p2p_tamp.sim.world import World
 
     if args.closed_loop and not args.execute:
         raise ValueError("--closed-loop needs --execute")
+    if args.map and not args.observation:
+        raise ValueError("--map needs --observation")
+    if args.observation and args.execute:
+        raise ValueError(
+            "--execute needs a simulator scene; --observation has nothing to execute on"
+        )
+    if args.observation and args.goal is not None:
+        raise ValueError(
+            "--goal reads object descriptions (colours, classes) from the simulator scene; "
+            "with --observation, put the goal in the problem's PDDL"
+        )
     if args.threads:
         import torch
 
         torch.set_num_threads(args.threads)
     problem = load_planning_problem(args.problem, args.domain)
-    if args.goal is not None:
+    observation, scene = None, None
+    if args.observation:
+        from p2p_tamp.perception.observation import load_observation
+
+        observation = load_observation(args.observation, args.map)
+    else:
+        from p2p_tamp.data.problems import load_problem_scene
+
+        scene = load_problem_scene(args.problem)
+    if args.goal is not None and scene is not None:
         from p2p_tamp.language.goals import SceneVocabulary, parse_goal
 
-        problem = problem.with_goal(parse_goal(args.goal, SceneVocabulary.from_problem(problem)))
+        vocabulary = SceneVocabulary.from_problem(problem, scene)
+        problem = problem.with_goal(parse_goal(args.goal, vocabulary))
     config = PlannerConfig(
         method=args.method,
         proposers=fallback_chain(args.proposer),
@@ -132,12 +170,24 @@ def run(args: argparse.Namespace) -> int:
         **({} if args.clearance is None else {"clearance": args.clearance}),
     )
     planner = Planner(config, args.model_dir)
-    with World(problem.scene) as world:
-        initial = world.render() if args.out else None
-        episode = run_episode(
-            planner, problem, world, execute_plan=args.execute, closed_loop=args.closed_loop
-        )
-        final = world.render() if args.out and args.execute else None
+    initial = final = None
+    if observation is not None:
+        episode = Episode(planner.plan(problem, observation), (), None)
+    else:
+        from p2p_tamp.sim.robot import SimRobot
+
+        assert scene is not None
+        with SimRobot(scene) as robot:
+            initial = robot.world.render().rgb if args.out else None
+            episode = run_episode(
+                planner,
+                problem,
+                robot,
+                execute_plan=args.execute,
+                closed_loop=args.closed_loop,
+                truth=robot.truth,
+            )
+            final = robot.world.render().rgb if args.out and args.execute else None
     result, execution = episode.plan, episode.execution
     payload = {
         "status": result.status.value,
@@ -155,8 +205,7 @@ def run(args: argparse.Namespace) -> int:
         if result.proposer_log.transcript:
             messages = [asdict(m) for m in result.proposer_log.transcript]
             (out / "messages.json").write_text(json.dumps(messages, indent=1))
-        assert initial is not None
-        plan_picture(result, initial.rgb, None if final is None else final.rgb, out / "plan.png")
+        plan_picture(result, initial, final, out / "plan.png")
         payload["out"] = str(out)
     emit(args, payload, _describe(result, execution, args.out))
     for warning in result.proposer_log.warnings:

@@ -5,17 +5,16 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import tempfile
 import time
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from p2p_tamp.cli.common import EXIT_NO_PLAN, EXIT_OK, emit, positive, positive_int
 from p2p_tamp.proposers import proposer_names
+from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.planning import PLANNERS
 
 if TYPE_CHECKING:
-    from p2p_tamp.planner.problem import PlanningProblem
+    pass
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -27,7 +26,11 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     pr.add_argument("--count", type=positive_int, default=5, help="skeletons to list")
     pr.add_argument("--depth", type=positive_int, default=12, help="most PDDL actions")
     pr.add_argument("--timeout", type=positive, default=60.0, help="seconds per planner call")
-    pr.add_argument("--model-dir", default="learned_models")
+    pr.add_argument(
+        "--model-dir",
+        default=str(MODELS),
+        help="folder of the checkpoints (default: the shipped ones)",
+    )
     pr.add_argument("--true-init", action="store_true", help="the :init, not detected facts")
     pr.add_argument(
         "--pruning",
@@ -40,27 +43,22 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from p2p_tamp.planner.problem import load_planning_problem
-
-    problem = load_planning_problem(args.problem, args.domain)
-    with tempfile.TemporaryDirectory(prefix="p2p_detected_") as folder:
-        return _propose(args, problem, folder)
-
-
-def _propose(args: argparse.Namespace, problem: PlanningProblem, folder: str) -> int:
+    from p2p_tamp.data.problems import load_problem_scene
     from p2p_tamp.planner.plan import Planner, PlannerConfig
-    from p2p_tamp.planner.problem import with_initial_state
+    from p2p_tamp.planner.problem import load_planning_problem
     from p2p_tamp.proposers import ProposerConfig, build_proposer
     from p2p_tamp.proposers.enumerate import count_sequences
-    from p2p_tamp.sim.world import World
+    from p2p_tamp.sim.robot import SimRobot
     from p2p_tamp.symbolic.successors import TransitionModel
 
+    problem = load_planning_problem(args.problem, args.domain)
     task = problem.task
     if not args.true_init:
         planner = Planner(PlannerConfig(), args.model_dir)
-        with World(problem.scene) as world:
-            state = planner.symbolic_state(problem, planner.observe(problem, world, 0), world)
-        task = with_initial_state(task, state, Path(folder))
+        with SimRobot(load_problem_scene(args.problem)) as robot:
+            observation = robot.observe()
+        _, state = planner.estimate(problem, observation)
+        task = task.with_initial_state(state)
     config = ProposerConfig(depth=args.depth, timeout=args.timeout, planner=args.planner)
     proposer = build_proposer(args.proposer, config)
     rows = []

@@ -11,6 +11,7 @@ from p2p_tamp.cli.common import EXIT_OK, emit, positive, positive_int
 from p2p_tamp.data.problems import FAMILY_SIZES
 from p2p_tamp.planner.methods import method_names
 from p2p_tamp.proposers import fallback_chain, proposer_names
+from p2p_tamp.shipped import MODELS
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -23,7 +24,11 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     sw.add_argument("--method", choices=method_names(), default="points2plans")
     sw.add_argument("--proposer", choices=proposer_names(), default="pddl")
-    sw.add_argument("--model-dir", default="learned_models")
+    sw.add_argument(
+        "--model-dir",
+        default=str(MODELS),
+        help="folder of the checkpoints (default: the shipped ones)",
+    )
     sw.add_argument("--samples", type=positive_int, default=256)
     sw.add_argument("--iterations", type=positive_int, default=4)
     sw.add_argument("--timeout", type=positive, default=120.0)

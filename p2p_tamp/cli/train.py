@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from p2p_tamp.cli.common import EXIT_OK, emit
+from p2p_tamp.cli.common import EXIT_OK, emit, non_negative_int
 from p2p_tamp.model.dynamics import dynamics_variants
 
 
@@ -42,7 +42,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     tr.add_argument(
         "--threads",
-        type=int,
+        type=non_negative_int,
         default=0,
         help="torch CPU threads (0: torch's default); use 1 per "
         "run when runs share the cores, oversubscribed threads slow PyTorch down many times over",

@@ -29,6 +29,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from p2p_tamp.shipped import DOMAINS
 from p2p_tamp.sim.environment import BIN, DRAWER, SHELF_HIGH, SHELF_LOW, TABLE, environment_parts
 from p2p_tamp.sim.execution import unsettled
 from p2p_tamp.sim.generate import TASKS, SceneShift, random_scene
@@ -41,7 +42,7 @@ from p2p_tamp.symbolic.records import Fact, Goal, PlanStatus
 from p2p_tamp.symbolic.writer import problem_pddl
 
 #: The kitchen domain every benchmark problem is written for.
-KITCHEN_DOMAIN: Final = Path(__file__).resolve().parents[2] / "domains" / "kitchen.pddl"
+KITCHEN_DOMAIN: Final = DOMAINS / "kitchen.pddl"
 DOMAIN_NAME: Final = "kitchen"
 #: Valid object counts per family (those of :func:`p2p_tamp.sim.generate.random_scene`).
 FAMILY_SIZES: Final[dict[str, range]] = {

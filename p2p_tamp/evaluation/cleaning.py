@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.perception.cleaning import MaskCleaning
 from p2p_tamp.planner.plan import CLEANING_KINDS
 from p2p_tamp.planner.problem import load_planning_problem
@@ -37,7 +38,7 @@ def extent_errors(
     for path in problems:
         problem = load_planning_problem(path)
         kinds = {n: CLEANING_KINDS.get(t, "") for n, t in problem.task.objects().items()}
-        with World(problem.scene) as world:
+        with World(load_problem_scene(path)) as world:
             view = world.render()
             exact = world.clouds(view, np.random.default_rng(0))
             for kernel in kernels:

@@ -11,11 +11,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.detect.detector import compare_facts
+from p2p_tamp.detect.state import map_support_facts
 from p2p_tamp.planner.plan import Planner
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.progress import ProgressBar
-from p2p_tamp.sim.world import World
+from p2p_tamp.sim.robot import SimRobot
 
 
 def _ratio(num: int, den: int) -> float | None:
@@ -33,12 +35,19 @@ def detection_report(
     for n, path in enumerate(problems, 1):
         problem = load_planning_problem(path)
         family = path.parent.name
-        with World(problem.scene) as world:
-            detection = planner.observe(problem, world, 0)
+        with SimRobot(load_problem_scene(path)) as robot:
+            observation = robot.observe()
+        detection = planner.detect(problem, observation, 0)
         model = {f.fact for f in detection.facts}
         scene = detection.scene
-        with_map = model | problem.map_support_facts(
-            detection.names, scene.points[0].numpy(), scene.mask[0].numpy(), model
+        objects = problem.task.objects()
+        with_map = model | map_support_facts(
+            detection.names,
+            scene.points[0].numpy(),
+            scene.mask[0].numpy(),
+            observation.scene_map,
+            objects,
+            model,
         )
         truth = problem.true_geometric_facts()
         for key in (family, "all"):

@@ -13,18 +13,27 @@ from matplotlib.figure import Figure
 from p2p_tamp.evaluation.pictures import DPI, picture_size, segment_colors
 from p2p_tamp.planner.episode import predicted_clouds
 from p2p_tamp.planner.records import PlanResult
-from p2p_tamp.sim.environment import TABLE
+
+#: Left out of the 3D panel: a table cloud would dwarf the objects.
+TABLE = "table"
 
 
 def plan_picture(
-    result: PlanResult, initial_rgb: np.ndarray, final_rgb: np.ndarray | None, out_png: Path
+    result: PlanResult,
+    initial_rgb: np.ndarray | None,
+    final_rgb: np.ndarray | None,
+    out_png: Path,
 ) -> Path:
-    """Write the three-panel PNG; `final_rgb` None when the plan was not executed."""
+    """Write the three-panel PNG; `initial_rgb` None when the observation had no colour image
+    (clouds or depth from files), `final_rgb` None when the plan was not executed."""
     width, height = picture_size()
     fig = Figure(figsize=(width / DPI, height / DPI), dpi=DPI)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 3, 1)
-    ax.imshow(initial_rgb)
+    if initial_rgb is not None:
+        ax.imshow(initial_rgb)
+    else:
+        ax.text(0.5, 0.5, "no colour image", ha="center", va="center")
     ax.set_title(f"{result.problem}: initial")
     ax.set_axis_off()
     ax3: Any = fig.add_subplot(1, 3, 2, projection="3d")

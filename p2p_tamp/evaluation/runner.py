@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any, Final, TextIO
 from p2p_tamp.evaluation.suites import PLANNER_SKELETONS, SEARCH_SKELETONS, Cell, TrialSpec
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
+from p2p_tamp.shipped import MODELS
 
 if TYPE_CHECKING:
     from p2p_tamp.language.endpoint import LlmSettings
@@ -60,7 +61,7 @@ EXCEPTION: Final = "exception"
 class PlannerSettings:
     """What every trial's planner shares (the suite seed and cell add the rest)."""
 
-    model_dir: str = "learned_models"
+    model_dir: str = str(MODELS)
     samples: int = 256
     iterations: int = 4
     timeout: float = 120.0

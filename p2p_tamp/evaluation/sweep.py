@@ -23,6 +23,7 @@ from p2p_tamp.planner.plan import PlannerConfig
 from p2p_tamp.planner.records import PlanResult, PlanStatus
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
+from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.records import GroundAction, Skeleton
 
 if TYPE_CHECKING:
@@ -143,21 +144,28 @@ def run_trial(
     it is hidden when planning starts; "remember" then plans with the memory of it (the clouds
     last seen, moved by the model's predictions through those actions), "re-observe" from the
     new observation alone."""
+    from p2p_tamp.data.problems import load_problem_scene
     from p2p_tamp.planner.episode import run_episode, witness
     from p2p_tamp.planner.problem import load_planning_problem
-    from p2p_tamp.sim.world import World
+    from p2p_tamp.sim.robot import SimRobot
 
     if occlusion not in OCCLUSIONS:
         raise ValueError(f"occlusion: unknown {occlusion!r}; known: {', '.join(OCCLUSIONS)}")
     problem = load_planning_problem(path, domain)
-    with World(problem.scene) as world:
+    with SimRobot(load_problem_scene(path)) as robot:
         memory = None
         if occlusion:
-            history = _shut_drawer(problem, world.drawer_opening)
-            remembered = witness(planner, problem, world, history)
+            history = _shut_drawer(problem, robot.world.drawer_opening)
+            remembered = witness(planner, problem, robot, history)
             memory = remembered if occlusion == "remember" else None
         episode = run_episode(
-            planner, problem, world, execute_plan=True, closed_loop=closed_loop, memory=memory
+            planner,
+            problem,
+            robot,
+            execute_plan=True,
+            closed_loop=closed_loop,
+            memory=memory,
+            truth=robot.truth,
         )
     success, reason, failure = classify(episode)
     return Outcome(episode, success, reason, failure)
@@ -202,7 +210,7 @@ def _trial(path: str, domain: str | Path | None) -> Trial:
 def sweep(
     problems: Sequence[Path],
     config: PlannerConfig,
-    model_dir: str = "learned_models",
+    model_dir: str = str(MODELS),
     workers: int = 2,
     stream: TextIO | None = sys.stderr,
     domain: str | Path | None = None,

@@ -416,17 +416,17 @@ class SceneVocabulary:
     objects: tuple[ObjectRef, ...]
 
     @classmethod
-    def from_problem(cls, problem: PlanningProblem) -> SceneVocabulary:
+    def from_problem(cls, problem: PlanningProblem, scene: Scene) -> SceneVocabulary:
         """From the task's objects and types, its ``container`` facts (static, not geometry) and
-        the scene's objects (classes, colours, poses) and environment parts."""
+        `scene`'s objects (classes, colours, poses) and environment parts."""
         types = problem.task.objects()
         containers = {
             f.args[0] for f in problem.static_facts() if f.predicate == "container" and f.args
         }
         containers |= {n for n, t in types.items() if t in ("bin", "drawer")}
-        scene_objects = {o.name: o for o in problem.scene.objects}
-        parts = {p.name: p for p in environment_parts(problem.scene.environment)}
-        locations = scene_locations(problem.scene, containers)
+        scene_objects = {o.name: o for o in scene.objects}
+        parts = {p.name: p for p in environment_parts(scene.environment)}
+        locations = scene_locations(scene, containers)
         shelves = sorted(
             (n for n, p in parts.items() if p.cls == "shelf" and n in types),
             key=lambda n: parts[n].origin[2],
@@ -1445,6 +1445,7 @@ def heldout_accuracy(
     """Parse every phrasing of a held-out JSON file (a list of ``{"problem": "test/<family>/
     <name>.pddl", "text": ..., "goal": ["(on cup_1 table)", ...]}``, problem paths relative to
     ``problems/``) and count those whose goal is exactly the expected one."""
+    from p2p_tamp.data.problems import load_problem_scene
     from p2p_tamp.planner.problem import load_planning_problem
 
     entries = json.loads(Path(path).read_text())
@@ -1454,8 +1455,10 @@ def heldout_accuracy(
     for entry in entries:
         problem = str(entry["problem"])
         if problem not in vocabularies:
-            loaded = load_planning_problem(_problem_file(problem, root))
-            vocabularies[problem] = SceneVocabulary.from_problem(loaded)
+            path = _problem_file(problem, root)
+            vocabularies[problem] = SceneVocabulary.from_problem(
+                load_planning_problem(path), load_problem_scene(path)
+            )
         expected = Goal.of(Fact.parse(f) for f in entry["goal"])
         text = str(entry["text"])
         try:

@@ -85,6 +85,7 @@ def segment_clouds(
     cleaning: MaskCleaning | None = None,
     kinds: Mapping[str, str] | None = None,
     on_empty: Literal["raise", "flag"] = "raise",
+    min_points: int = 1,
 ) -> SceneClouds:
     """Per-object world-frame clouds.
 
@@ -95,7 +96,7 @@ def segment_clouds(
     (background behind a dilated mask) are not points. cleaning: when set, the masks are
     cleaned before back-projection (:mod:`~p2p_tamp.perception.cleaning`), each by its kind
     in ``kinds`` ("object", "surface"; a name not in it is left as it is; default: all
-    objects).
+    objects). A segment with fewer than ``min_points`` valid pixels is empty.
     """
     if depth.shape != seg.shape or depth.shape != (intrinsics.height, intrinsics.width):
         raise ValueError(
@@ -126,6 +127,8 @@ def segment_clouds(
         else:
             pixels = np.flatnonzero(flat_seg == i)
             pixels = pixels[valid_depth.reshape(-1)[pixels]]
+        if len(pixels) < min_points:
+            pixels = pixels[:0]
         visible[i] = len(pixels)
         if len(pixels) == 0:
             if on_empty == "raise":
@@ -135,3 +138,29 @@ def segment_clouds(
         world = backproject(z, pixels, intrinsics, world_from_camera)
         points[i] = sample_points(world, num_points, rng)
     return SceneClouds(tuple(names), points, visible, valid)
+
+
+def segment_points(
+    depth: np.ndarray,
+    seg: np.ndarray,
+    intrinsics: PinholeIntrinsics,
+    world_from_camera: np.ndarray,
+    segments: int,
+    *,
+    max_depth: float = 10.0,
+    min_points: int = 1,
+) -> list[np.ndarray]:
+    """Every valid pixel of each of `segments` exact masks back-projected: (N_i, 3) float32,
+    world frame, in pixel order, the points :func:`segment_clouds` samples from without noise
+    or cleaning (a segment with fewer than ``min_points`` valid pixels gives (0, 3))."""
+    z = depth.astype(np.float32, copy=False)
+    valid = (np.isfinite(z) & (z > 0.0) & (z < max_depth)).reshape(-1)
+    flat = seg.reshape(-1)
+    out = []
+    for i in range(segments):
+        pixels = np.flatnonzero(flat == i)
+        pixels = pixels[valid[pixels]]
+        if len(pixels) < min_points:
+            pixels = pixels[:0]
+        out.append(backproject(z, pixels, intrinsics, world_from_camera))
+    return out

@@ -14,7 +14,7 @@ looks once from above the drawer, like a wrist camera, and remembers what that v
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Final
 
@@ -23,12 +23,12 @@ import torch
 
 from p2p_tamp.detect.detector import Detection
 from p2p_tamp.optimise.evaluate import evaluate
-from p2p_tamp.planner.execution import check, execute, positions, run_step
+from p2p_tamp.optimise.registry import TrueState
+from p2p_tamp.planner.execution import check, execute, run_step
 from p2p_tamp.planner.plan import Planner
 from p2p_tamp.planner.problem import PlanningProblem
-from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, StepOutcome
-from p2p_tamp.sim.camera import look_at_camera
-from p2p_tamp.sim.world import World
+from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, PlanStep, StepOutcome
+from p2p_tamp.planner.robot import LookAt, Robot
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
@@ -58,49 +58,67 @@ class Episode:
         )
 
 
+def plan_now(
+    planner: Planner,
+    problem: PlanningProblem,
+    robot: Robot,
+    memory: Mapping[str, np.ndarray] | None = None,
+    truth: Callable[[], TrueState] | None = None,
+) -> PlanResult:
+    """Plan from what `robot` observes now; `truth` is asked for the true state only when the
+    method is privileged (the oracle)."""
+    privileged = truth() if truth is not None and planner.optimiser.privileged else None
+    return planner.plan(problem, robot.observe(), memory=memory, truth=privileged)
+
+
 def run_episode(
     planner: Planner,
     problem: PlanningProblem,
-    world: World,
+    robot: Robot,
     *,
     execute_plan: bool = False,
     closed_loop: bool = False,
     memory: Mapping[str, np.ndarray] | None = None,
+    truth: Callable[[], TrueState] | None = None,
 ) -> Episode:
-    """Plan in `world` (and execute there, changing it). A plan that stops before an object no
-    cloud shows yet is continued after its last step from a new observation, open loop too.
-    memory: clouds (P, 3) of objects the camera cannot see now (see `witness`)."""
-    result = planner.plan(problem, world, memory=memory)
+    """Plan from `robot`'s observation (and execute there, changing it). A plan that stops
+    before an object no cloud shows yet is continued after its last step from a new
+    observation, open loop too. memory: clouds (P, 3) of objects the camera cannot see now (see
+    `witness`); truth: the true state for a privileged method (`SimRobot.truth`)."""
+    result = plan_now(planner, problem, robot, memory, truth)
     if not execute_plan or result.status is not PlanStatus.SOLVED:
         return Episode(result, (), None)
     if not closed_loop and result.complete:
-        return Episode(result, (), execute(world, problem, result))
-    return _execute_observing(planner, problem, world, result, closed_loop, dict(memory or {}))
+        return Episode(result, (), execute(robot, problem, result))
+    return _execute_observing(
+        planner, problem, robot, result, closed_loop, dict(memory or {}), truth
+    )
 
 
 def witness(
     planner: Planner,
     problem: PlanningProblem,
-    world: World,
+    robot: Robot,
     history: Sequence[tuple[PrimitiveStep, tuple[float, ...]]],
 ) -> dict[str, np.ndarray]:
-    """Execute `history` (steps with their world-frame values) in `world`, observing before each,
+    """Execute `history` (steps with their world-frame values) on `robot`, observing before each,
     and return the memory of the objects hidden at the end: each one's cloud (P, 3) as last
     seen, moved by the model's predicted displacement of every step since."""
     memory: dict[str, np.ndarray] = {}
     for t, (step, values) in enumerate(history):
-        detection = planner.observe(problem, world, planner.config.seed + t, memory)
+        observation = robot.observe()
+        detection = planner.detect(problem, observation, planner.config.seed + t, memory)
         names, present = detection.names, detection.scene.mask[0].numpy()
         points = detection.scene.points[0].numpy()
         memory.update({n: points[i] for i, n in enumerate(names) if present[i]})
-        one = planner.optimisation_problem(problem, detection, [step], [])
+        one = planner.optimisation_problem(problem, detection, observation.scene_map, [step], [])
         params = torch.zeros(1, 1, MAX_PARAMETERS)
         params[0, 0, : len(values)] = torch.as_tensor(values)
         rollout = evaluate(planner.checkpoint.model, planner.method.rollout, one, params).rollout
         moved = rollout.displacements[0, 1].numpy()  # (M, 3)
         memory = {n: c + moved[names.index(n)] for n, c in memory.items()}
-        world.apply(step.primitive, step.object, step.target or step.object, values)
-    final = planner.observe(problem, world, planner.config.seed + len(history))
+        robot.execute(PlanStep(step.primitive, step.object, step.target, values))
+    final = planner.detect(problem, robot.observe(), planner.config.seed + len(history))
     shown = dict(zip(final.names, final.scene.mask[0].tolist(), strict=True))
     return {n: c for n, c in memory.items() if not shown.get(n, True)}
 
@@ -119,17 +137,18 @@ def predicted_clouds(result: PlanResult, steps_done: int) -> dict[str, np.ndarra
 def _execute_observing(
     planner: Planner,
     problem: PlanningProblem,
-    world: World,
+    robot: Robot,
     first: PlanResult,
     closed_loop: bool,
     memory: dict[str, np.ndarray],
+    truth: Callable[[], TrueState] | None,
 ) -> Episode:
     """Execute step by step, re-observing after each; replan when the plan ends early (it was
     made before some object could be seen) or, in closed loop, when an observed cloud ends
     farther than REPLAN_DISTANCE from its prediction."""
     replans: list[PlanResult] = []
     current, index = first, 0
-    origin = positions(world)
+    origin = robot.positions()
     outcomes: list[StepOutcome] = []
     looked = False
     while True:
@@ -138,11 +157,11 @@ def _execute_observing(
             break
         if not finished:
             predicted = current.predicted[index] if index < len(current.predicted) else None
-            outcomes.append(run_step(world, current.plan[index], predicted, origin))
+            outcomes.append(run_step(robot, current.plan[index], predicted, origin))
             index += 1
             expected = predicted_clouds(current, index)
             seed = planner.config.seed + len(outcomes)
-            observed = planner.observe(problem, world, seed)
+            observed = planner.detect(problem, robot.observe(), seed)
             shown = observed.scene.mask[0].tolist()
             hidden = [n for n, ok in zip(observed.names, shown, strict=True) if not ok]
             memory.update({n: expected[n] for n in hidden if n in expected})
@@ -155,23 +174,23 @@ def _execute_observing(
             if index == len(current.plan) and _revealed_nothing(current, observed.names, shown):
                 # A replan would make the same partial plan again, unless a look from above
                 # the drawer shows what its walls hide from the scene's camera.
-                seen = {} if looked else look_into(planner, problem, world, seed, observed)
+                seen = {} if looked else look_into(planner, problem, robot, seed, observed)
                 looked = True
                 if not seen:
                     break
                 memory.update(seen)
         if len(replans) >= MAX_REPLANS:
             break
-        replanned = planner.plan(problem, world, memory=memory)
+        replanned = plan_now(planner, problem, robot, memory, truth)
         replans.append(replanned)
         if replanned.status is not PlanStatus.SOLVED or not replanned.plan:
             break
-        current, index, origin = replanned, 0, positions(world)
-    return Episode(first, tuple(replans), check(world, problem, tuple(outcomes), len(replans)))
+        current, index, origin = replanned, 0, robot.positions()
+    return Episode(first, tuple(replans), check(robot, problem, tuple(outcomes), len(replans)))
 
 
 def look_into(
-    planner: Planner, problem: PlanningProblem, world: World, seed: int, observed: Detection
+    planner: Planner, problem: PlanningProblem, robot: Robot, seed: int, observed: Detection
 ) -> dict[str, np.ndarray]:
     """Clouds (P, 3) of the objects `observed` does not show that a second view, from above
     each drawer it shows, does: what the walls of an open drawer hide from the scene's camera.
@@ -180,20 +199,12 @@ def look_into(
     present = observed.scene.mask[0].numpy()
     points = observed.scene.points[0].numpy()
     hidden = [n for n, ok in zip(observed.names, present, strict=True) if not ok]
-    camera = world.scene.camera
     seen: dict[str, np.ndarray] = {}
     for i in np.flatnonzero(drawers & present):
         centre = (points[i].max(0) + points[i].min(0)) / 2
         target = (float(centre[0]), float(centre[1]), float(points[i, :, 2].max()))
-        view = look_at_camera(
-            target,
-            LOOK_DISTANCE,
-            0.0,
-            LOOK_ELEVATION,
-            width=camera.width if camera else 256,
-            height=camera.height if camera else 256,
-        )
-        clouds = planner.clouds(problem, world, seed, view)
+        view = robot.observe(LookAt(target, LOOK_DISTANCE, 0.0, LOOK_ELEVATION))
+        clouds = planner.clouds(problem, view, seed)
         for name in hidden:
             if name not in seen and clouds.valid[clouds.names.index(name)]:
                 seen[name] = clouds.cloud(name)

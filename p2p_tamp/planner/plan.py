@@ -1,15 +1,15 @@
 """The planner (paper Alg. 1): proposers → optimiser → the first skeleton whose score passes ε_s,
 else the best feasible one once the proposer's budget is spent, else the next proposer.
 
+It takes a planning problem (PDDL task + bindings) and an observation (segmented clouds or
+depth + labels, and the map), and nothing of the simulator::
+
     planner = Planner(PlannerConfig(method="points2plans"))
-    with World(problem.scene) as world:
-        result = planner.plan(problem, world)
-        outcome = execute(world, problem, result)
+    result = planner.plan(load_planning_problem("task.pddl"), load_observation("obs/"))
 """
 
 from __future__ import annotations
 
-import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -19,18 +19,19 @@ from typing import Final
 import numpy as np
 import torch
 
-from p2p_tamp.detect.detector import Detection, detect
+from p2p_tamp.detect.detector import Detection
+from p2p_tamp.detect.state import detect_scene, symbolic_state
 from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
-from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus, optimise
+from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus
 from p2p_tamp.optimise.evaluate import scored_goal
-from p2p_tamp.optimise.greedy import greedy
 from p2p_tamp.optimise.problem import CLEARANCE, OptimisationProblem, build_problem
+from p2p_tamp.optimise.registry import OptimiserContext, TrueState, get_optimiser
 from p2p_tamp.perception.cleaning import MaskCleaning
 from p2p_tamp.perception.clouds import SceneClouds
-from p2p_tamp.perception.completion import complete_surface
+from p2p_tamp.perception.observation import Observation, observation_clouds
+from p2p_tamp.perception.scene_map import SceneMap
 from p2p_tamp.planner.methods import Method, get_method
-from p2p_tamp.planner.oracle import oracle
-from p2p_tamp.planner.problem import PlanningProblem, with_initial_state
+from p2p_tamp.planner.problem import PlanningProblem
 from p2p_tamp.planner.records import (
     Attempt,
     PlanResult,
@@ -41,15 +42,13 @@ from p2p_tamp.planner.records import (
 )
 from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
 from p2p_tamp.proposers.base import FALLBACK, Proposer, ProposerError
-from p2p_tamp.sim.scene import CameraSpec
-from p2p_tamp.sim.world import World
+from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
 from p2p_tamp.symbolic.records import Fact, Skeleton, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
-from p2p_tamp.translate import SceneTensors
 
-DEFAULT_MODEL_DIR = Path("learned_models")
+DEFAULT_MODEL_DIR: Final = MODELS
 
 
 #: How `PlannerConfig.clean_masks` cleans each PDDL type's masks (perception.cleaning kinds).
@@ -104,73 +103,83 @@ class Planner:
     def __init__(self, config: PlannerConfig, model_dir: Path | str = DEFAULT_MODEL_DIR) -> None:
         self.config = config
         self.method: Method = get_method(config.method)
+        self.optimiser = get_optimiser(self.method.optimiser)
         directory = Path(model_dir) / self.method.checkpoint
         self.checkpoint: LoadedCheckpoint = load_checkpoint(directory)
         self.thresholds = FactThresholds.from_mapping(
             self.checkpoint.config.thresholds, f"{directory}/config.json thresholds"
         )
 
-    def clouds(
-        self, problem: PlanningProblem, world: World, seed: int, camera: CameraSpec | None = None
-    ) -> SceneClouds:
-        """Render `camera` (default the scene's) and segment it, with the configured mask noise
-        and cleaning; objects the view does not show are flagged invalid."""
+    def clouds(self, problem: PlanningProblem, observation: Observation, seed: int) -> SceneClouds:
+        """Perception on `observation`, with the configured mask noise and cleaning: per-object
+        clouds (M, 128, 3); objects it does not show are flagged invalid."""
         kinds = {n: CLEANING_KINDS.get(t, "") for n, t in problem.task.objects().items()}
-        return world.observe(
+        return observation_clouds(
+            observation,
             np.random.default_rng(seed),
-            camera,
             mask_kernel=self.config.mask_kernel,
             cleaning=MaskCleaning() if self.config.clean_masks else None,
             kinds=kinds,
-            on_empty="flag",
         )
 
-    def observe(
+    def detect(
         self,
         problem: PlanningProblem,
-        world: World,
+        observation: Observation,
         seed: int,
         memory: Mapping[str, np.ndarray] | None = None,
     ) -> Detection:
-        """Render the scene's camera, segment, encode once and detect facts. memory: clouds
-        (P, 3) of objects seen earlier, used where the observation cannot see them now. A shelf
-        the view shows only in part is completed from the map (`perception.completion`)."""
-        clouds = self.clouds(problem, world, seed)
-        points, present = clouds.points.copy(), clouds.valid.copy()
-        for i, name in enumerate(clouds.names):
-            if not present[i] and memory is not None and name in memory:
-                points[i], present[i] = memory[name], True
-        movable, drawers = problem.types_of(clouds.names)
-        objects = points[present & movable].reshape(-1, 3)
-        shelves, rng = problem.shelf_footprints(), np.random.default_rng(seed)
-        for i, name in enumerate(clouds.names):
-            if present[i] and name in shelves:
-                points[i] = complete_surface(points[i], *shelves[name], objects, rng)
-        scene = SceneTensors.from_clouds(clouds.names, points, present)
-        return detect(self.checkpoint.model, self.thresholds, scene, movable, drawers)
+        """Perception, then encode once and detect facts (`detect.state.detect_scene`).
+        memory: clouds (P, 3) of objects seen earlier, used where `observation` cannot see them
+        now."""
+        check_observation(problem, observation)
+        return detect_scene(
+            self.checkpoint.model,
+            self.thresholds,
+            self.clouds(problem, observation, seed),
+            observation.scene_map,
+            problem.task.objects(),
+            np.random.default_rng(seed),
+            memory,
+        )
 
-    def symbolic_state(
-        self, problem: PlanningProblem, detection: Detection, world: World
-    ) -> SymbolicState:
-        """The state the proposers plan from: the detected facts, the map's facts for
-        unsegmented surfaces and hidden objects, and the problem's static facts. The oracle
-        reads the true facts off the simulator instead."""
-        if self.method.optimiser == "oracle":
-            facts = set(world.pddl_facts())
-        else:
-            points = detection.scene.points[0].numpy()
-            present = detection.scene.mask[0].numpy()
-            facts = {f.fact for f in detection.facts}
-            facts |= problem.map_support_facts(detection.names, points, present, facts)
-            facts |= problem.hidden_object_facts(detection.names, present, facts)
-        if not self.config.feasibility_facts:
-            facts = {f for f in facts if f.predicate != "blocking"}
-        return SymbolicState(frozenset(facts) | problem.static_facts())
+    def estimate(
+        self,
+        problem: PlanningProblem,
+        observation: Observation,
+        memory: Mapping[str, np.ndarray] | None = None,
+        truth: TrueState | None = None,
+    ) -> tuple[Detection, SymbolicState]:
+        """The detection and the symbolic state the proposers plan from
+        (`detect.state.symbolic_state`; the true facts for a privileged method). ValueError
+        for a problem object that the observation neither names nor explains as hidden."""
+        detection = self.detect(problem, observation, self.config.seed, memory)
+        estimate = symbolic_state(
+            detection,
+            observation.scene_map,
+            problem.task.objects(),
+            problem.static_facts(),
+            feasibility_facts=self.config.feasibility_facts,
+            true_facts=truth.facts if self.optimiser.privileged and truth is not None else None,
+        )
+        missing = [
+            n
+            for n in estimate.unexplained
+            if n not in observation.names and (memory is None or n not in memory)
+        ]
+        if missing:
+            raise ValueError(
+                f"{observation.source}: {', '.join(missing)} of problem {problem.name} "
+                "neither observed nor explained as hidden (no single drawer detected); "
+                "name it with 0 points if the robot knows it is out of sight"
+            )
+        return detection, estimate.state
 
     def optimisation_problem(
         self,
         problem: PlanningProblem,
         detection: Detection,
+        scene_map: SceneMap,
         steps: Sequence[PrimitiveStep],
         goal: Sequence[Fact],
     ) -> OptimisationProblem:
@@ -182,39 +191,43 @@ class Planner:
             goal,
             self.thresholds,
             movable,
-            problem.fixed_centres(),
-            problem.shelf_footprints(),
+            scene_map.centres(),
+            scene_map.shelf_footprints(),
             self.config.clearance,
         )
 
     def plan(
         self,
         problem: PlanningProblem,
-        world: World,
+        observation: Observation,
+        *,
         memory: Mapping[str, np.ndarray] | None = None,
+        truth: TrueState | None = None,
     ) -> PlanResult:
-        """Observe `world` (with `memory` for hidden objects), propose, optimise; `world` is not
-        changed."""
-        with tempfile.TemporaryDirectory(prefix="p2p_detected_") as folder:
-            return self._plan(problem, world, memory, Path(folder))
-
-    def _plan(
-        self,
-        problem: PlanningProblem,
-        world: World,
-        memory: Mapping[str, np.ndarray] | None,
-        folder: Path,
-    ) -> PlanResult:
+        """Plan `problem` from `observation` (with `memory` for objects it does not show).
+        truth: the true state, for a privileged method (the oracle) only; ValueError when such a
+        method is not given it."""
+        if self.optimiser.privileged and truth is None:
+            raise ValueError(
+                f"method {self.method.name} reads the true state: pass truth= (a simulator's "
+                "TrueState, e.g. SimRobot.truth())"
+            )
+        check_goal(problem, observation)
         config = self.config
         start = time.perf_counter()
-        detection = self.observe(problem, world, config.seed, memory)
+        detection, state = self.estimate(problem, observation, memory, truth)
         present = detection.scene.mask[0].numpy()
         visible = {n for n, ok in zip(detection.names, present, strict=True) if ok}
-        state = self.symbolic_state(problem, detection, world)
-        task = with_initial_state(problem.task, state, folder)
+        task = problem.task.with_initial_state(state)
         perception = time.perf_counter() - start
-        generator = torch.Generator().manual_seed(config.seed)
-        rng = np.random.default_rng(config.seed)
+        context = OptimiserContext(
+            self.checkpoint.model,
+            self.method.rollout,
+            config.cem,
+            torch.Generator().manual_seed(config.seed),
+            np.random.default_rng(config.seed),
+            truth,
+        )
         attempts: list[Attempt] = []
         best: tuple[OptimiseResult, Skeleton, str, bool] | None = None
         proposing = optimising = 0.0
@@ -255,12 +268,14 @@ class Planner:
                     steps = steps[:reach]
                     target = proposal.goal if proposal.goal is not None else task.goal()
                     goal = sorted(target.facts) if reach == len(seen) else []
-                    opt_problem = self.optimisation_problem(problem, detection, steps, goal)
+                    opt_problem = self.optimisation_problem(
+                        problem, detection, observation.scene_map, steps, goal
+                    )
                     if not proposal.reaches_goal and scored_goal(opt_problem)[1]:
                         # The model cannot score goal facts on objects no cloud shows (shut in
                         # a drawer): only a skeleton reaching them symbolically may leave them.
                         continue
-                    result = self._choose(opt_problem, world, generator, rng)
+                    result = self.optimiser.run(opt_problem, context)
                     optimising += time.perf_counter() - tick
                     attempts.append(
                         Attempt(
@@ -314,7 +329,7 @@ class Planner:
                 detection,
                 seconds,
                 message,
-                task.problem_path.read_text(),
+                task.to_pddl("init: detected"),
                 log,
             )
         result, skeleton, proposer_name, partial = best
@@ -343,24 +358,10 @@ class Planner:
             detection,
             seconds,
             message,
-            task.problem_path.read_text(),
+            task.to_pddl("init: detected"),
             log,
         )
         return replace(planned, complete=not partial)
-
-    def _choose(
-        self,
-        problem: OptimisationProblem,
-        world: World,
-        generator: torch.Generator,
-        rng: np.random.Generator,
-    ) -> OptimiseResult:
-        model, method, cem = self.checkpoint.model, self.method, self.config.cem
-        if method.optimiser == "greedy":
-            return greedy(model, problem, cem.samples, generator)
-        if method.optimiser == "oracle":
-            return oracle(world, problem, cem.samples, rng)
-        return optimise(model, method.rollout, problem, cem, generator)
 
     def _result(
         self,
@@ -396,3 +397,29 @@ class Planner:
             detected_problem=detected_problem,
             proposer_log=log,
         )
+
+
+def check_observation(problem: PlanningProblem, observation: Observation) -> None:
+    """ValueError naming the observation's field unless every segment is an object of
+    `problem`."""
+    objects = problem.task.objects()
+    for i, name in enumerate(observation.names):
+        if name not in objects:
+            raise ValueError(
+                f"{observation.source}: names[{i}] is {name!r}, not an object of problem "
+                f"{problem.name} (its objects: {', '.join(objects)})"
+            )
+
+
+def check_goal(problem: PlanningProblem, observation: Observation) -> None:
+    """ValueError unless every fixed part the goal names (not a movable object) is a segment of
+    the observation or a box of its map."""
+    objects = problem.task.objects()
+    known = set(observation.names) | set(observation.scene_map.names)
+    for fact in sorted(problem.task.goal().facts):
+        for arg in fact.args:
+            if objects.get(arg) != "movable" and arg not in known:
+                raise ValueError(
+                    f"{observation.source}: the goal's {fact} names {arg!r}, which neither the "
+                    "observation nor its map has"
+                )

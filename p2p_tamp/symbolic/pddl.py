@@ -28,6 +28,7 @@ from unified_planning.plans import ActionInstance
 from unified_planning.shortcuts import get_environment
 
 from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, SymbolicState
+from p2p_tamp.symbolic.writer import problem_pddl
 
 # unified-planning prints a credits banner on first use of an engine; that is not our output.
 get_environment().credits_stream = None
@@ -203,18 +204,33 @@ class PddlTask:
             problem.add_goal(_fluent_exp(problem, fact, "goal"))
         return replace(self, problem=problem)
 
-    def with_initial_state(self, state: SymbolicState, problem_path: Path) -> PddlTask:
-        """This task with `state` as its :init (closed world), in memory, named after the file
-        `problem_path` that holds it: the model parsing that file would give (facts in sorted
-        order, as `writer.problem_pddl` writes them), without parsing the domain again (≈ 0.3 s
-        a parse). ValueError naming the fact as for `with_goal`."""
+    def with_initial_state(self, state: SymbolicState) -> PddlTask:
+        """This task with `state` as its :init (closed world), in memory: the model parsing
+        :meth:`to_pddl`'s text would give (facts in sorted order), without parsing the domain
+        again (≈ 0.3 s a parse). `problem_path` still names the file it came from. ValueError
+        naming the fact as for `with_goal`."""
         problem = self.problem.clone()
         # unified-planning 1.3 hands out its own dict: emptied, the init is rebuilt in the
         # order a parse would give (tests/symbolic check the written PDDL is the same).
         problem.explicit_initial_values.clear()
         for fact in sorted(state.facts):
             problem.set_initial_value(_fluent_exp(problem, fact, "init"), True)
-        return replace(self, problem_path=problem_path, problem=problem)
+        return replace(self, problem=problem)
+
+    @property
+    def domain_name(self) -> str:
+        return _checked_domain(self.domain_path, _read_text(self.domain_path))[0]
+
+    def to_pddl(self, comment: str = "") -> str:
+        """The problem as PDDL text: its objects, its :init as it is now and its goal."""
+        return problem_pddl(
+            self.name,
+            self.domain_name,
+            self.objects(),
+            self.initial_state().facts,
+            self.goal(),
+            comment,
+        )
 
 
 def _fluent_exp(problem: up_model.Problem, fact: Fact, where: str) -> up_model.FNode:

@@ -106,7 +106,7 @@ class TransitionModel:
             domain_file = self._workdir / "domain.pddl"
             shutil.copy(task.domain_path, domain_file)
             (self._workdir / "problems").mkdir()
-            shutil.copy(task.problem_path, self._workdir / "problems" / "problem.pddl")
+            (self._workdir / "problems" / "problem.pddl").write_text(task.to_pddl())
         env = PDDLEnv(
             str(domain_file),
             str(self._workdir / "problems"),

@@ -12,7 +12,7 @@ import pytest
 
 from p2p_tamp.cli import evaluate
 from p2p_tamp.cli.common import Parser
-from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems
+from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems, load_problem_scene
 from p2p_tamp.evaluation.report import comparable, read_results
 from p2p_tamp.evaluation.runner import (
     RUN_FILE,
@@ -42,7 +42,7 @@ from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.planner.records import PlanResult, PlanStatus, StageSeconds, StepOutcome
 from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
-from p2p_tamp.sim.world import World
+from p2p_tamp.sim.robot import SimRobot
 from p2p_tamp.symbolic.records import Goal
 from tests.conftest import PROBLEMS, ROOT
 
@@ -187,12 +187,14 @@ def test_enumerate_searches_in_the_retrieval_suite() -> None:
 def test_enumerate_needs_the_search_budget_to_reach_a_retrieval_goal() -> None:
     """retrieval-2-0 needs 4 actions; enumerate offers the depth-2 sequences first, so with the
     planner's 4 skeletons it gives up before any of them could reach the goal."""
-    problem = load_planning_problem(TEST_PROBLEMS / "retrieval" / "retrieval-2-0.pddl")
+    path = TEST_PROBLEMS / "retrieval" / "retrieval-2-0.pddl"
+    problem = load_planning_problem(path)
+    with SimRobot(load_problem_scene(path)) as robot:
+        observation = robot.observe()
     results = {}
     for budget in (PLANNER_SKELETONS, SEARCH_SKELETONS):
         config = PlannerConfig(proposers=("enumerate",), skeletons=budget, seed=0)
-        with World(problem.scene) as world:
-            results[budget] = Planner(config, ROOT / "learned_models").plan(problem, world)
+        results[budget] = Planner(config, ROOT / "learned_models").plan(problem, observation)
     capped, searched = results[PLANNER_SKELETONS], results[SEARCH_SKELETONS]
     assert capped.status is not PlanStatus.SOLVED and len(capped.attempts) == PLANNER_SKELETONS
     assert searched.status is PlanStatus.SOLVED and len(searched.attempts) > PLANNER_SKELETONS
@@ -202,8 +204,9 @@ def test_enumerate_needs_the_search_budget_to_reach_a_retrieval_goal() -> None:
 @pytest.mark.sim
 def test_success_reading_of_hand_made_final_states() -> None:
     """One reading of an episode (sweep.classify over execute.check), as both commands count."""
-    problem = load_planning_problem(TEST_PROBLEMS / "packing" / "packing-1-0.pddl")
-    name = problem.scene.objects[0].name
+    path = TEST_PROBLEMS / "packing" / "packing-1-0.pddl"
+    problem, scene = load_planning_problem(path), load_problem_scene(path)
+    name = scene.objects[0].name
     met = problem.with_goal(Goal.of(sorted(problem.true_geometric_facts())[:1]))
     solved = PlanResult(
         PlanStatus.SOLVED, problem.name, "greedy", (), (), 1.0, "pddl", (), (), (), StageSeconds()
@@ -219,9 +222,9 @@ def test_success_reading_of_hand_made_final_states() -> None:
         "fallen": (met, (step(fell=(name,)),), (False, "execution")),
         "fallen, then placed again": (met, (step(fell=(name,)), step()), (True, "")),
     }
-    with World(problem.scene) as world:  # the true final state is the scene as it stands
+    with SimRobot(scene) as robot:  # the true final state is the scene as it stands
         for case, (goal_problem, steps, (success, failure)) in cases.items():
-            execution = check(world, goal_problem, steps)
+            execution = check(robot, goal_problem, steps)
             got = classify(Episode(solved, (), execution))
             assert (got[0], got[2]) == (success, failure), case
     for status, failure in (

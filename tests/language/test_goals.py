@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.language.goals import (
     ACCEPTED_FORMS,
     GoalTextError,
@@ -20,6 +21,7 @@ from p2p_tamp.language.goals import (
     scene_locations,
 )
 from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem
+from p2p_tamp.sim.scene import Scene
 from p2p_tamp.symbolic.records import Fact, Goal
 from tests.conftest import PROBLEMS
 
@@ -31,8 +33,14 @@ def problem(name: str) -> PlanningProblem:
 
 
 @cache
+def scene(name: str) -> Scene:
+    family = name.rsplit("-", 2)[0]
+    return load_problem_scene(PROBLEMS / "test" / family / f"{name}.pddl")
+
+
+@cache
 def vocabulary(name: str) -> SceneVocabulary:
-    return SceneVocabulary.from_problem(problem(name))
+    return SceneVocabulary.from_problem(problem(name), scene(name))
 
 
 def goal(name: str, text: str) -> Goal:
@@ -250,7 +258,7 @@ def test_scene_locations_agree_with_the_init(name: str) -> None:
         if f.predicate in ("on", "inside")
     }
     containers = {f.args[0] for f in p.static_facts() if f.predicate == "container"}
-    assert scene_locations(p.scene, containers) == init
+    assert scene_locations(scene(name), containers) == init
 
 
 def test_parsing_is_deterministic() -> None:

@@ -10,13 +10,14 @@ import pytest
 import torch
 
 import p2p_tamp.proposers.llm  # noqa: F401  (registers "llm")
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.language.endpoint import LlmSettings
 from p2p_tamp.optimise.cem import CemConfig
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.planner.records import PlanResult, PlanStatus
 from p2p_tamp.proposers.base import ProposerConfig
-from p2p_tamp.sim.world import World
+from p2p_tamp.sim.robot import SimRobot
 from tests.conftest import PROBLEMS
 from tests.language.loopback import Loopback, Reply
 
@@ -42,8 +43,8 @@ def plan_with(settings: LlmSettings) -> PlanResult:
         cem=CemConfig(samples=64, iterations=2, elites=8),
     )
     problem = load_planning_problem(PACKING)
-    with World(problem.scene) as world:
-        return Planner(config, MODELS).plan(problem, world)
+    with SimRobot(load_problem_scene(PACKING)) as robot:
+        return Planner(config, MODELS).plan(problem, robot.observe())
 
 
 def test_the_llm_plan_is_optimised_and_returned() -> None:

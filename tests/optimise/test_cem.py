@@ -1,5 +1,5 @@
 """CEM over the shipped delta model on a real benchmark scene (packing-1-0: mug_1 from the table
-to shelf_low), observed through `Planner.observe`."""
+to shelf_low), detected through `Planner.detect`."""
 
 from __future__ import annotations
 
@@ -10,12 +10,16 @@ import numpy as np
 import pytest
 import torch
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.detect.detector import Detection
 from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus, optimise
 from p2p_tamp.optimise.evaluate import SURFACE_TOLERANCE
 from p2p_tamp.optimise.problem import OptimisationProblem, build_problem
+from p2p_tamp.perception.scene_map import SceneMap
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem
+from p2p_tamp.sim.robot import SimRobot
+from p2p_tamp.sim.scene import Scene
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton
 from tests.conftest import PROBLEMS
@@ -28,6 +32,8 @@ SMALL = CemConfig(samples=64, iterations=3, elites=8)
 class Setup:
     planner: Planner
     problem: PlanningProblem
+    scene: Scene
+    scene_map: SceneMap
     detection: Detection
 
     def optimisation_problem(self, detection: Detection | None = None) -> OptimisationProblem:
@@ -45,9 +51,9 @@ class Setup:
             sorted(self.problem.task.goal().facts),
             self.planner.thresholds,
             movable,
-            self.problem.fixed_centres(),
+            self.scene_map.centres(),
             # a detection of the test's making is not the map's scene: its clouds are the truth
-            self.problem.shelf_footprints() if detection is None else {},
+            self.scene_map.shelf_footprints() if detection is None else {},
         )
 
 
@@ -56,10 +62,11 @@ def setup() -> Iterator[Setup]:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # the machine's cores are shared
     planner = Planner(PlannerConfig(), PROBLEMS.parent / "learned_models")
-    problem = load_planning_problem(PACKING)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, seed=0)
-    yield Setup(planner, problem, detection)
+    problem, scene = load_planning_problem(PACKING), load_problem_scene(PACKING)
+    with SimRobot(scene) as robot:
+        observation = robot.observe()
+    detection = planner.detect(problem, observation, seed=0)
+    yield Setup(planner, problem, scene, observation.scene_map, detection)
     torch.set_num_threads(threads)
 
 
@@ -86,7 +93,7 @@ def test_cem_solves_a_feasible_placement(setup: Setup) -> None:
     assert Fact("on", ("mug_1", "shelf_low")) in {f.fact for f in result.trajectory[-1].facts}
     assert "mug_1" in result.trajectory[-1].displacements
     # and the placement really works in the simulator
-    with World(setup.problem.scene) as world:
+    with World(setup.scene) as world:
         outcome = world.apply("pick_and_place", "mug_1", "shelf_low", (float(x), float(y)))
         assert outcome.stable
         assert Fact("on", ("mug_1", "shelf_low")) in world.pddl_facts()

@@ -10,12 +10,13 @@ import pytest
 import torch
 from scipy.spatial import QhullError
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.optimise.cem import OptimiseStatus
 from p2p_tamp.optimise.greedy import _cloud_hulls, _collides, greedy
 from p2p_tamp.optimise.problem import CLEARANCE, OptimisationProblem
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
-from p2p_tamp.sim.world import World
+from p2p_tamp.sim.robot import SimRobot
 from p2p_tamp.symbolic.records import GroundAction, Skeleton
 from tests.conftest import PROBLEMS
 
@@ -28,8 +29,9 @@ def setup() -> Iterator[tuple[Planner, OptimisationProblem]]:
     torch.set_num_threads(1)
     planner = Planner(PlannerConfig(method="greedy"), PROBLEMS.parent / "learned_models")
     problem = load_planning_problem(PACKING)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, seed=0)
+    with SimRobot(load_problem_scene(PACKING)) as robot:
+        observation = robot.observe()
+    detection = planner.detect(problem, observation, seed=0)
     skeleton = Skeleton(
         tuple(
             GroundAction(name, (obj, surface))
@@ -40,6 +42,7 @@ def setup() -> Iterator[tuple[Planner, OptimisationProblem]]:
     optimisation = planner.optimisation_problem(
         problem,
         detection,
+        observation.scene_map,
         problem.bindings.to_primitives(skeleton),
         sorted(problem.task.goal().facts),
     )

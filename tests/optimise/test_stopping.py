@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 import torch
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.optimise.cem import ranking
 from p2p_tamp.optimise.evaluate import CONSTRAINTS, evaluate
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
-from p2p_tamp.sim.world import World
+from p2p_tamp.sim.robot import SimRobot
 from p2p_tamp.symbolic.planning import solve
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 from tests.conftest import PROBLEMS
@@ -28,12 +29,14 @@ def packing() -> tuple[Planner, OptimisationProblem, torch.Tensor]:
     torch.set_num_threads(1)
     planner = Planner(PlannerConfig(), PROBLEMS.parent / "learned_models")
     problem = load_planning_problem(PACKING_4)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, seed=0)
+    with SimRobot(load_problem_scene(PACKING_4)) as robot:
+        observation = robot.observe()
+    detection = planner.detect(problem, observation, seed=0)
     skeleton = solve(problem.task, "pyperplan").skeleton
     assert skeleton is not None
     steps = problem.bindings.to_primitives(skeleton)
-    opt = planner.optimisation_problem(problem, detection, steps, sorted(problem.task.goal().facts))
+    goal = sorted(problem.task.goal().facts)
+    opt = planner.optimisation_problem(problem, detection, observation.scene_map, steps, goal)
     rng = np.random.default_rng(0)
     params = np.zeros((256, opt.horizon, MAX_PARAMETERS), np.float32)
     for t, step in enumerate(opt.steps):

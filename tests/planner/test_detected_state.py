@@ -11,11 +11,15 @@ import numpy as np
 import pytest
 import torch
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.detect.detector import Detection
+from p2p_tamp.detect.state import map_support_facts
+from p2p_tamp.perception.scene_map import SceneMap
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem
 from p2p_tamp.sim.environment import SHELF_LOW, TABLE
-from p2p_tamp.sim.world import World
+from p2p_tamp.sim.robot import SimRobot
+from p2p_tamp.sim.scene import Scene
 from p2p_tamp.symbolic.records import Fact, SymbolicState
 from tests.conftest import PROBLEMS
 
@@ -39,6 +43,8 @@ def _one_thread() -> Iterator[None]:
 @dataclass(frozen=True)
 class Seen:
     problem: PlanningProblem
+    scene: Scene
+    scene_map: SceneMap
     detection: Detection
     default: SymbolicState
     without_feasibility: SymbolicState
@@ -55,18 +61,22 @@ class Seen:
     def present(self) -> np.ndarray:
         return self.detection.scene.mask[0].numpy()
 
+    def map_facts(self, points: np.ndarray, present: np.ndarray, facts: set[Fact]) -> set[Fact]:
+        names, objects = self.detection.names, self.problem.task.objects()
+        return map_support_facts(names, points, present, self.scene_map, objects, facts)
+
 
 def seen(path: str, method: str = "points2plans") -> Seen:
     planner = Planner(PlannerConfig(method=method), ROOT / "learned_models")
     ablated = Planner(
         PlannerConfig(method=method, feasibility_facts=False), ROOT / "learned_models"
     )
-    problem = load_planning_problem(path)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, seed=0)
-        default = planner.symbolic_state(problem, detection, world)
-        without = ablated.symbolic_state(problem, detection, world)
-    return Seen(problem, detection, default, without)
+    problem, scene = load_planning_problem(path), load_problem_scene(path)
+    with SimRobot(scene) as robot:
+        observation, truth = robot.observe(), robot.truth()
+    detection, default = planner.estimate(problem, observation, truth=truth)
+    _, without = ablated.estimate(problem, observation, truth=truth)
+    return Seen(problem, scene, observation.scene_map, detection, default, without)
 
 
 @pytest.fixture(scope="module")
@@ -120,27 +130,27 @@ def test_a_missing_support_comes_back_from_the_map(
     names = s.detection.names
     assert surface in names and s.present[names.index(surface)]  # a segmented surface
     supports = sorted(f for f in s.facts if f.predicate == "on" and f.args[1] == surface)
-    assert len(supports) == len(s.problem.scene.objects)  # every object's support was detected
+    assert len(supports) == len(s.scene.objects)  # every object's support was detected
     for support in supports:
         facts = s.facts - {support}
-        got = s.problem.map_support_facts(names, s.points, s.present, facts)
+        got = s.map_facts(s.points, s.present, facts)
         assert got == {support}, support
 
 
 def test_the_map_adds_nothing_where_supports_were_detected(retrieval: Seen) -> None:
     s = retrieval
-    assert s.problem.map_support_facts(s.detection.names, s.points, s.present, s.facts) == set()
+    assert s.map_facts(s.points, s.present, s.facts) == set()
 
 
 def test_the_map_gives_supports_only_to_present_movables(retrieval: Seen) -> None:
     s = retrieval
     names = s.detection.names
     facts = {f for f in s.facts if f.predicate != "on"}  # no support detected at all
-    got = s.problem.map_support_facts(names, s.points, s.present, facts)
-    assert got == {Fact("on", (o.name, SHELF_LOW)) for o in s.problem.scene.objects}
+    got = s.map_facts(s.points, s.present, facts)
+    assert got == {Fact("on", (o.name, SHELF_LOW)) for o in s.scene.objects}
     absent = s.present.copy()
     absent[names.index("box_1")] = False
-    got = s.problem.map_support_facts(names, s.points, absent, facts)
+    got = s.map_facts(s.points, absent, facts)
     assert got == {Fact("on", (n, SHELF_LOW)) for n in ("cup_1", "cylinder_1")}
 
 
@@ -150,4 +160,4 @@ def test_the_map_needs_the_cloud_on_the_surface(retrieval: Seen) -> None:
     lifted = s.points.copy()
     lifted[names.index("cup_1"), :, 2] += 0.05  # its bottom 5 cm above the shelf's top
     facts = s.facts - {Fact("on", ("cup_1", SHELF_LOW))}
-    assert s.problem.map_support_facts(names, lifted, s.present, facts) == set()
+    assert s.map_facts(lifted, s.present, facts) == set()

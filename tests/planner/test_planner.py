@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 import torch
 
-from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems
+from p2p_tamp.data.problems import SPLIT_SEEDS, generate_problems, load_problem_scene
 from p2p_tamp.detect.detector import Detection
 from p2p_tamp.optimise.cem import CemConfig, PredictedStep
+from p2p_tamp.perception.observation import Observation
 from p2p_tamp.planner import (
     PlanningProblem,
     PlanResult,
@@ -35,7 +36,7 @@ from p2p_tamp.planner.episode import (
     run_episode,
     witness,
 )
-from p2p_tamp.planner.execution import positions, run_step
+from p2p_tamp.planner.execution import run_step
 from p2p_tamp.planner.methods import Method, register_method
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.records import StageSeconds
@@ -43,8 +44,8 @@ from p2p_tamp.rollout.strategies import rollout_strategies
 from p2p_tamp.sim.catalogue import drawer_scene
 from p2p_tamp.sim.environment import SHELF_LOW
 from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
-from p2p_tamp.sim.scene import SceneError
-from p2p_tamp.sim.world import World
+from p2p_tamp.sim.robot import SimRobot
+from p2p_tamp.sim.scene import Scene, SceneError
 from p2p_tamp.symbolic.bindings import bindings_path_for, load_bindings
 from p2p_tamp.symbolic.pddl import PddlError, load_task
 from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, Skeleton
@@ -77,6 +78,12 @@ def _one_thread() -> Iterator[None]:
 @pytest.fixture(scope="module")
 def planner() -> Planner:
     return Planner(PlannerConfig(), ROOT / "learned_models")
+
+
+def observe(scene: Scene) -> Observation:
+    """The scene camera's observation of `scene` (raw form)."""
+    with SimRobot(scene) as robot:
+        return robot.observe()
 
 
 # ----------------------------------------------------------------------------- methods
@@ -119,23 +126,26 @@ def test_load_planning_problem(tmp_path: Path) -> None:
     problem = load_planning_problem(PACKING)
     assert problem.name == "packing-1-0"
     assert problem.task.domain_path.resolve() == KITCHEN.resolve()  # found upwards
-    assert {o.name for o in problem.scene.objects} == {"mug_1"}
+    assert {o.name for o in load_problem_scene(PACKING).objects} == {"mug_1"}
     assert problem.static_facts() == {Fact("hand-empty"), Fact("container", ("bin_1",))}
     assert problem.true_geometric_facts() == {Fact("on", ("mug_1", "table"))}
     movable, drawers = problem.types_of(("mug_1", "shelf_low", "table"))
     assert movable.tolist() == [True, False, False] and not drawers.any()
-    assert set(problem.fixed_centres()) >= {"bin_1"}
 
 
 def test_load_planning_problem_errors(tmp_path: Path) -> None:
     alone = tmp_path / "alone.pddl"
     shutil.copy(PACKING, alone)  # without its scene, and with no domains/ folder above
+    shipped = load_planning_problem(alone)  # the shipped kitchen domain
+    assert shipped.task.domain_path.read_text() == KITCHEN.read_text()
+    elsewhere = tmp_path / "other.pddl"
+    elsewhere.write_text(PACKING.read_text().replace("(:domain kitchen)", "(:domain pantry)"))
     with pytest.raises(
-        PddlError, match=r"no domains/kitchen\.pddl beside it or above; pass --domain"
+        PddlError, match=r"no domains/pantry\.pddl beside it or above, and no shipped domain"
     ):
-        load_planning_problem(alone)
+        load_planning_problem(elsewhere)
     with pytest.raises(SceneError, match=r"alone\.scene\.json: cannot read"):
-        load_planning_problem(alone, KITCHEN)
+        load_problem_scene(alone)
     with pytest.raises(PddlError, match="file not found"):
         load_planning_problem(tmp_path / "missing.pddl")
     no_domain = tmp_path / "nodomain.pddl"
@@ -156,9 +166,9 @@ class Planned:
 def packing_plan(planner: Planner, tmp_path_factory: pytest.TempPathFactory) -> Planned:
     problem = load_planning_problem(PACKING)
     scratch = tmp_path_factory.mktemp("planner-tmp")
-    with World(problem.scene) as world, pytest.MonkeyPatch.context() as patch:
+    with SimRobot(load_problem_scene(PACKING)) as robot, pytest.MonkeyPatch.context() as patch:
         patch.setattr(tempfile, "tempdir", str(scratch))  # where the call's temporary files go
-        result = planner.plan(problem, world)
+        result = planner.plan(problem, robot.observe())
     return Planned(problem, result, tuple(sorted(p.name for p in scratch.iterdir())))
 
 
@@ -178,12 +188,12 @@ def test_plan_and_execute_packing(packing_plan: Planned) -> None:
     assert len(result.predicted) == len(result.plan)
     assert result.attempts and result.attempts[-1].status.value == "solved"
     assert result.names and result.initial_points.shape == (len(result.names), 128, 3)
-    with World(problem.scene) as world:
-        outcome = execute(world, problem, result)
+    with SimRobot(load_problem_scene(PACKING)) as robot:
+        outcome = execute(robot, problem, result)
         assert outcome.success, outcome.reason
         assert outcome.goal_missing == ()
         assert set(problem.task.goal().facts) <= set(outcome.final_facts)
-        assert set(outcome.final_facts) == set(world.pddl_facts()) | problem.static_facts()
+        assert set(outcome.final_facts) == set(robot.world.pddl_facts()) | problem.static_facts()
     (step,) = outcome.steps
     assert step.error is not None and step.error < 0.05  # the prediction was close
 
@@ -225,8 +235,8 @@ def test_plans_from_detected_facts_not_from_init(
         Fact("on", ("mug_1", "shelf_low")),
         Fact("on", ("mug_1", "shelf_high")),
     }
-    with World(problem.scene) as world:
-        result = planner.plan(problem, world)
+    with SimRobot(load_problem_scene(wrong)) as robot:
+        result = planner.plan(problem, robot.observe())
     original = packing_plan.result
     assert result.status is PlanStatus.SOLVED
     assert result.detected == original.detected
@@ -242,11 +252,11 @@ def test_plans_from_detected_facts_not_from_init(
 def test_baselines_plan_and_execute(method: str) -> None:
     planner = Planner(PlannerConfig(method=method), ROOT / "learned_models")
     problem = load_planning_problem(PACKING)
-    with World(problem.scene) as world:
-        result = planner.plan(problem, world)
+    with SimRobot(load_problem_scene(PACKING)) as robot:
+        result = planner.plan(problem, robot.observe(), truth=robot.truth())
         assert result.status is PlanStatus.SOLVED and result.method == method
         assert result.predicted == ()  # neither predicts with the model
-        outcome = execute(world, problem, result)
+        outcome = execute(robot, problem, result)
     assert outcome.success, outcome.reason
     ((primitive, obj, target, _),) = _step_summary(result)
     assert (primitive, obj, target) == ("pick_and_place", "mug_1", "shelf_low")
@@ -262,9 +272,9 @@ def test_closed_loop_episode_record(monkeypatch: pytest.MonkeyPatch) -> None:
     )
     planner = Planner(config, ROOT / "learned_models")
     problem = load_planning_problem(DRAWER)
-    with World(problem.scene) as world:
-        episode = run_episode(planner, problem, world, execute_plan=True, closed_loop=True)
-        final = set(world.pddl_facts()) | problem.static_facts()
+    with SimRobot(load_problem_scene(DRAWER)) as robot:
+        episode = run_episode(planner, problem, robot, execute_plan=True, closed_loop=True)
+        final = set(robot.world.pddl_facts()) | problem.static_facts()
     assert episode.plan.status is PlanStatus.SOLVED
     execution = episode.execution
     assert execution is not None
@@ -296,13 +306,13 @@ DRAWER_TASK = """(define (problem drawer-memory) (:domain kitchen)
 """
 
 
-def catalogue_drawer_problem(tmp_path: Path, opening: float) -> PlanningProblem:
-    """The catalogue's drawer scene (box_1 in drawer_1, cup_1 on the table) as a problem."""
+def catalogue_drawer_problem(tmp_path: Path, opening: float) -> tuple[PlanningProblem, Scene]:
+    """The catalogue's drawer scene (box_1 in drawer_1, cup_1 on the table) and its problem."""
     path = tmp_path / "drawer-memory.pddl"
     path.write_text(DRAWER_TASK)
     task = load_task(KITCHEN, path)
     bindings = load_bindings(bindings_path_for(KITCHEN), task.problem)
-    return PlanningProblem(task, bindings, drawer_scene(opening))
+    return PlanningProblem(task, bindings), drawer_scene(opening)
 
 
 @pytest.mark.sim
@@ -314,12 +324,12 @@ def test_the_hybrid_rollout_sees_a_shut_drawer_open_once_it_is_pulled(
     from p2p_tamp.optimise.evaluate import evaluate
     from p2p_tamp.rollout.strategies import rollout
 
-    problem = catalogue_drawer_problem(tmp_path, 0.0)
+    problem, scene = catalogue_drawer_problem(tmp_path, 0.0)
     skeleton = Skeleton((GroundAction("open", ("drawer_1",)), GroundAction("close", ("drawer_1",))))
     steps = problem.bindings.to_primitives(skeleton)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, seed=0)
-    opt = planner.optimisation_problem(problem, detection, steps, [])
+    observation = observe(scene)
+    detection = planner.detect(problem, observation, seed=0)
+    opt = planner.optimisation_problem(problem, detection, observation.scene_map, steps, [])
     d = detection.names.index("drawer_1")
     assert opt.clearance == planner.config.clearance
     assert (
@@ -345,11 +355,11 @@ def test_the_hybrid_rollout_sees_a_shut_drawer_open_once_it_is_pulled(
     )  # fmt: skip
     assert bool((plain.relations[1].get("drawer_open", d) < 0.5).all())
     # A drawer seen open re-encodes as before: pushed shut, its copy reads as shut.
-    ajar = catalogue_drawer_problem(tmp_path, 0.2)
-    with World(ajar.scene) as world:
-        seen_open = planner.observe(ajar, world, seed=0)
+    ajar, ajar_scene = catalogue_drawer_problem(tmp_path, 0.2)
+    ajar_view = observe(ajar_scene)
+    seen_open = planner.detect(ajar, ajar_view, seed=0)
     (close,) = ajar.bindings.to_primitives(Skeleton((GroundAction("close", ("drawer_1",)),)))
-    opt_open = planner.optimisation_problem(ajar, seen_open, [close], [])
+    opt_open = planner.optimisation_problem(ajar, seen_open, ajar_view.scene_map, [close], [])
     assert opt_open.drawers.any() and not opt_open.shut_drawers.any()
 
 
@@ -358,12 +368,12 @@ def test_witnessing_the_drawer_shut_remembers_what_is_inside(
     planner: Planner, tmp_path: Path
 ) -> None:
     opening = 0.2
-    problem = catalogue_drawer_problem(tmp_path, opening)
+    problem, scene = catalogue_drawer_problem(tmp_path, opening)
     (close,) = problem.bindings.to_primitives(Skeleton((GroundAction("close", ("drawer_1",)),)))
-    with World(problem.scene) as world:
-        seen = planner.observe(problem, world, seed=0)
-        memory = witness(planner, problem, world, [(close, (opening,))])
-        assert world.drawer_opening < 0.01
+    with SimRobot(scene) as robot:
+        seen = planner.detect(problem, robot.observe(), seed=0)
+        memory = witness(planner, problem, robot, [(close, (opening,))])
+        assert robot.world.drawer_opening < 0.01
     assert set(memory) == {"box_1"}  # the cup stays in view; the box is shut in
     before = seen.scene.points[0, seen.names.index("box_1")].numpy().mean(0)
     after = memory["box_1"].mean(0)
@@ -373,19 +383,18 @@ def test_witnessing_the_drawer_shut_remembers_what_is_inside(
 
 @pytest.mark.sim
 def test_mask_noise_changes_what_the_planner_observes(planner: Planner, tmp_path: Path) -> None:
-    problem = catalogue_drawer_problem(tmp_path, 0.2)
+    problem, scene = catalogue_drawer_problem(tmp_path, 0.2)
     noisy = Planner(replace(planner.config, mask_kernel=10), ROOT / "learned_models")
-    with World(problem.scene) as world:
-        exact = planner.observe(problem, world, seed=0)
-        again = planner.observe(problem, world, seed=0)
-        blurred = noisy.observe(problem, world, seed=0)
+    view = observe(scene)
+    exact = planner.detect(problem, view, seed=0)
+    again = planner.detect(problem, view, seed=0)
+    blurred = noisy.detect(problem, view, seed=0)
     assert torch.equal(exact.scene.points, again.scene.points)
     assert bool(exact.scene.mask.equal(blurred.scene.mask))
     moved = (exact.scene.points[0] - blurred.scene.points[0]).norm(dim=-1).mean(-1)  # (M,)
     assert float(moved[exact.scene.mask[0]].max()) > 0.002  # some segment gained or lost rim
     cleaner = Planner(replace(noisy.config, clean_masks=True), ROOT / "learned_models")
-    with World(problem.scene) as world:
-        cleaned = cleaner.observe(problem, world, seed=0)
+    cleaned = cleaner.detect(problem, view, seed=0)
 
     def chamfer(a: Detection, b: Detection, name: str) -> float:
         i = a.names.index(name)
@@ -403,23 +412,22 @@ def test_mask_noise_changes_what_the_planner_observes(planner: Planner, tmp_path
 @pytest.mark.sim
 def test_observe_memory_fills_in_a_hidden_object(planner: Planner, tmp_path: Path) -> None:
     opening = 0.2
-    open_problem = catalogue_drawer_problem(tmp_path, opening)
-    with World(open_problem.scene) as world:
-        seen = planner.observe(open_problem, world, seed=0)
+    open_problem, open_scene = catalogue_drawer_problem(tmp_path, opening)
+    seen = planner.detect(open_problem, observe(open_scene), seed=0)
     box = seen.names.index("box_1")
     assert bool(seen.scene.mask[0, box])
     # where box_1 is once the drawer is shut: its cloud moved back with the drawer (+y)
     remembered = seen.scene.points[0, box].numpy() + np.array([0.0, opening, 0.0], np.float32)
 
-    closed_problem = catalogue_drawer_problem(tmp_path, 0.0)
-    with World(closed_problem.scene) as world:
-        blind = planner.observe(closed_problem, world, seed=0)
-        recalled = planner.observe(closed_problem, world, seed=0, memory={"box_1": remembered})
-        # memory is only used for what the camera cannot see
-        visible_cup = blind.scene.points[0, blind.names.index("cup_1")].numpy()
-        ignored = planner.observe(
-            closed_problem, world, seed=0, memory={"cup_1": np.zeros_like(visible_cup)}
-        )
+    closed_problem, closed_scene = catalogue_drawer_problem(tmp_path, 0.0)
+    view = observe(closed_scene)
+    blind = planner.detect(closed_problem, view, seed=0)
+    recalled = planner.detect(closed_problem, view, seed=0, memory={"box_1": remembered})
+    # memory is only used for what the camera cannot see
+    visible_cup = blind.scene.points[0, blind.names.index("cup_1")].numpy()
+    ignored = planner.detect(
+        closed_problem, view, seed=0, memory={"cup_1": np.zeros_like(visible_cup)}
+    )
     assert not bool(blind.scene.mask[0, box])
     assert all("box_1" not in f.fact.args for f in blind.facts)
     assert bool(recalled.scene.mask[0, box])
@@ -437,7 +445,7 @@ def test_observe_memory_fills_in_a_hidden_object(planner: Planner, tmp_path: Pat
 
 class ScriptedPlanner(Planner):
     """A planner whose plans are scripted; it records the memory each call was given and
-    observes the world (with that memory) as the real planner does."""
+    detects from the observation (with that memory) as the real planner does."""
 
     def __init__(self, script: Sequence[tuple[Sequence[PlanStep], Sequence[PredictedStep]]]):
         super().__init__(PlannerConfig(), ROOT / "learned_models")
@@ -447,10 +455,12 @@ class ScriptedPlanner(Planner):
     def plan(
         self,
         problem: PlanningProblem,
-        world: World,
+        observation: Observation,
+        *,
         memory: Mapping[str, np.ndarray] | None = None,
+        truth: object = None,
     ) -> PlanResult:
-        detection = self.observe(problem, world, self.config.seed, memory)
+        detection = self.detect(problem, observation, self.config.seed, memory)
         steps, predicted = self.script[len(self.calls)]
         result = PlanResult(
             PlanStatus.SOLVED,
@@ -482,7 +492,7 @@ BIN_SHIFT = (-0.95, 0.05, 0.0)  # cup_1 at (0.35, -0.45) into the bin at (-0.6, 
 def test_closed_loop_replans_with_the_predicted_cloud_of_a_hidden_object(tmp_path: Path) -> None:
     """Close the drawer (box_1 disappears), with a wrong prediction for cup_1 so the loop must
     replan: the replan gets box_1's predicted cloud as memory and sees box_1 through it."""
-    problem = catalogue_drawer_problem(tmp_path, 0.2)
+    problem, scene = catalogue_drawer_problem(tmp_path, 0.2)
     moved_box = (0.0, 0.2, 0.0)  # box_1 rides with the closing drawer
     first = (
         [CLOSE, TOSS_CUP],
@@ -495,8 +505,8 @@ def test_closed_loop_replans_with_the_predicted_cloud_of_a_hidden_object(tmp_pat
     )
     replan = ([TOSS_CUP], [PredictedStep("toss", {"cup_1": BIN_SHIFT}, (), 1)])
     planner = ScriptedPlanner([first, replan])
-    with World(problem.scene) as world:
-        episode = run_episode(planner, problem, world, execute_plan=True, closed_loop=True)
+    with SimRobot(scene) as robot:
+        episode = run_episode(planner, problem, robot, execute_plan=True, closed_loop=True)
     assert len(planner.calls) == 2
     (memory0, result0), (memory1, result1) = planner.calls
     assert memory0 is None
@@ -514,7 +524,7 @@ def test_closed_loop_replans_with_the_predicted_cloud_of_a_hidden_object(tmp_pat
 
 @pytest.mark.sim
 def test_closed_loop_memory_holds_only_objects_that_were_seen(tmp_path: Path) -> None:
-    problem = catalogue_drawer_problem(tmp_path, 0.0)  # box_1 shut in the drawer from the start
+    problem, scene = catalogue_drawer_problem(tmp_path, 0.0)  # box_1 shut in the drawer at first
     nudge = PlanStep("pick_and_place", "cup_1", "table", (0.3, -0.5))
     first = (
         [nudge, TOSS_CUP],
@@ -525,8 +535,8 @@ def test_closed_loop_memory_holds_only_objects_that_were_seen(tmp_path: Path) ->
     )
     replan = ([TOSS_CUP], [PredictedStep("toss", {"cup_1": BIN_SHIFT}, (), 1)])
     planner = ScriptedPlanner([first, replan])
-    with World(problem.scene) as world:
-        run_episode(planner, problem, world, execute_plan=True, closed_loop=True)
+    with SimRobot(scene) as robot:
+        run_episode(planner, problem, robot, execute_plan=True, closed_loop=True)
     assert len(planner.calls) == 2
     memory = planner.calls[1][0]
     assert memory is not None and "box_1" not in memory
@@ -583,11 +593,11 @@ def test_predicted_clouds() -> None:
 
 @pytest.mark.sim
 def test_run_step_reports_the_drawer_motion_of_close() -> None:
-    with World(drawer_scene(0.2)) as world:
-        origin = positions(world)
+    with SimRobot(drawer_scene(0.2)) as robot:
+        origin = robot.positions()
         predicted = PredictedStep("close", {"drawer_1": (0.0, 0.2, 0.0)}, (), 1.0)
-        outcome = run_step(world, CLOSE, predicted, origin)
-        assert world.drawer_opening == pytest.approx(0.0, abs=1e-6)  # it did close
+        outcome = run_step(robot, CLOSE, predicted, origin)
+        assert robot.world.drawer_opening == pytest.approx(0.0, abs=1e-6)  # it did close
     assert outcome.actual[1] == pytest.approx(0.2, abs=0.01)
     assert outcome.error is not None and outcome.error < 0.01
 
@@ -609,8 +619,7 @@ def test_a_goal_the_detected_state_already_holds_is_planned_not_crashed(planner:
     """The pddl proposer's plan for a goal that holds is empty; it is skipped, and the next
     proposer's skeletons are optimised and scored by the model (no IndexError)."""
     problem = load_planning_problem(PACKING).with_goal(Goal.of([Fact("on", ("mug_1", "table"))]))
-    with World(problem.scene) as world:
-        result = planner.plan(problem, world)
+    result = planner.plan(problem, observe(load_problem_scene(PACKING)))
     assert result.status in (PlanStatus.SOLVED, PlanStatus.INFEASIBLE)
     assert all(a.skeleton for a in result.attempts)  # no empty skeleton was optimised
     assert {a.proposer for a in result.attempts} <= {"pddl", "enumerate"}
@@ -624,9 +633,10 @@ def test_what_the_drawer_walls_hide_is_seen_from_above(planner: Planner) -> None
     replans (again up to an `open`: cylinder_1 is still unseen). That one shows nothing new from
     the scene's camera, so instead of making the same partial plan again the episode looks from
     above the drawer once, remembers cylinder_1's cloud from that view and plans the rest."""
-    problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl")
-    with World(problem.scene) as world:
-        episode = run_episode(planner, problem, world, execute_plan=True)
+    path = PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl"
+    problem = load_planning_problem(path)
+    with SimRobot(load_problem_scene(path)) as robot:
+        episode = run_episode(planner, problem, robot, execute_plan=True)
     assert not episode.plan.complete and [s.primitive for s in episode.plan.plan] == ["open"]
     partial, final = episode.replans
     assert not partial.complete and [s.primitive for s in partial.plan] == ["open"]
@@ -643,10 +653,12 @@ def test_a_goal_on_a_hidden_object_is_not_left_to_the_model(planner: Planner) ->
     drawer. The model scores only what clouds show, so on its word the goal would hold after any
     skeleton that leaves the drawer shut (enumerate's first ones: it accepted a pick-and-place of
     nothing relevant). Only a skeleton reaching the goal symbolically is planned: up to `open`."""
-    problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-1-1.pddl")
+    path = PROBLEMS / "test" / "drawer" / "drawer-1-1.pddl"
+    problem = load_planning_problem(path)
     config = replace(planner.config, proposers=("enumerate",), skeletons=50)
-    with World(problem.scene) as world:
-        result = Planner(config, ROOT / "learned_models").plan(problem, world)
+    result = Planner(config, ROOT / "learned_models").plan(
+        problem, observe(load_problem_scene(path))
+    )
     assert result.status is PlanStatus.SOLVED and not result.complete
     assert [s.primitive for s in result.plan] == ["open"]
     assert all(a.reaches_goal for a in result.attempts)  # no other skeleton was optimised
@@ -654,14 +666,15 @@ def test_a_goal_on_a_hidden_object_is_not_left_to_the_model(planner: Planner) ->
 
 @pytest.mark.sim
 def test_look_into_finds_only_what_the_scene_camera_misses(planner: Planner) -> None:
-    problem = load_planning_problem(PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl")
-    with World(problem.scene) as world:
-        cabinet = world.scene.environment.cabinet
+    path = PROBLEMS / "test" / "drawer" / "drawer-3-13.pddl"
+    problem = load_planning_problem(path)
+    with SimRobot(load_problem_scene(path)) as robot:
+        cabinet = robot.world.scene.environment.cabinet
         assert cabinet is not None
-        world.apply("open", "drawer_1", "drawer_1", (cabinet.max_opening,))
-        observed = planner.observe(problem, world, seed=0)
-        seen = look_into(planner, problem, world, 0, observed)
-        truth = positions(world)["cylinder_1"]
+        robot.execute(PlanStep("open", "drawer_1", None, (cabinet.max_opening,)))
+        observed = planner.detect(problem, robot.observe(), seed=0)
+        seen = look_into(planner, problem, robot, 0, observed)
+        truth = robot.positions()["cylinder_1"]
     shown = dict(zip(observed.names, observed.scene.mask[0].tolist(), strict=True))
     assert not shown["cylinder_1"] and shown["mesh_1"]
     assert set(seen) == {"cylinder_1"}
@@ -680,10 +693,10 @@ def test_a_shelf_the_view_half_hides_is_completed_from_the_map(
         shift=GENERALIZATION_SHIFTS["views"],
     )  # fmt: skip
     problem = load_planning_problem(made.pddl_path, KITCHEN)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, seed=0)
-        seen = planner.clouds(problem, world, seed=0).cloud(SHELF_LOW)[:, 1]
-    lo, hi = problem.shelf_footprints()[SHELF_LOW]
+    view = observe(load_problem_scene(made.pddl_path))
+    detection = planner.detect(problem, view, seed=0)
+    seen = planner.clouds(problem, view, seed=0).cloud(SHELF_LOW)[:, 1]
+    lo, hi = view.scene_map.shelf_footprints()[SHELF_LOW]
     assert float(seen.max() - seen.min()) < 0.6 * (hi[1] - lo[1])
     # the model sees the board completed from the map
     completed = detection.scene.points[0, detection.names.index(SHELF_LOW), :, 1]
@@ -692,7 +705,9 @@ def test_a_shelf_the_view_half_hides_is_completed_from_the_map(
     steps = problem.bindings.to_primitives(
         Skeleton((pick, GroundAction("place", ("cup_1", SHELF_LOW))))
     )
-    (place_step,) = planner.optimisation_problem(problem, detection, steps, ()).steps
+    (place_step,) = planner.optimisation_problem(
+        problem, detection, view.scene_map, steps, ()
+    ).steps
     assert place_step.region is not None
     np.testing.assert_allclose(place_step.region.low, lo)
     np.testing.assert_allclose(place_step.region.high, hi)
@@ -702,10 +717,11 @@ def test_a_shelf_the_view_half_hides_is_completed_from_the_map(
 @pytest.mark.parametrize("name", ["packing/packing-4-1", "multi-retrieval/multi-retrieval-5-0"])
 def test_the_training_view_of_the_shelves_is_not_completed(planner: Planner, name: str) -> None:
     # multi-retrieval-5-0: objects stand on a shelf and hide part of it, as in training
-    problem = load_planning_problem(PROBLEMS / "test" / f"{name}.pddl")
-    with World(problem.scene) as world:
-        clouds = planner.clouds(problem, world, seed=0)
-        detection = planner.observe(problem, world, seed=0)
+    path = PROBLEMS / "test" / f"{name}.pddl"
+    problem = load_planning_problem(path)
+    view = observe(load_problem_scene(path))
+    clouds = planner.clouds(problem, view, seed=0)
+    detection = planner.detect(problem, view, seed=0)
     seen = detection.scene.mask[0].numpy()
     np.testing.assert_array_equal(
         detection.scene.points[0].numpy()[seen], clouds.points[clouds.valid]

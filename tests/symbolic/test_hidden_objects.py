@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem, with_initial_state
+from p2p_tamp.detect.state import hidden_object_facts
+from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem
 from p2p_tamp.symbolic.pddl import PddlTask, load_task
 from p2p_tamp.symbolic.planning import solve
 from p2p_tamp.symbolic.records import Fact, GroundAction, PlanStatus, SymbolicState
@@ -35,7 +36,7 @@ def state(*texts: str) -> SymbolicState:
 
 
 def task_from(state: SymbolicState, folder: Path) -> PddlTask:
-    return with_initial_state(drawer_task(), state, folder)
+    return drawer_task().with_initial_state(state)
 
 
 #: The drawer opened a little: box_1 seen in it, mesh_1 hidden at its back.
@@ -131,8 +132,9 @@ NAMES = ("mesh_1", "box_1", "drawer_1", "table")
 
 
 def hidden_facts(present: Iterable[bool], *facts: str) -> set[Fact]:
-    return drawer_problem().hidden_object_facts(
-        NAMES, np.array(list(present)), {Fact.parse(f) for f in facts}
+    objects = drawer_problem().task.objects()
+    return hidden_object_facts(
+        NAMES, np.array(list(present)), objects, {Fact.parse(f) for f in facts}
     )
 
 

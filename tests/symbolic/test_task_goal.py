@@ -110,8 +110,8 @@ def test_planning_problem_with_goal() -> None:
     assert isinstance(changed, PlanningProblem) and changed is not original
     assert changed.task.goal() == wanted
     assert original.task.goal() == task().goal()
-    # the rest of the problem is kept: scene, bindings, name, static facts
-    assert changed.scene is original.scene and changed.bindings is original.bindings
+    # the rest of the problem is kept: bindings, name, static facts
+    assert changed.bindings is original.bindings
     assert changed.name == original.name == "packing-4-0"
     assert changed.static_facts() == original.static_facts()
     with pytest.raises(
@@ -136,20 +136,18 @@ def test_with_initial_state_is_what_parsing_the_written_problem_gives(
     problem, and the same PDDL for the planners, as parsing the file written for it."""
     from unified_planning.io import PDDLWriter
 
-    from p2p_tamp.planner.problem import with_initial_state
-
     task = load_planning_problem(PROBLEMS / "test" / f"{problem}.pddl").task
     facts = sorted(task.initial_state().facts)
     movable = sorted(o for o, kind in task.objects().items() if kind == "movable")
     # Drop a fact, put one object on another, keep the rest.
     state = SymbolicState(frozenset({*facts[1:], Fact("on", (movable[0], movable[-1]))}))
-    detected = with_initial_state(task, state, tmp_path)
-    parsed = load_task(task.domain_path, detected.problem_path)
+    detected = task.with_initial_state(state)
+    written = tmp_path / "detected.pddl"
+    written.write_text(detected.to_pddl("init: detected"))
+    parsed = load_task(task.domain_path, written)
     assert detected.initial_state() == parsed.initial_state() == state
     assert detected.problem == parsed.problem
     assert PDDLWriter(detected.problem).get_problem() == PDDLWriter(parsed.problem).get_problem()
     assert task.initial_state().facts == frozenset(facts), "the original is unchanged"
     with pytest.raises(ValueError, match="init on\\(nothing, table\\): unknown object"):
-        task.with_initial_state(
-            SymbolicState(frozenset({Fact("on", ("nothing", "table"))})), tmp_path
-        )
+        task.with_initial_state(SymbolicState(frozenset({Fact("on", ("nothing", "table"))})))

@@ -11,13 +11,15 @@ import numpy as np
 import pytest
 import torch
 
+from p2p_tamp.data.problems import load_problem_scene
+from p2p_tamp.optimise.oracle import BOUNDS_SLACK, _joint_packing
 from p2p_tamp.optimise.problem import StepSpec, build_problem
-from p2p_tamp.planner.oracle import BOUNDS_SLACK, _joint_packing
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem
 from p2p_tamp.sim.environment import SHELF_LOW, environment_parts
 from p2p_tamp.sim.geometry import FclBody, body_distance, object_pieces, world_aabbs
 from p2p_tamp.sim.packing import PLACE_CLEARANCE, STRUCTURE_CLEARANCE, pack_on_shelf
+from p2p_tamp.sim.robot import SimRobot, scene_map
 from p2p_tamp.sim.scene import Scene, SceneObject
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton
@@ -33,6 +35,11 @@ NAMES = ("mug_1", "cylinder_1", "cylinder_2", "cup_1")
 @cache
 def problem() -> PlanningProblem:
     return load_planning_problem(PACKING)
+
+
+@cache
+def the_scene() -> Scene:
+    return load_problem_scene(PACKING)
 
 
 def facts() -> set[Fact]:
@@ -55,7 +62,8 @@ def steps_of(plan: Skeleton, p: PlanningProblem | None = None) -> tuple[StepSpec
     """StepSpecs with the bindings' bounds around each target's centre, from the map or the
     scene (no detection)."""
     p = p or problem()
-    centres = {**p.fixed_centres(), **{o.name: o.position for o in p.scene.objects}}
+    fixed = scene_map(the_scene()).centres()
+    centres = {**fixed, **{o.name: o.position for o in the_scene().objects}}
     specs = []
     for step in p.bindings.to_primitives(plan):
         frames = [q.frame for q in step.parameters]
@@ -103,7 +111,7 @@ def assert_within(params: np.ndarray, step: StepSpec) -> None:
 
 
 def test_every_place_step_gets_a_joint_packing_over_the_shelf() -> None:
-    scene = problem().scene
+    scene = the_scene()
     steps = goal_steps()
     out = packed(scene, steps, facts())
     assert sorted(out) == [0, 1, 2, 3]
@@ -139,7 +147,7 @@ def test_only_the_last_placement_of_an_object_on_a_surface_gets_one() -> None:
             ("mug_1", SHELF_LOW, SHELF_LOW),
         )
     )
-    out = packed(problem().scene, steps, facts())
+    out = packed(the_scene(), steps, facts())
     assert sorted(out) == [1, 2]
 
 
@@ -158,20 +166,20 @@ def test_placements_onto_a_movable_or_into_the_bin_get_none() -> None:
         ("pick_and_place", SHELF_LOW),
         ("pick_and_toss", "bin_1"),
     ]
-    out = packed(problem().scene, steps, facts())
+    out = packed(the_scene(), steps, facts())
     assert sorted(out) == [1]
     assert_within(out[1], steps[1])
 
 
 def test_a_packing_outside_the_steps_bounds_is_left_out() -> None:
     steps = list(goal_steps())
-    full = packed(problem().scene, steps, facts())
+    full = packed(the_scene(), steps, facts())
     # cup_1's bounds shrunk to a strip in front of where the packing puts it, beyond the slack
     t = NAMES.index("cup_1")
     high = steps[t].high.copy()
     high[1] = full[t][1] - BOUNDS_SLACK - 0.01
     steps[t] = replace(steps[t], high=high)
-    out = packed(problem().scene, steps, facts())
+    out = packed(the_scene(), steps, facts())
     assert sorted(out) == [i for i in range(4) if i != t]
     for i in out:
         np.testing.assert_array_equal(out[i], full[i])  # the others keep their places
@@ -179,7 +187,7 @@ def test_a_packing_outside_the_steps_bounds_is_left_out() -> None:
 
 @pytest.mark.sim
 def test_objects_that_stay_on_the_surface_are_obstacles() -> None:
-    scene = problem().scene
+    scene = the_scene()
     _, hi = shelf_box(scene)
     others = NAMES[:3]
     free = pack_on_shelf(scene, others, keep_orientation=True)
@@ -218,16 +226,17 @@ def test_every_place_step_of_the_planners_own_problem_gets_a_candidate() -> None
     torch.set_num_threads(1)
     p = problem()
     planner = Planner(PlannerConfig(method="oracle"), PROBLEMS.parent / "learned_models")
-    with World(p.scene) as world:
-        detection = planner.observe(p, world, seed=0)
-        true = set(world.pddl_facts())
+    with SimRobot(the_scene()) as robot:
+        observation = robot.observe()
+        true = set(robot.world.pddl_facts())
+    detection = planner.detect(p, observation, seed=0)
     primitives = p.bindings.to_primitives(skeleton(*((n, "table", SHELF_LOW) for n in NAMES)))
     movable, _ = p.types_of(detection.names)
     opt = build_problem(
         detection, primitives, sorted(p.task.goal().facts), planner.thresholds, movable,
-        p.fixed_centres(), p.shelf_footprints(),
+        observation.scene_map.centres(), observation.scene_map.shelf_footprints(),
     )  # fmt: skip
-    out = packed(p.scene, opt.steps, true)
+    out = packed(the_scene(), opt.steps, true)
     for t in out:
         assert_within(out[t], opt.steps[t])
     assert sorted(out) == [0, 1, 2, 3]

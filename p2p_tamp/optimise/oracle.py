@@ -1,4 +1,5 @@
 """The oracle: parameters checked on the true simulator state, an upper bound for the methods.
+The one optimiser that imports the simulator: it is given the true scene as privileged input.
 
 For each step, candidates are tried by executing them on a copy of the true state; the first
 whose execution is stable (nothing fell, no interpenetration) and gives the step's symbolic effect
@@ -30,16 +31,20 @@ BOUNDS_SLACK: Final = 0.01
 
 
 def oracle(
-    world: World, problem: OptimisationProblem, samples: int, rng: np.random.Generator
+    state: Scene,
+    facts: frozenset[Fact],
+    problem: OptimisationProblem,
+    samples: int,
+    rng: np.random.Generator,
 ) -> OptimiseResult:
-    """Choose parameters on the true state of `world` (left unchanged)."""
+    """Choose parameters on the true state `state` (the simulator's scene as it is now, where
+    `facts` hold), in a sandbox world of its own."""
     start = time.perf_counter()
-    state = world.scene
     h = problem.horizon
     chosen = np.zeros((h, MAX_PARAMETERS), np.float32)
     rejections = {c: [0] * h for c in CONSTRAINTS}
     found = True
-    packed = _joint_packing(state, problem.steps, set(world.pddl_facts()), rng)
+    packed = _joint_packing(state, problem.steps, set(facts), rng)
     with World(state, validate=False) as sandbox:
         current = state
         for t, step in enumerate(problem.steps):
@@ -54,9 +59,9 @@ def oracle(
                 sandbox.reset(current, validate=False)
                 target = step.target if step.target is not None else step.obj
                 outcome = sandbox.apply(step.primitive, step.obj, target, tuple(draw[: step.dims]))
-                facts = set(sandbox.pddl_facts())
+                after = set(sandbox.pddl_facts())
                 effect = step.target is None or any(
-                    Fact(p, (step.obj, step.target)) in facts for p in ("on", "inside")
+                    Fact(p, (step.obj, step.target)) in after for p in ("on", "inside")
                 )
                 if outcome.stable and effect:
                     accepted = draw

@@ -1,7 +1,7 @@
 """`p2p bench plan`: planning speed on 4-object constrained packing.
 
-* plan: wall time from observation to plan (`Planner.plan`: render, segment, encode, detect,
-  propose, optimise) on shipped test problems, median over problems;
+* plan: wall time from the camera to a plan (the simulator's render, then `Planner.plan`:
+  segment, encode, detect, propose, optimise) on shipped test problems, median over problems;
 * rollout: the batched hybrid rollout of one CEM population (first observation encoded once and
   broadcast, only moved clouds re-encoded) against Algorithm 1 as written (a loop over the K
   candidates that encodes o_1 and re-encodes every object after every step), same model, same K;
@@ -19,32 +19,34 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.model.rd_model import RDModel, action_input
 from p2p_tamp.optimise.evaluate import evaluate
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
 from p2p_tamp.rollout.strategies import MOVE_THRESHOLD
-from p2p_tamp.sim.world import World
+from p2p_tamp.shipped import MODELS
+from p2p_tamp.sim.robot import SimRobot
 from p2p_tamp.symbolic.planning import solve
 from p2p_tamp.translate import action_rows
 from p2p_tamp.vocabulary import MAX_PARAMETERS, PRIMITIVES
 
 
 def bench_plan(
-    problems: list[Path], config: PlannerConfig, model_dir: str = "learned_models"
+    problems: list[Path], config: PlannerConfig, model_dir: str = str(MODELS)
 ) -> dict[str, object]:
     """Median seconds of `Planner.plan` over `problems` (each planned once, after a warm-up)."""
     planner = Planner(config, model_dir)
     seconds, statuses = [], []
     warm = load_planning_problem(problems[0])
-    with World(warm.scene) as world:
-        planner.plan(warm, world)  # first call: lazy imports, allocator warm-up
+    with SimRobot(load_problem_scene(problems[0])) as robot:
+        planner.plan(warm, robot.observe())  # first call: lazy imports, allocator warm-up
     for path in problems:
         problem = load_planning_problem(path)
-        with World(problem.scene) as world:
+        with SimRobot(load_problem_scene(path)) as robot:
             start = time.perf_counter()
-            result = planner.plan(problem, world)
+            result = planner.plan(problem, robot.observe())
             seconds.append(time.perf_counter() - start)
             statuses.append(result.status.value)
     return {
@@ -55,7 +57,7 @@ def bench_plan(
 
 
 def bench_stopping(
-    problems: list[Path], config: PlannerConfig, model_dir: str = "learned_models"
+    problems: list[Path], config: PlannerConfig, model_dir: str = str(MODELS)
 ) -> dict[str, object]:
     """Seconds of `Planner.plan` on each of `problems` with `config.cem.stop_candidates` off and
     on, one after the other (after a warm-up), and whether the two plans are the same."""
@@ -69,13 +71,14 @@ def bench_stopping(
     for index, path in enumerate(problems):
         problem = load_planning_problem(path)
         plans = []
-        with World(problem.scene) as world:
+        with SimRobot(load_problem_scene(path)) as robot:
+            observation = robot.observe()
             if index == 0:
-                planner.plan(problem, world)  # first call: lazy imports, allocator warm-up
+                planner.plan(problem, observation)  # first call: lazy imports, allocator warm-up
             for name, mode in modes.items():
                 planner.config = mode
                 start = time.perf_counter()
-                result = planner.plan(problem, world)
+                result = planner.plan(problem, observation)
                 seconds[name].append(time.perf_counter() - start)
                 plans.append(
                     (result.status, [(s.primitive, s.object, s.params) for s in result.plan])
@@ -129,19 +132,21 @@ def loop_rollout(model: RDModel, problem: OptimisationProblem, params: torch.Ten
 
 
 def bench_rollout(
-    problem_path: Path, samples: int = 256, model_dir: str = "learned_models", seed: int = 0
+    problem_path: Path, samples: int = 256, model_dir: str = str(MODELS), seed: int = 0
 ) -> dict[str, object]:
     """Seconds of one batched population rollout + constraint check against the per-candidate
     loop, on the first pyperplan skeleton of `problem_path`."""
     planner = Planner(PlannerConfig(), model_dir)
     problem = load_planning_problem(problem_path)
-    with World(problem.scene) as world:
-        detection = planner.observe(problem, world, seed)
+    with SimRobot(load_problem_scene(problem_path)) as robot:
+        observation = robot.observe()
+    detection = planner.detect(problem, observation, seed)
     skeleton = solve(problem.task, "pyperplan").skeleton
     assert skeleton is not None
     opt = planner.optimisation_problem(
         problem,
         detection,
+        observation.scene_map,
         problem.bindings.to_primitives(skeleton),
         sorted(problem.task.goal().facts),
     )

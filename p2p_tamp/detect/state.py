@@ -1,0 +1,170 @@
+"""State estimation in one place: clouds + the map + the problem's objects and static facts →
+detected facts → the symbolic state the proposers plan from, in memory.
+
+* the clouds: an observation's segments in its order, then each movable object of the problem
+  that it does not name, as not seen; clouds remembered from earlier (`memory`) stand in for
+  objects not seen now; a shelf board the view shows only in part is completed from the map;
+* the detected facts: the model's relations above the checkpoint's thresholds
+  (:func:`~p2p_tamp.detect.detector.detect`);
+* the map's facts: on(x, s) for a map surface s that no cloud shows (the table in the largest
+  scenes), and inside(x, d) + hidden(x) for a movable object no cloud shows when exactly one
+  drawer is detected (the one place it can be out of sight);
+* the problem's static facts (hand-empty, container), which no camera shows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+
+from p2p_tamp.detect.detector import Detection, detect
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.perception.clouds import SceneClouds
+from p2p_tamp.perception.completion import complete_surface
+from p2p_tamp.perception.scene_map import SceneMap
+from p2p_tamp.symbolic.facts import FactThresholds
+from p2p_tamp.symbolic.records import Fact, SymbolicState
+from p2p_tamp.translate import SceneTensors
+
+#: A cloud whose lowest point is this close to a map surface's top rests on it (m).
+SUPPORT_GAP: Final = 0.02
+
+
+def type_masks(names: tuple[str, ...], objects: Mapping[str, str]) -> tuple[np.ndarray, np.ndarray]:
+    """(M,) bool movable and drawer masks for segment `names`, from the problem's object types
+    (name → type)."""
+    movable = np.array([objects.get(n) == "movable" for n in names], bool)
+    drawers = np.array([objects.get(n) == "drawer" for n in names], bool)
+    return movable, drawers
+
+
+def with_unseen(clouds: SceneClouds, objects: Mapping[str, str]) -> SceneClouds:
+    """`clouds` with a not-seen slot appended for each movable object of the problem that the
+    observation does not name (in the problem's order)."""
+    extra = [n for n, t in objects.items() if t == "movable" and n not in clouds.names]
+    if not extra:
+        return clouds
+    m, p = len(extra), clouds.points.shape[1]
+    return SceneClouds(
+        (*clouds.names, *extra),
+        np.concatenate([clouds.points, np.zeros((m, p, 3), np.float32)]),
+        np.concatenate([clouds.visible_pixels, np.zeros(m, np.int64)]),
+        np.concatenate([clouds.valid, np.zeros(m, bool)]),
+    )
+
+
+def detect_scene(
+    model: RDModel,
+    thresholds: FactThresholds,
+    clouds: SceneClouds,
+    scene_map: SceneMap,
+    objects: Mapping[str, str],
+    rng: np.random.Generator,
+    memory: Mapping[str, np.ndarray] | None = None,
+) -> Detection:
+    """Encode `clouds` once and detect facts. memory: clouds (P, 3) of objects seen earlier,
+    used where `clouds` does not show them now; rng: for completing shelf boards."""
+    clouds = with_unseen(clouds, objects)
+    points, present = clouds.points.copy(), clouds.valid.copy()
+    for i, name in enumerate(clouds.names):
+        if not present[i] and memory is not None and name in memory:
+            points[i], present[i] = memory[name], True
+    movable, drawers = type_masks(clouds.names, objects)
+    on_table = points[present & movable].reshape(-1, 3)
+    shelves = scene_map.shelf_footprints()
+    for i, name in enumerate(clouds.names):
+        if present[i] and name in shelves:
+            points[i] = complete_surface(points[i], *shelves[name], on_table, rng)
+    scene = SceneTensors.from_clouds(clouds.names, points, present)
+    return detect(model, thresholds, scene, movable, drawers)
+
+
+def map_support_facts(
+    names: tuple[str, ...],
+    points: np.ndarray,
+    present: np.ndarray,
+    scene_map: SceneMap,
+    objects: Mapping[str, str],
+    facts: set[Fact],
+) -> set[Fact]:
+    """on(x, s) for surfaces s of the map: a present movable object with no detected support in
+    `facts` whose cloud's bottom lies within SUPPORT_GAP of s's top and whose centre is over s's
+    footprint (the table the camera does not segment in the largest scenes).
+    points (M, P, 3) world frame; present (M,) bool."""
+    supported = {f.args[0] for f in facts if f.predicate in ("on", "inside")}
+    movable, _ = type_masks(names, objects)
+    out: set[Fact] = set()
+    for box in scene_map.supports():
+        lo, hi = box.footprint()
+        for i, name in enumerate(names):
+            if not (present[i] and movable[i]) or name in supported:
+                continue
+            centre = (points[i].max(0) + points[i].min(0)) / 2
+            near = abs(float(points[i, :, 2].min()) - box.top) <= SUPPORT_GAP
+            if near and np.all(centre[:2] >= lo) and np.all(centre[:2] <= hi):
+                out.add(Fact("on", (name, box.name)))
+    return out
+
+
+def hidden_object_facts(
+    names: tuple[str, ...], present: np.ndarray, objects: Mapping[str, str], facts: set[Fact]
+) -> set[Fact]:
+    """inside(x, d) and hidden(x) for each movable object of the problem that no cloud shows,
+    when exactly one drawer is detected (closed, or opened too little to show its back): the
+    only place a named object can be out of sight. A prior of the planner (what the robot last
+    saw), not a detection; a plan that needs x is made up to the step that opens the drawer
+    (further) and continued once x is seen."""
+    drawers = {f.args[0] for f in facts if f.predicate in ("closed", "opened")}
+    if len(drawers) != 1:
+        return set()
+    (drawer,) = drawers
+    hidden = unseen_objects(names, present, objects)
+    return {Fact("inside", (n, drawer)) for n in hidden} | {Fact("hidden", (n,)) for n in hidden}
+
+
+def unseen_objects(
+    names: tuple[str, ...], present: np.ndarray, objects: Mapping[str, str]
+) -> list[str]:
+    """The problem's movable objects that no cloud (nor memory) shows; present (M,) bool."""
+    visible = {n for n, ok in zip(names, present, strict=True) if ok}
+    return [n for n, t in objects.items() if t == "movable" and n not in visible]
+
+
+@dataclass(frozen=True)
+class StateFacts:
+    """The symbolic state and where its facts came from."""
+
+    state: SymbolicState
+    #: the problem's movable objects that no cloud shows and no fact explains (nothing of the
+    #: plan may move them)
+    unexplained: tuple[str, ...]
+
+
+def symbolic_state(
+    detection: Detection,
+    scene_map: SceneMap,
+    objects: Mapping[str, str],
+    static: frozenset[Fact],
+    *,
+    feasibility_facts: bool = True,
+    true_facts: frozenset[Fact] | None = None,
+) -> StateFacts:
+    """The state the proposers plan from: the detected facts, the map's facts and `static`;
+    `true_facts` instead of the detected and map facts for a privileged method (the oracle).
+    feasibility_facts False leaves Blocking out (Points2Plans−Feasibility)."""
+    names, present = detection.names, detection.scene.mask[0].numpy()
+    if true_facts is not None:
+        facts = set(true_facts)
+    else:
+        facts = {f.fact for f in detection.facts}
+        points = detection.scene.points[0].numpy()
+        facts |= map_support_facts(names, points, present, scene_map, objects, facts)
+        facts |= hidden_object_facts(names, present, objects, facts)
+    if not feasibility_facts:
+        facts = {f for f in facts if f.predicate != "blocking"}
+    hidden = {f.args[0] for f in facts if f.predicate == "hidden"}
+    unexplained = tuple(n for n in unseen_objects(names, present, objects) if n not in hidden)
+    return StateFacts(SymbolicState(frozenset(facts) | static), unexplained)

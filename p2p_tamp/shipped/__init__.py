@@ -1,0 +1,21 @@
+"""The shipped kitchen domain (with its bindings) and checkpoints, as package data: found from
+wherever the package is installed, not from the working directory. In a source checkout these
+are links to the repository's `domains/` and `learned_models/`; a wheel holds copies."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+from typing import Final
+
+#: The package's own folder of shipped files (a real directory: the package is not zipped).
+ROOT: Final = Path(str(files(__name__)))
+#: The shipped checkpoints, one folder per variant (`delta`, `absolute`, `erd`, `pairwise`).
+MODELS: Final = ROOT / "learned_models"
+DOMAINS: Final = ROOT / "domains"
+
+
+def shipped_domain(name: str) -> Path | None:
+    """The shipped `<name>.pddl` (its bindings beside it), or None when none is shipped."""
+    path = DOMAINS / f"{name}.pddl"
+    return path if path.is_file() else None
