@@ -1,8 +1,9 @@
 """State estimation in one place: clouds + the map + the problem's objects and static facts →
 detected facts → the symbolic state the proposers plan from, in memory.
 
-* the clouds: an observation's segments in its order, then each movable object of the problem
-  that it does not name, as not seen; clouds remembered from earlier (`memory`) stand in for
+* the clouds: an observation's segments in its order, then each object of the problem that it
+  does not name: a shelf board of the map with a cloud of its top face, a movable object as not
+  seen; clouds remembered from earlier (`memory`) stand in for
   objects not seen now; a shelf board the view shows only in part is completed from the map;
 * the detected facts: the model's relations above the checkpoint's thresholds
   (:func:`~p2p_tamp.detect.detector.detect`);
@@ -23,7 +24,7 @@ import numpy as np
 from p2p_tamp.detect.detector import Detection, detect
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.perception.clouds import SceneClouds
-from p2p_tamp.perception.completion import complete_surface
+from p2p_tamp.perception.completion import complete_surface, surface_cloud
 from p2p_tamp.perception.scene_map import SceneMap
 from p2p_tamp.symbolic.facts import FactThresholds
 from p2p_tamp.symbolic.records import Fact, SymbolicState
@@ -41,18 +42,37 @@ def type_masks(names: tuple[str, ...], objects: Mapping[str, str]) -> tuple[np.n
     return movable, drawers
 
 
-def with_unseen(clouds: SceneClouds, objects: Mapping[str, str]) -> SceneClouds:
-    """`clouds` with a not-seen slot appended for each movable object of the problem that the
-    observation does not name (in the problem's order)."""
-    extra = [n for n, t in objects.items() if t == "movable" and n not in clouds.names]
-    if not extra:
+def with_unnamed(
+    clouds: SceneClouds,
+    scene_map: SceneMap,
+    objects: Mapping[str, str],
+    rng: np.random.Generator,
+) -> SceneClouds:
+    """`clouds` with a slot appended for each object of the problem that the observation does
+    not name: a shelf board of the map gets a cloud of its box's top face
+    (`perception.completion.surface_cloud`), a movable object a not-seen slot."""
+    p = clouds.points.shape[1]
+    names, points, valid = list(clouds.names), [clouds.points], [clouds.valid]
+    for name, kind in objects.items():
+        box = scene_map.get(name)
+        if name in names or (kind != "movable" and (box is None or box.cls != "shelf")):
+            continue
+        names.append(name)
+        if box is not None and kind != "movable":
+            low, high = box.footprint()
+            points.append(surface_cloud(low, high, box.top, p, rng)[None])
+            valid.append(np.ones(1, bool))
+        else:
+            points.append(np.zeros((1, p, 3), np.float32))
+            valid.append(np.zeros(1, bool))
+    if len(names) == len(clouds.names):
         return clouds
-    m, p = len(extra), clouds.points.shape[1]
+    extra = len(names) - len(clouds.names)
     return SceneClouds(
-        (*clouds.names, *extra),
-        np.concatenate([clouds.points, np.zeros((m, p, 3), np.float32)]),
-        np.concatenate([clouds.visible_pixels, np.zeros(m, np.int64)]),
-        np.concatenate([clouds.valid, np.zeros(m, bool)]),
+        tuple(names),
+        np.concatenate(points),
+        np.concatenate([clouds.visible_pixels, np.zeros(extra, np.int64)]),
+        np.concatenate(valid),
     )
 
 
@@ -67,7 +87,7 @@ def detect_scene(
 ) -> Detection:
     """Encode `clouds` once and detect facts. memory: clouds (P, 3) of objects seen earlier,
     used where `clouds` does not show them now; rng: for completing shelf boards."""
-    clouds = with_unseen(clouds, objects)
+    clouds = with_unnamed(clouds, scene_map, objects, rng)
     points, present = clouds.points.copy(), clouds.valid.copy()
     for i, name in enumerate(clouds.names):
         if not present[i] and memory is not None and name in memory:

@@ -20,11 +20,11 @@ import fcl
 import numpy as np
 import torch
 
+from p2p_tamp.convex import convex_geometry, convex_hull
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.cem import OptimiseResult, OptimiseStatus
 from p2p_tamp.optimise.evaluate import CONSTRAINTS, evaluate
 from p2p_tamp.optimise.problem import OptimisationProblem
-from p2p_tamp.sim.geometry import convex_geometry, convex_hull
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 _DISTANCE: Final = fcl.DistanceRequest(enable_signed_distance=True)

@@ -60,3 +60,16 @@ def complete_surface(
     top = np.full((len(hidden), 1), points[:, 2].max())
     union = np.concatenate([points, np.concatenate([hidden, top], 1)]).astype(np.float32)
     return sample_points(union, len(points), rng)
+
+
+def surface_cloud(
+    low: np.ndarray, high: np.ndarray, top: float, count: int, rng: np.random.Generator
+) -> np.ndarray:
+    """A cloud (count, 3) float32 of a board no segment shows, from the map alone: its top face
+    (xy corners `low`, `high` (2,), height `top`, world frame, metres) on a GRID_STEP grid,
+    sampled by farthest-point sampling."""
+    xs = np.arange(low[0] + GRID_STEP / 2, high[0], GRID_STEP)
+    ys = np.arange(low[1] + GRID_STEP / 2, high[1], GRID_STEP)
+    grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2)
+    face = np.concatenate([grid, np.full((len(grid), 1), top)], 1).astype(np.float32)
+    return sample_points(face, count, rng)

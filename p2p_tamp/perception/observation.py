@@ -27,7 +27,6 @@ max_depth              ()          float    raw form: the far clip (m)
 
 from __future__ import annotations
 
-import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -242,7 +241,7 @@ def load_observation(path: Path | str, map_path: Path | str | None = None) -> Ob
     try:
         with np.load(npz, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as error:
+    except Exception as error:  # any damage of the bytes (zip, zlib, npy header): one line
         raise ObservationError(npz, f"not a readable .npz without pickles: {error}") from None
     try:
         return _from_arrays(arrays, scene_map, str(npz))

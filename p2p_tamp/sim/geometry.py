@@ -23,7 +23,8 @@ from typing import Final, Literal
 import fcl
 import numpy as np
 import pybullet_data
-from scipy.spatial import ConvexHull, QhullError
+
+from p2p_tamp.convex import convex_geometry, convex_hull
 
 #: Movable object classes a scene may contain. Names are ``<class>_<k>`` (e.g. ``cup_1``).
 OBJECT_CLASSES: Final = ("box", "cylinder", "cup", "bowl", "mug", "mesh")
@@ -197,24 +198,6 @@ def container_floor(cls: str) -> float:
     return BOWL_WALL if cls in CONTAINER_CLASSES else 0.0
 
 
-def convex_hull(vertices: np.ndarray, *, joggle: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Convex hull of a point set: (hull vertices (H, 3), triangles (T, 3) indexing them).
-
-    A flat or degenerate set raises QhullError, unless ``joggle``: then it is joggled by qhull's
-    QJ (≈ 1e-11 of its size) into a solid hull. Observed clouds want that (a thin object seen
-    edge on gives a few repeated points); a mesh file does not (a flat mesh is a user's error)."""
-    try:
-        hull = ConvexHull(vertices)
-    except QhullError:
-        if not joggle:
-            raise
-        hull = ConvexHull(vertices, qhull_options="QJ")
-    used = np.unique(hull.simplices)
-    remap = np.full(len(vertices), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    return np.asarray(vertices[used]), remap[hull.simplices]
-
-
 #: Sides of the prism that stands in for a cylinder in :func:`hull_points`. It is circumscribed,
 #: so its bounding box exceeds the cylinder's by at most r·(1/cos(π/32) − 1) ≈ 0.5 % of r.
 CYLINDER_SIDES: Final = 32
@@ -282,12 +265,6 @@ def _fcl_geometry(piece: Piece) -> fcl.CollisionGeometry:
     # PyBullet collides a dynamic body's mesh as its convex hull; fcl does the same here, which
     # also gives true penetration depths (fcl reports mesh–mesh overlaps of triangle soups as 0).
     return convex_geometry(*_mesh_hull(piece))
-
-
-def convex_geometry(vertices: np.ndarray, triangles: np.ndarray) -> fcl.Convex:
-    """An fcl convex shape from a hull's vertices (H, 3) and triangles (T, 3) (convex_hull)."""
-    faces = np.hstack([np.full((len(triangles), 1), 3), triangles]).ravel()
-    return fcl.Convex(vertices, len(triangles), faces)
 
 
 @dataclass(eq=False)

@@ -84,7 +84,7 @@ def test_greedy_places_both_apart_and_counts_rejections(
 def test_a_flat_cloud_still_gets_a_hull() -> None:
     """A thin object seen edge on can leave a cloud of two repeated points (packing-6-17: greedy
     raised qhull's "initial simplex is flat"): its hull is joggled solid, and it collides."""
-    from p2p_tamp.sim.geometry import convex_geometry, convex_hull
+    from p2p_tamp.convex import convex_geometry, convex_hull
 
     cloud = np.array([[6.4e-05, -3.0e-4, -3.3e-3], [-5.1e-05, 2.4e-4, 2.7e-3]] * 64)
     with pytest.raises(QhullError):  # a mesh file's hull stays strict: a flat mesh is an error
