@@ -95,6 +95,12 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
     (outside / "packing-1-0.pddl").write_text(pantry)
     shutil.copy(PACKING.with_name("packing-1-0.scene.json"), outside)
     (tmp / "alone" / "pantry.pddl").write_text(pantry)
+    elsewhere = tmp / "elsewhere"  # the pantry domain, not beside or above its problems
+    elsewhere.mkdir()
+    (elsewhere / "pantry.pddl").write_text(
+        KITCHEN.read_text().replace("(domain kitchen)", "(domain pantry)")
+    )
+    shutil.copy(KITCHEN.with_name("kitchen.bindings.toml"), elsewhere / "pantry.bindings.toml")
     kitchen = tmp / "kitchen" / "packing"  # a kitchen catalogue with no domains/ above it
     kitchen.mkdir(parents=True)
     for name in ("packing-1-0.pddl", "packing-1-0.scene.json"):
@@ -147,12 +153,22 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
             "--closed-loop needs --execute",
         ),
         "detect-missing-problem": (["detect", "missing.pddl"], "missing.pddl: file not found"),
+        "evaluate-no-domain": (
+            _evaluate(outside.parent, tmp / "run-no-domain"),
+            "every one of the 1 trials failed: "
+            f"{outside / 'packing-1-0.pddl'}: no domains/pantry.pddl beside it or above",
+        ),
         # raised in a sweep worker process and carried back whole
         "sweep-no-domain": (
             [*_sweep(outside.parent), "--workers", "1"],
             f"{outside / 'packing-1-0.pddl'}: no domains/pantry.pddl beside it or above",
         ),
     }
+
+
+def _evaluate(problems: Path, out: Path) -> list[str]:
+    return ["evaluate", "--suite", "packing", "--problems", str(problems), "--out", str(out),
+            "--trials", "1", "--objects", "1", "--limit-methods", "greedy", "--workers", "0"]  # fmt: skip
 
 
 def _sweep(problems: Path) -> list[str]:
@@ -162,6 +178,8 @@ def _sweep(problems: Path) -> list[str]:
 
 #: cases where argparse prints its usage before the error line
 _USAGE_FIRST = {"unknown-method", "unknown-proposer", "zero-samples", "negative-threads"}
+#: cases where the progress bar of the trials that ran comes before it
+_PROGRESS_FIRST = {"evaluate-no-domain"}
 
 
 @dataclass(frozen=True)
@@ -180,6 +198,12 @@ def batch(tmp_path_factory: pytest.TempPathFactory) -> Batch:
         "help": ["plan", "--help"],
         "sweep-domain": [*_sweep(tmp / "kitchen"), "--domain", str(KITCHEN), "--json"],
         "sweep-shipped-domain": [*_sweep(tmp / "kitchen"), "--json"],
+        "evaluate-domain": [
+            *_evaluate(tmp / "outside", tmp / "run-domain"),
+            "--domain",
+            str(tmp / "elsewhere" / "pantry.pddl"),
+            "--json",
+        ],
     }
     names = [*cases, *extra]
     commands = [cases[n][0] for n in cases] + list(extra.values())
@@ -205,6 +229,7 @@ _CASES = (
     "execute-an-observation",
     "map-without-observation",
     "missing-observation",
+    "evaluate-no-domain",
 )
 
 
@@ -219,7 +244,7 @@ def test_bad_input_exits_2_with_one_line_and_no_traceback(batch: Batch, case: st
     assert len(error_lines) == 1, run.stderr
     assert batch.needles[case] in error_lines[0], error_lines[0]
     assert lines[-1] == error_lines[0]
-    if case not in _USAGE_FIRST:
+    if case not in _USAGE_FIRST | _PROGRESS_FIRST:
         assert lines == error_lines, run.stderr  # one line, nothing else
     assert run.stdout == ""
 
@@ -247,6 +272,10 @@ def test_bad_input_with_json_prints_one_json_object(batch: Batch) -> None:
 @pytest.mark.slow
 @pytest.mark.sim
 def test_sweep_plans_a_catalogue_outside_the_repository_with_domain(batch: Batch) -> None:
+    evaluated = batch.runs["evaluate-domain"]
+    assert evaluated.returncode == 0, evaluated.stderr
+    (cell,) = json.loads(evaluated.stdout)["cells"]
+    assert (cell["trials"], cell["successes"]) == (1, 1)
     for case in ("sweep-domain", "sweep-shipped-domain"):
         run = batch.runs[case]
         assert run.returncode == 0, run.stderr

@@ -20,6 +20,7 @@ import argparse
 import datetime
 import os
 import platform
+import re
 import signal
 import sys
 import time
@@ -90,6 +91,11 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="only these proposers (suites that compare them)",
     )
     ev.add_argument("--problems", default="problems/test", help="shipped test catalogue")
+    ev.add_argument(
+        "--domain",
+        help="domain .pddl of the catalogue's problems (default: found beside or above each, "
+        "else the shipped one)",
+    )
     ev.add_argument(
         "--model-dir",
         default=str(MODELS),
@@ -216,12 +222,13 @@ def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSe
         skeletons=skeleton_budget(args.suite, args.skeletons),
         clearance=args.clearance,
         plan_cache=str(out / PLAN_CACHE) if cache else None,
+        domain=args.domain,
     )
 
 
 def _run_trials(args: argparse.Namespace, out: Path) -> int:
     from p2p_tamp.evaluation.report import build_results, write_report, write_results
-    from p2p_tamp.evaluation.runner import check_run_settings, run_trials
+    from p2p_tamp.evaluation.runner import EXCEPTION, check_run_settings, run_trials
     from p2p_tamp.evaluation.suites import SuiteOptions, scenes_used, trial_specs
 
     start = time.perf_counter()
@@ -259,6 +266,12 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         )
     finally:
         signal.signal(signal.SIGTERM, previous_handler)
+    failed = [r for r in progress.records if r.status == EXCEPTION]
+    if progress.records and len(failed) == len(progress.records):
+        # The same error in every trial is the run's input (a missing domain, a bad catalogue),
+        # not a result: nothing is reported, and --resume runs them again.
+        error = re.sub(r"^[\w.]+: ", "", failed[0].error)  # without the exception's type
+        raise ValueError(f"every one of the {len(failed)} trials failed: {error}")
     results = build_results(
         args.suite,
         progress.records,

@@ -72,6 +72,8 @@ class PlannerSettings:
     #: methods of a scene mostly detect the same state); not part of the fingerprint, since
     #: it changes timings only.
     plan_cache: str | None = None
+    #: the domain of the catalogue's problems (None: found beside or above each, else shipped)
+    domain: str | None = None
 
     def fingerprint(self) -> dict[str, Any]:
         """The settings a resumed run must share (the llm endpoint by URL and model only)."""
@@ -85,6 +87,7 @@ class PlannerSettings:
             "llm": llm,
             # only when set, so that runs made before it existed still resume
             **({"clearance": self.clearance} if self.clearance is not None else {}),
+            **({"domain": self.domain} if self.domain is not None else {}),
         }
 
 
@@ -235,7 +238,7 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
     }
     try:
         planner = _planner(spec, settings)
-        domain = scene_domain(spec)
+        domain = scene_domain(spec, settings.domain)
         outcome = run_trial(
             planner,
             spec.scene,
@@ -285,12 +288,15 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
         )
 
 
-def scene_domain(spec: TrialSpec) -> Path | None:
+def scene_domain(spec: TrialSpec, domain: str | None = None) -> Path | None:
     """The kitchen domain for a generated scene (written for it, outside the catalogue's
-    tree); None for a shipped one (found beside or above it, as `p2p plan` finds it)."""
+    tree); for one of the catalogue, `domain`, or None: found beside or above it, or shipped,
+    as `p2p plan` finds it."""
     from p2p_tamp.data.problems import KITCHEN_DOMAIN
 
-    return None if spec.shipped else KITCHEN_DOMAIN
+    if not spec.shipped:
+        return KITCHEN_DOMAIN
+    return None if domain is None else Path(domain)
 
 
 def judge_skeleton(
