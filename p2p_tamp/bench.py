@@ -12,6 +12,8 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from p2p_tamp.shipped import test_problems
+
 
 @dataclass(frozen=True)
 class BenchFigure:
@@ -91,18 +93,17 @@ def bench_plan(problems: int = 5, samples: int = 256) -> BenchFigure:
     per-candidate loop on packing-4-0, same model and K."""
     _check_count(problems, "--problems")
     _check_count(samples, "--samples")
-    from pathlib import Path
 
     from p2p_tamp.evaluation.plan_bench import bench_plan as plan
     from p2p_tamp.evaluation.plan_bench import bench_rollout
     from p2p_tamp.optimise.cem import CemConfig
     from p2p_tamp.planner.plan import PlannerConfig
 
-    folder = Path("problems/test/packing")
+    folder = test_problems() / "packing"
     paths = [folder / f"packing-4-{i}.pddl" for i in range(problems)]
     missing = [str(p) for p in paths if not p.exists()]
     if missing:
-        raise ValueError(f"bench plan runs in the repository root: no {missing[0]}")
+        raise ValueError(f"no {missing[0]} in the test catalogue")
     config = PlannerConfig(cem=CemConfig(samples=samples, elites=min(16, samples)))
     timing = plan(paths, config)
     rollout = bench_rollout(paths[0], samples)
@@ -128,16 +129,15 @@ def bench_stopping(problems: int = 3) -> BenchFigure:
     candidate rolled to the end, each problem both ways in turn: the median speed-up, and how
     many plans are the same."""
     _check_count(problems, "--problems")
-    from pathlib import Path
 
     from p2p_tamp.evaluation.plan_bench import bench_stopping as run
     from p2p_tamp.planner.plan import PlannerConfig
 
-    folder = Path("problems/test/packing")
+    folder = test_problems() / "packing"
     paths = [folder / f"packing-{n}-{i}.pddl" for n in (5, 6) for i in range(problems)]
     missing = [str(p) for p in paths if not p.exists()]
     if missing:
-        raise ValueError(f"bench stopping runs in the repository root: no {missing[0]}")
+        raise ValueError(f"no {missing[0]} in the test catalogue")
     result = run(paths, PlannerConfig())
     return BenchFigure(
         "stopping",
@@ -153,17 +153,16 @@ def bench_cleaning(problems: int = 5) -> BenchFigure:
     movable objects' cloud extent error against exact masks, as given and cleaned, per mask
     kernel (3 noise draws each), and the seconds one view's segmentation takes either way."""
     _check_count(problems, "--problems")
-    from pathlib import Path
 
     from p2p_tamp.evaluation.cleaning import extent_errors
 
-    root = Path("problems/test")
+    root = test_problems()
     paths = [
         root / f / f"{f}-4-{i}.pddl" for f in ("packing", "retrieval") for i in range(problems)
     ]
     missing = [str(p) for p in paths if not p.exists()]
     if missing:
-        raise ValueError(f"bench cleaning runs in the repository root: no {missing[0]}")
+        raise ValueError(f"no {missing[0]} in the test catalogue")
     figures = extent_errors(paths, (0, 5, 10))
     return BenchFigure(
         "cleaning",
@@ -182,19 +181,18 @@ def bench_symbolic(problems: int = 3) -> BenchFigure:
     _check_count(problems, "--problems")
     import re
     import statistics
-    from pathlib import Path
 
     from p2p_tamp.symbolic.pddl import load_task
     from p2p_tamp.symbolic.planning import solve
 
-    root = Path("problems/test")
+    root = test_problems()
     sizes = {
         p: int(m.group(1))
         for p in sorted(root.glob("*/*.pddl"))
         if (m := re.search(r"-(\d+)-(\d+)\.pddl$", p.name)) and int(m.group(2)) < problems
     }
     if not sizes:
-        raise ValueError("bench symbolic runs in the repository root: no problems/test/*/*.pddl")
+        raise ValueError(f"no {root}/*/*.pddl: the test catalogue is empty")
     seconds: dict[str, dict[int, list[float]]] = {"ours": {}, "lama-first": {}}
     differ: list[str] = []
     for path, size in sizes.items():

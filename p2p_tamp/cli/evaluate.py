@@ -39,7 +39,7 @@ from p2p_tamp.cli.common import (
 )
 from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
-from p2p_tamp.shipped import MODELS
+from p2p_tamp.shipped import MODELS, test_problems
 
 if TYPE_CHECKING:
     from p2p_tamp.evaluation.runner import PlannerSettings
@@ -90,7 +90,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="PROPOSER",
         help="only these proposers (suites that compare them)",
     )
-    ev.add_argument("--problems", default="problems/test", help="shipped test catalogue")
+    ev.add_argument(
+        "--problems", help="catalogue folder (default: problems/test here, else the shipped one)"
+    )
     ev.add_argument(
         "--domain",
         help="domain .pddl of the catalogue's problems (default: found beside or above each, "
@@ -247,12 +249,13 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         proposers=tuple(args.limit_proposers) if args.limit_proposers else None,
         llm=llm is not None,
     )
-    specs = trial_specs(args.suite, options, args.problems, out)
+    problems = args.problems if args.problems is not None else str(test_problems())
+    specs = trial_specs(args.suite, options, problems, out)
     settings = planner_settings(args, out, llm)
     fingerprint = {
         "suite": args.suite,
         "seed": args.seed,
-        "problems": str(args.problems),
+        "problems": problems,
         **settings.fingerprint(),
     }
     check_run_settings(out, fingerprint)

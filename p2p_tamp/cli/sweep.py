@@ -11,14 +11,16 @@ from p2p_tamp.cli.common import EXIT_OK, emit, positive, positive_int
 from p2p_tamp.data.problems import FAMILY_SIZES
 from p2p_tamp.planner.methods import method_names
 from p2p_tamp.proposers import fallback_chain, proposer_names
-from p2p_tamp.shipped import MODELS
+from p2p_tamp.shipped import MODELS, test_problems
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sw = sub.add_parser("sweep")
     sw.add_argument("--family", required=True, choices=sorted(FAMILY_SIZES))
     sw.add_argument("--objects", type=positive_int, required=True, help="movable objects")
-    sw.add_argument("--problems", default="problems/test", help="catalogue folder")
+    sw.add_argument(
+        "--problems", help="catalogue folder (default: problems/test here, else the shipped one)"
+    )
     sw.add_argument(
         "--domain", help="domain file (default: domains/<name>.pddl beside or above each problem)"
     )
@@ -47,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from p2p_tamp.optimise.cem import CemConfig
     from p2p_tamp.planner.plan import PlannerConfig
 
-    folder = Path(args.problems) / args.family
+    folder = Path(args.problems if args.problems is not None else test_problems()) / args.family
     paths = sorted(
         folder.glob(f"{args.family}-{args.objects}-*.pddl"),
         key=lambda p: int(p.stem.rsplit("-", 1)[1]),

@@ -1,6 +1,7 @@
-"""The shipped kitchen domain (with its bindings) and checkpoints, as package data: found from
-wherever the package is installed, not from the working directory. In a source checkout these
-are links to the repository's `domains/` and `learned_models/`; a wheel holds copies."""
+"""The shipped kitchen domain (with its bindings), checkpoints and test catalogue, as package
+data: found from wherever the package is installed, not from the working directory. In a source
+checkout these are links to the repository's `domains/`, `learned_models/` and `problems/`; a
+wheel holds copies."""
 
 from __future__ import annotations
 
@@ -13,9 +14,19 @@ ROOT: Final = Path(str(files(__name__)))
 #: The shipped checkpoints, one folder per variant (`delta`, `absolute`, `erd`, `pairwise`).
 MODELS: Final = ROOT / "learned_models"
 DOMAINS: Final = ROOT / "domains"
+#: The benchmark's test catalogue, one folder per family (`packing/packing-4-0.pddl`, …).
+TEST_PROBLEMS: Final = ROOT / "problems" / "test"
+GOAL_PHRASINGS: Final = ROOT / "problems" / "goal_phrasings.json"
 
 
 def shipped_domain(name: str) -> Path | None:
     """The shipped `<name>.pddl` (its bindings beside it), or None when none is shipped."""
     path = DOMAINS / f"{name}.pddl"
     return path if path.is_file() else None
+
+
+def test_problems() -> Path:
+    """The test catalogue: `problems/test` of the working directory when it has one (a checkout:
+    reports keep naming it by that relative path), else the shipped copy."""
+    here = Path("problems/test")
+    return here if here.is_dir() else TEST_PROBLEMS
