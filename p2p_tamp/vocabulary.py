@@ -6,6 +6,7 @@ decoders emit them in this order, so an index means the same thing everywhere.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Final
 
 #: Points per object cloud after farthest-point sampling (paper appendix, "Encoder").
@@ -51,3 +52,20 @@ def primitive_index(name: str) -> int:
         return PRIMITIVES.index(name)
     except ValueError:
         raise ValueError(f"unknown primitive {name!r}; known: {', '.join(PRIMITIVES)}") from None
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """One primitive with its arguments, from the plan to the executor: `object` is moved (or the
+    drawer opened / closed), `target` the surface or bin (None, or the drawer itself, for open /
+    close), `params` as PRIMITIVE_PARAMETERS says (world frame, metres)."""
+
+    primitive: str
+    object: str
+    target: str | None
+    params: tuple[float, ...]
+
+    def __str__(self) -> str:
+        values = ", ".join(f"{v:+.3f}" for v in self.params)
+        args = ", ".join(a for a in (self.object, self.target) if a)
+        return f"{self.primitive}({args}; {values})"

@@ -37,9 +37,9 @@ from p2p_tamp.data.shards import (
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 from p2p_tamp.sim.generate import TASKS, random_scene
-from p2p_tamp.sim.world import Action, World
+from p2p_tamp.sim.world import World
 from p2p_tamp.translate import encode_action, pad_slots
-from p2p_tamp.vocabulary import MAX_OBJECTS
+from p2p_tamp.vocabulary import MAX_OBJECTS, PlanStep
 
 #: Drop a step when the moved object's xy ends farther than this from the command (m).
 MAX_SLIP: Final = 0.03
@@ -165,8 +165,8 @@ class _Step:
     stable: bool
 
 
-def _encode(names: tuple[str, ...], action: Action, stable: bool) -> _Step:
-    row = encode_action(names, action.primitive, action.obj, action.target, action.params)
+def _encode(names: tuple[str, ...], action: PlanStep, stable: bool) -> _Step:
+    row = encode_action(names, action.primitive, action.object, action.target, action.params)
     return _Step(row.primitive, row.moved, row.surface, row.params, stable)
 
 

@@ -17,7 +17,8 @@ import numpy as np
 from p2p_tamp.sim.environment import BIN, DRAWER, SHELF_HIGH, SHELF_LOW, TABLE
 from p2p_tamp.sim.geometry import CONTAINER_CLASSES
 from p2p_tamp.sim.scene import Scene
-from p2p_tamp.sim.world import Action, World
+from p2p_tamp.sim.world import World
+from p2p_tamp.vocabulary import PlanStep
 
 #: Weight of each primitive, where the scene has what it needs (a bin; a drawer).
 PRIMITIVE_WEIGHTS: Final = {
@@ -50,7 +51,7 @@ def _draw(rng: np.random.Generator, choices: list[tuple[str, float]]) -> str:
 
 def random_action(
     world: World, rng: np.random.Generator, weights: Mapping[str, float] = PRIMITIVE_WEIGHTS
-) -> Action:
+) -> PlanStep:
     """A random primitive with sensible continuous parameters for ``world``'s current state.
 
     weights: every primitive's weight (default PRIMITIVE_WEIGHTS); pick_and_place's must be
@@ -67,12 +68,12 @@ def random_action(
     if primitive in ("open", "close"):
         assert cabinet is not None
         displacement = float(rng.uniform(MIN_DISPLACEMENT, cabinet.max_opening))
-        return Action(primitive, DRAWER, DRAWER, (displacement,))
+        return PlanStep(primitive, DRAWER, DRAWER, (displacement,))
     movable = world.movable_names
     obj = movable[int(rng.integers(len(movable)))]
     target = BIN if primitive == "pick_and_toss" else _draw(rng, _place_targets(world, scene, obj))
     x, y = _sample_on(world, scene, target, obj, rng)
-    return Action(primitive, obj, target, (x, y))
+    return PlanStep(primitive, obj, target, (x, y))
 
 
 def _place_targets(world: World, scene: Scene, obj: str) -> list[tuple[str, float]]:

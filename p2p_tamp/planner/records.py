@@ -14,21 +14,7 @@ from p2p_tamp.optimise.cem import OptimiseStatus, PredictedStep
 from p2p_tamp.proposers.base import Dropped, Message
 from p2p_tamp.symbolic.facts import ScoredFact
 from p2p_tamp.symbolic.records import Fact, PlanStatus
-
-
-@dataclass(frozen=True)
-class PlanStep:
-    """One primitive of the plan, ready to execute: params world frame, metres."""
-
-    primitive: str
-    object: str
-    target: str | None
-    params: tuple[float, ...]
-
-    def __str__(self) -> str:
-        values = ", ".join(f"{v:+.3f}" for v in self.params)
-        args = ", ".join(a for a in (self.object, self.target) if a)
-        return f"{self.primitive}({args}; {values})"
+from p2p_tamp.vocabulary import PlanStep as PlanStep  # the record the executor takes
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Final
 import numpy as np
 
 from p2p_tamp.sim.geometry import CONTAINER_CLASSES, quat_to_matrix
-from p2p_tamp.vocabulary import PRIMITIVE_PARAMETERS, PRIMITIVES
+from p2p_tamp.vocabulary import PRIMITIVE_PARAMETERS, PRIMITIVES, PlanStep
 
 if TYPE_CHECKING:
     from p2p_tamp.sim.world import World
@@ -35,18 +35,6 @@ PENETRATION_TOLERANCE: Final = 0.005
 
 
 @dataclass(frozen=True)
-class Action:
-    """A primitive with its arguments: ``obj`` is moved (or the drawer opened/closed), ``target``
-    the surface / bin (the drawer itself for open/close), ``params`` as PRIMITIVE_PARAMETERS says
-    (world frame, metres)."""
-
-    primitive: str
-    obj: str
-    target: str
-    params: tuple[float, ...]
-
-
-@dataclass(frozen=True)
 class PrimitiveResult:
     """What a primitive did.
 
@@ -57,7 +45,7 @@ class PrimitiveResult:
     that moved while settling; stable: nothing fell and no overlap beyond the tolerance.
     """
 
-    action: Action
+    action: PlanStep
     moved: tuple[str, ...]
     commanded: tuple[float, float, float]
     achieved: tuple[float, float, float]
@@ -67,7 +55,7 @@ class PrimitiveResult:
     stable: bool
 
 
-def execute(world: World, action: Action) -> PrimitiveResult:
+def execute(world: World, action: PlanStep) -> PrimitiveResult:
     """Teleport-execute ``action`` in ``world``, settle the physics, and report the outcome.
 
     pick_and_place(obj, surface, x, y): obj's centre goes to (x, y) and z = the surface's
@@ -76,14 +64,15 @@ def execute(world: World, action: Action) -> PrimitiveResult:
     into the bin. open/close(drawer, displacement): the drawer joint moves by ±displacement
     (clipped to its limits); objects in or on the drawer move with it.
     """
-    primitive, obj, target = action.primitive, action.obj, action.target
+    primitive, obj = action.primitive, action.object
+    target = action.target if action.target is not None else obj
     if primitive not in PRIMITIVES:
         raise ValueError(f"unknown primitive {primitive!r}; known: {', '.join(PRIMITIVES)}")
     expected = len(PRIMITIVE_PARAMETERS[primitive])
     if len(action.params) != expected:
         raise ValueError(f"{primitive} takes {expected} parameters, got {len(action.params)}")
     params = tuple(float(v) for v in action.params)
-    action = Action(primitive, obj, target, params)
+    action = PlanStep(primitive, obj, action.target, params)
     rel = world._fact_relations()
     names = rel.names
     inside = rel.relation("inside")

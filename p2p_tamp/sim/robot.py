@@ -106,8 +106,7 @@ class SimRobot:
         return scene_map(self.world.scene)
 
     def execute(self, step: PlanStep) -> Executed:
-        target = step.target if step.target is not None else step.object
-        done = self.world.apply(step.primitive, step.object, target, step.params)
+        done = self.world.apply_action(step)
         return Executed(done.penetration, done.fell, done.stable)
 
     def positions(self) -> dict[str, np.ndarray]:

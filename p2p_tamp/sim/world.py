@@ -33,13 +33,14 @@ from p2p_tamp.sim.bodies import (
 )
 from p2p_tamp.sim.bullet import p
 from p2p_tamp.sim.environment import BIN, DRAWER, SHELF_HIGH, SHELF_LOW, TABLE, environment_parts
-from p2p_tamp.sim.execution import SETTLE_STEPS, Action, PrimitiveResult, execute
+from p2p_tamp.sim.execution import SETTLE_STEPS, PrimitiveResult, execute
 from p2p_tamp.sim.geometry import body_distance, hull_aabbs
 from p2p_tamp.sim.predicates import CONTACT_DISTANCE, TrueRelations, compute_relations, pddl_facts
 from p2p_tamp.sim.scene import CameraSpec, Scene, validate_scene
 from p2p_tamp.symbolic.records import Fact
+from p2p_tamp.vocabulary import PlanStep
 
-__all__ = ["Action", "Observation", "PrimitiveResult", "World"]
+__all__ = ["Observation", "PrimitiveResult", "World"]
 
 #: Physics step (s).
 TIME_STEP: Final = 1.0 / 240.0
@@ -366,7 +367,7 @@ class World:
         )
 
     # ----------------------------------------------------------------- primitives
-    def apply_action(self, action: Action) -> PrimitiveResult:
+    def apply_action(self, action: PlanStep) -> PrimitiveResult:
         """Execute ``action`` (see :meth:`apply`)."""
         return execute(self, action)
 
@@ -375,7 +376,7 @@ class World:
     ) -> PrimitiveResult:
         """Teleport-execute a primitive, settle the physics, and report the outcome (see
         :func:`p2p_tamp.sim.execution.execute` for what each primitive does)."""
-        return execute(self, Action(primitive, obj, target, tuple(params)))
+        return execute(self, PlanStep(primitive, obj, target, tuple(params)))
 
     # ----------------------------------------------------------------- used by sim.execution
     # (with _part, _set_drawer and _fact_relations): the steps a primitive is made of.

@@ -84,7 +84,7 @@ def test_the_same_seed_draws_the_recorded_actions(
     with World(scene) as world:
         drawn = [random_action(world, rng) for _ in expected]
     for action, (primitive, obj, target, params) in zip(drawn, expected, strict=True):
-        assert (action.primitive, action.obj, action.target) == (primitive, obj, target)
+        assert (action.primitive, action.object, action.target) == (primitive, obj, target)
         assert action.params == pytest.approx(params, rel=0, abs=1e-12)
 
 
