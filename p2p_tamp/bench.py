@@ -223,6 +223,30 @@ def bench_symbolic(problems: int = 3) -> BenchFigure:
     )
 
 
+def bench_observations(problems: int = 5) -> BenchFigure:
+    """Plans from the simulator's observation saved as files, in both forms, against plans from
+    the simulator, on the first `problems` shipped test problems of every family (sorted by
+    name): how many are the same (`evaluation.roundtrip.same_plan`)."""
+    _check_count(problems, "--problems")
+    from p2p_tamp.evaluation.roundtrip import FORMS, round_trip
+    from p2p_tamp.planner.plan import Planner, PlannerConfig
+
+    root = test_problems()
+    families = sorted(p.name for p in root.iterdir() if p.is_dir())
+    paths = [path for f in families for path in sorted((root / f).glob("*.pddl"))[:problems]]
+    if not paths:
+        raise ValueError(f"no {root}/*/*.pddl: the test catalogue is empty")
+    result = round_trip(Planner(PlannerConfig()), paths)
+    same = min(result["identical"][form] for form in FORMS)
+    return BenchFigure(
+        "observations",
+        float(same),
+        f"of {len(paths)} plans the same from files (each form)",
+        f"all {len(paths)}",
+        result,
+    )
+
+
 BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "datagen": lambda a: bench_datagen(a.workers, a.transitions),
     "encoder": lambda a: bench_encoder(a.batch, a.repeats),
@@ -230,4 +254,5 @@ BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "cleaning": lambda a: bench_cleaning(a.problems),
     "symbolic": lambda a: bench_symbolic(a.problems),
     "stopping": lambda a: bench_stopping(a.problems),
+    "observations": lambda a: bench_observations(a.problems),
 }

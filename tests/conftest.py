@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -42,6 +43,17 @@ def ipc_task_files(request: pytest.FixtureRequest) -> tuple[Path, Path]:
         return base / domain_name, Path(problems)
     files = sorted((base / problems).glob("*.pddl"), key=lambda p: (p.stat().st_size, p.name))
     return base / domain_name, files[0]
+
+
+@pytest.fixture(scope="module")
+def one_torch_thread() -> Iterator[None]:
+    """torch on one thread for a module's tests: the machine's cores are shared."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
 
 
 @pytest.fixture

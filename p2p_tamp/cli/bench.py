@@ -20,7 +20,8 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=int,
         default=5,
         help="plan: packing-4 problems timed; cleaning: scenes per family; symbolic: problems "
-        "per family and size; stopping: packing problems per size (5 and 6 objects)",
+        "per family and size; stopping: packing problems per size (5 and 6 objects); "
+        "observations: problems per family",
     )
     bench.add_argument("--samples", type=int, default=256, help="plan: CEM samples K")
     bench.add_argument(

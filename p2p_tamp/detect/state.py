@@ -52,27 +52,28 @@ def with_unnamed(
     not name: a shelf board of the map gets a cloud of its box's top face
     (`perception.completion.surface_cloud`), a movable object a not-seen slot."""
     p = clouds.points.shape[1]
-    names, points, valid = list(clouds.names), [clouds.points], [clouds.valid]
+    names, points, seen = list(clouds.names), [clouds.points], [clouds.valid]
     for name, kind in objects.items():
+        if name in names:
+            continue
         box = scene_map.get(name)
-        if name in names or (kind != "movable" and (box is None or box.cls != "shelf")):
+        if kind == "movable":
+            cloud, shown = np.zeros((p, 3), np.float32), False
+        elif box is not None and box.cls == "shelf":
+            cloud, shown = surface_cloud(*box.footprint(), box.top, p, rng), True
+        else:
             continue
         names.append(name)
-        if box is not None and kind != "movable":
-            low, high = box.footprint()
-            points.append(surface_cloud(low, high, box.top, p, rng)[None])
-            valid.append(np.ones(1, bool))
-        else:
-            points.append(np.zeros((1, p, 3), np.float32))
-            valid.append(np.zeros(1, bool))
-    if len(names) == len(clouds.names):
-        return clouds
+        points.append(cloud[None])
+        seen.append(np.array([shown]))
     extra = len(names) - len(clouds.names)
+    if not extra:
+        return clouds
     return SceneClouds(
         tuple(names),
         np.concatenate(points),
         np.concatenate([clouds.visible_pixels, np.zeros(extra, np.int64)]),
-        np.concatenate(valid),
+        np.concatenate(seen),
     )
 
 
@@ -93,11 +94,11 @@ def detect_scene(
         if not present[i] and memory is not None and name in memory:
             points[i], present[i] = memory[name], True
     movable, drawers = type_masks(clouds.names, objects)
-    on_table = points[present & movable].reshape(-1, 3)
+    object_points = points[present & movable].reshape(-1, 3)
     shelves = scene_map.shelf_footprints()
     for i, name in enumerate(clouds.names):
         if present[i] and name in shelves:
-            points[i] = complete_surface(points[i], *shelves[name], on_table, rng)
+            points[i] = complete_surface(points[i], *shelves[name], object_points, rng)
     scene = SceneTensors.from_clouds(clouds.names, points, present)
     return detect(model, thresholds, scene, movable, drawers)
 

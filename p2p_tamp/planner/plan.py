@@ -162,11 +162,9 @@ class Planner:
             feasibility_facts=self.config.feasibility_facts,
             true_facts=truth.facts if self.optimiser.privileged and truth is not None else None,
         )
-        missing = [
-            n
-            for n in estimate.unexplained
-            if n not in observation.names and (memory is None or n not in memory)
-        ]
+        # Objects the robot names with no points, or remembers, are not seen now: that is
+        # what an observation may say. Objects it does not name at all must be explained.
+        missing = [n for n in estimate.unexplained if n not in observation.names]
         if missing:
             raise ValueError(
                 f"{observation.source}: {', '.join(missing)} of problem {problem.name} "

@@ -8,21 +8,22 @@ import ast
 import json
 import subprocess
 import sys
-from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from p2p_tamp.data.problems import load_problem_scene
+from p2p_tamp.evaluation.roundtrip import same_plan
 from p2p_tamp.optimise.cem import CemConfig
 from p2p_tamp.perception.observation import Observation, load_observation, save_observation
 from p2p_tamp.perception.scene_map import MapBox, SceneMap
-from p2p_tamp.planner import Planner, PlannerConfig, PlanResult, PlanStatus, load_planning_problem
+from p2p_tamp.planner import Planner, PlannerConfig, PlanStatus, load_planning_problem
 from p2p_tamp.sim.robot import SimRobot
 from tests.conftest import PROBLEMS, ROOT
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 SMALL = PlannerConfig(cem=CemConfig(samples=64, iterations=2, elites=8), skeletons=2)
 #: One shipped problem of each family.
@@ -34,30 +35,9 @@ FAMILIES = (
 )
 
 
-@pytest.fixture(scope="module", autouse=True)
-def _one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # the machine's cores are shared
-    yield
-    torch.set_num_threads(threads)
-
-
 @pytest.fixture(scope="module")
 def planner() -> Planner:
     return Planner(SMALL)
-
-
-def summary(result: PlanResult) -> tuple[object, ...]:
-    steps = tuple((s.primitive, s.object, s.target) for s in result.plan)
-    return result.status, steps, result.complete
-
-
-def assert_same_plan(a: PlanResult, b: PlanResult) -> None:
-    assert summary(a) == summary(b)
-    for x, y in zip(a.plan, b.plan, strict=True):
-        np.testing.assert_allclose(x.params, y.params, atol=1e-6)
-    assert a.score == pytest.approx(b.score, abs=1e-6)
-    assert a.detected == b.detected
 
 
 @pytest.mark.slow
@@ -78,7 +58,10 @@ def test_saved_observations_plan_as_the_simulator_does(
     for form in ("clouds", "raw"):
         observation = load_observation(tmp_path / form)
         assert observation.form == form
-        assert_same_plan(planner.plan(problem, observation), direct)
+        from_files = planner.plan(problem, observation)
+        assert same_plan(from_files, direct), (from_files.plan, direct.plan)
+        moved = [replace(s, params=(s.params[0] + 2e-6, *s.params[1:])) for s in from_files.plan]
+        assert not same_plan(replace(from_files, plan=tuple(moved)), direct)  # it can tell
 
 
 HAND_TASK = """(define (problem two-boxes) (:domain kitchen)
