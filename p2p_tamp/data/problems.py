@@ -31,7 +31,6 @@ import numpy as np
 
 from p2p_tamp.shipped import DOMAINS
 from p2p_tamp.sim.environment import BIN, DRAWER, SHELF_HIGH, SHELF_LOW, TABLE, environment_parts
-from p2p_tamp.sim.execution import unsettled
 from p2p_tamp.sim.generate import TASKS, SceneShift, random_scene
 from p2p_tamp.sim.geometry import CONTAINER_CLASSES
 from p2p_tamp.sim.scene import Scene, load_scene
@@ -239,7 +238,7 @@ def _observable_at_rest(scene_path: Path) -> bool:
             in_shut = any(Fact("inside", (name, d)) in facts for d in shut)
             if name in movable and not seen and not in_shut:
                 return False
-        return not unsettled(world)
+        return not world.unsettled()
 
 
 def _solvable(pddl_path: Path, domain: Path) -> bool:

@@ -1,5 +1,6 @@
 """A PyBullet world built from a :class:`~p2p_tamp.sim.scene.Scene`: state, ground-truth
-predicates and PDDL facts, rendering; primitives run in :mod:`p2p_tamp.sim.execution`.
+predicates and PDDL facts, rendering, and the primitives' execution (:meth:`World.apply_action`;
+what it reports is :mod:`p2p_tamp.sim.execution`'s).
 
 Each :class:`World` owns one PyBullet DIRECT client and passes its id to every call, so worker
 processes can each run their own world. Bodies (:mod:`p2p_tamp.sim.bodies`) are built once;
@@ -33,12 +34,21 @@ from p2p_tamp.sim.bodies import (
 )
 from p2p_tamp.sim.bullet import p
 from p2p_tamp.sim.environment import BIN, DRAWER, SHELF_HIGH, SHELF_LOW, TABLE, environment_parts
-from p2p_tamp.sim.execution import SETTLE_STEPS, PrimitiveResult, execute
-from p2p_tamp.sim.geometry import body_distance, hull_aabbs
+from p2p_tamp.sim.execution import (
+    DISTURB_DISTANCE,
+    FALL_DROP,
+    FALL_TILT_DEG,
+    PENETRATION_TOLERANCE,
+    PLACE_CLEARANCE,
+    SETTLE_STEPS,
+    PrimitiveResult,
+    tilt_deg,
+)
+from p2p_tamp.sim.geometry import CONTAINER_CLASSES, body_distance, hull_aabbs
 from p2p_tamp.sim.predicates import CONTACT_DISTANCE, TrueRelations, compute_relations, pddl_facts
 from p2p_tamp.sim.scene import CameraSpec, Scene, validate_scene
 from p2p_tamp.symbolic.records import Fact
-from p2p_tamp.vocabulary import PlanStep
+from p2p_tamp.vocabulary import PRIMITIVE_PARAMETERS, PRIMITIVES, PlanStep
 
 __all__ = ["Observation", "PrimitiveResult", "World"]
 
@@ -368,18 +378,115 @@ class World:
 
     # ----------------------------------------------------------------- primitives
     def apply_action(self, action: PlanStep) -> PrimitiveResult:
-        """Execute ``action`` (see :meth:`apply`)."""
-        return execute(self, action)
+        """Teleport-execute ``action``, settle the physics, and report the outcome.
+
+        pick_and_place(obj, surface, x, y): obj's centre goes to (x, y) and z = the surface's
+        support height (top face; inner floor of bowls, bin and drawer) + obj's half height +
+        PLACE_CLEARANCE; objects inside obj travel with it. pick_and_toss(obj, bin, x, y): the same
+        into the bin. open/close(drawer, displacement): the drawer joint moves by ±displacement
+        (clipped to its limits); objects in or on the drawer move with it.
+        """
+        primitive, obj = action.primitive, action.object
+        target = action.target if action.target is not None else obj
+        if primitive not in PRIMITIVES:
+            raise ValueError(f"unknown primitive {primitive!r}; known: {', '.join(PRIMITIVES)}")
+        expected = len(PRIMITIVE_PARAMETERS[primitive])
+        if len(action.params) != expected:
+            raise ValueError(f"{primitive} takes {expected} parameters, got {len(action.params)}")
+        params = tuple(float(v) for v in action.params)
+        action = PlanStep(primitive, obj, action.target, params)
+        rel = self._fact_relations()
+        names = rel.names
+        inside = rel.relation("inside")
+        on = rel.relation("above") & rel.relation("contact")
+        movable = rel.relation("movable")
+        part = self._part(obj)
+        start_quat = {pt.name: pt.quat.copy() for pt in self._movable_parts()}
+        if primitive in ("pick_and_place", "pick_and_toss"):
+            if not part.movable:
+                raise ValueError(f"{primitive}: {obj!r} is not movable")
+            support = self._part(target)
+            if support is part:
+                raise ValueError(f"{primitive}: cannot place {obj!r} on itself")
+            lower, upper = self.aabbs((obj, target))
+            # The body origin need not be the centre of its world AABB (a tilted mesh).
+            bottom_to_origin = part.position[2] - lower[0, 2]
+            if support.movable and support.cls not in CONTAINER_CLASSES:
+                top = upper[1, 2]  # stacking on an object: its top face
+            else:
+                top = lower[1, 2] + support.support
+            goal = np.array([params[0], params[1], top + bottom_to_origin + PLACE_CLEARANCE])
+            delta = goal - part.position
+            carried = [names[i] for i in np.flatnonzero(inside[:, names.index(obj)])]
+            moved = (obj, *carried)
+            for name in moved:
+                self._shift(name, delta)
+        else:
+            if part.cls != "drawer":
+                raise ValueError(f"{primitive}: {obj!r} is not a drawer")
+            sign = 1.0 if primitive == "open" else -1.0
+            old = self.drawer_opening
+            self._set_drawer(old + sign * params[0])
+            shift = np.array([0.0, -(self.drawer_opening - old), 0.0])
+            d = names.index(obj)
+            # Riders: what is in or on the drawer, and what is inside those (a cup in a bowl).
+            riders = {int(i) for i in np.flatnonzero(inside[:, d] | on[:, d])}
+            riders |= {int(i) for r in list(riders) for i in np.flatnonzero(inside[:, r])}
+            moved = tuple(names[i] for i in sorted(riders) if movable[i])
+            for name in moved:
+                self._shift(name, shift)
+            goal = part.position.copy()
+        penetration = self._penetration(moved)
+        commanded = goal.copy()
+        after_teleport = {pt.name: pt.position.copy() for pt in self._movable_parts()}
+        fell, disturbed = self._settle_and_compare(after_teleport, start_quat, moved)
+        achieved = self._part(obj).position
+        return PrimitiveResult(
+            action,
+            tuple(moved),
+            (float(commanded[0]), float(commanded[1]), float(commanded[2])),
+            (float(achieved[0]), float(achieved[1]), float(achieved[2])),
+            penetration,
+            tuple(fell),
+            tuple(disturbed),
+            not fell and penetration <= PENETRATION_TOLERANCE,
+        )
+
+    def _settle_and_compare(
+        self,
+        positions: dict[str, np.ndarray],
+        quats: dict[str, np.ndarray],
+        moved: tuple[str, ...],
+    ) -> tuple[list[str], list[str]]:
+        """Settle; the objects that fell (dropped or tipped from `positions`, `quats`) and
+        those not in `moved` that were disturbed."""
+        self._settle(self.settle_steps)
+        fell, disturbed = [], []
+        for pt in self._movable_parts():
+            start = positions[pt.name]
+            tilt = tilt_deg(quats[pt.name], pt.quat)
+            if start[2] - pt.position[2] > FALL_DROP or tilt > FALL_TILT_DEG:
+                fell.append(pt.name)
+            elif pt.name not in moved and np.linalg.norm(pt.position - start) > DISTURB_DISTANCE:
+                disturbed.append(pt.name)
+        return fell, disturbed
+
+    def unsettled(self) -> tuple[str, ...]:
+        """Objects that fall or slide when the world is left alone (a scene not at rest): settles
+        it, so call it on a throwaway one."""
+        positions = {pt.name: pt.position.copy() for pt in self._movable_parts()}
+        quats = {pt.name: pt.quat.copy() for pt in self._movable_parts()}
+        fell, disturbed = self._settle_and_compare(positions, quats, ())
+        return tuple(fell + disturbed)
 
     def apply(
         self, primitive: str, obj: str, target: str, params: tuple[float, ...]
     ) -> PrimitiveResult:
         """Teleport-execute a primitive, settle the physics, and report the outcome (see
-        :func:`p2p_tamp.sim.execution.execute` for what each primitive does)."""
-        return execute(self, PlanStep(primitive, obj, target, tuple(params)))
+        :meth:`apply_action` for what each primitive does)."""
+        return self.apply_action(PlanStep(primitive, obj, target, tuple(params)))
 
-    # ----------------------------------------------------------------- used by sim.execution
-    # (with _part, _set_drawer and _fact_relations): the steps a primitive is made of.
+    # ----------------------------------------------------------------- the steps of a primitive
     def _movable_parts(self) -> list[Part]:
         return [part for part in self._parts if part.movable]
 

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from p2p_tamp.data.problems import _compact_scene_json, _observable_at_rest, scene_path_for
-from p2p_tamp.sim.execution import unsettled
 from p2p_tamp.sim.scene import Scene, SceneObject, load_scene
 from p2p_tamp.sim.world import World
 from tests.conftest import PROBLEMS
@@ -60,26 +59,26 @@ def write(tmp_path: Path, s: Scene) -> Path:
 def test_a_shipped_scene_is_at_rest() -> None:
     with World(scene()) as world:
         before = world.poses().copy()
-        assert unsettled(world) == ()
+        assert world.unsettled() == ()
         np.testing.assert_allclose(world.poses()[:, :3], before[:, :3], atol=0.01)
 
 
 def test_an_object_in_mid_air_is_unsettled() -> None:
     with World(moved("mug_1", 0.1)) as world:
-        assert unsettled(world) == ("mug_1",)
+        assert world.unsettled() == ("mug_1",)
 
 
 def test_a_tilted_object_is_unsettled() -> None:
     cylinder = scene().object("cylinder_1")
     with World(scene().with_object(tilted(cylinder, 45.0)), validate=False) as world:
-        assert unsettled(world) == ("cylinder_1",)
+        assert world.unsettled() == ("cylinder_1",)
 
 
 def test_unsettled_names_every_object_that_moves() -> None:
     lifted = moved("mug_1", 0.1)
     lifted = lifted.with_object(replace(lifted.object("cup_1"), position=(0.3, -0.3, 0.3)))
     with World(lifted) as world:
-        assert sorted(unsettled(world)) == ["cup_1", "mug_1"]
+        assert sorted(world.unsettled()) == ["cup_1", "mug_1"]
 
 
 # ----------------------------------------------------------------------------- catalogue check
@@ -98,7 +97,7 @@ def test_an_object_hidden_behind_the_cupboard_is_refused(tmp_path: Path) -> None
     hidden = moved("cylinder_2", x=0.0, y=0.32)  # on the table, behind the cupboard's back
     with World(hidden) as world:
         assert not seen(world)["cylinder_2"]
-        assert unsettled(world) == ()  # at rest: it is refused for being unseen
+        assert world.unsettled() == ()  # at rest: it is refused for being unseen
     assert not _observable_at_rest(write(tmp_path, hidden))
 
 
