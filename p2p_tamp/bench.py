@@ -247,6 +247,60 @@ def bench_observations(problems: int = 5) -> BenchFigure:
     )
 
 
+def bench_engine(problems: int = 5, samples: int = 256) -> BenchFigure:
+    """The unified-planning engine's overhead over `Planner.plan` on the same observation:
+    per 4-object packing problem, `OneshotPlanner(name="points2plans")` and its `solve` (the
+    problem read by PDDLReader) against `Planner.plan`, one after the other, each first in turn,
+    after a warm-up of both; median of the differences."""
+    _check_count(problems, "--problems")
+    _check_count(samples, "--samples")
+    import statistics
+
+    from unified_planning.io import PDDLReader
+    from unified_planning.shortcuts import OneshotPlanner
+
+    import p2p_tamp.up
+    from p2p_tamp.data.problems import KITCHEN_DOMAIN, load_problem_scene
+    from p2p_tamp.planner.plan import Planner
+    from p2p_tamp.planner.problem import load_planning_problem
+    from p2p_tamp.sim.robot import SimRobot
+
+    folder = test_problems() / "packing"
+    paths = [folder / f"packing-4-{i}.pddl" for i in range(problems)]
+    direct = Planner(p2p_tamp.up.EngineSettings(samples=samples).config(None))
+    rows: list[dict[str, Any]] = []
+    for index, path in enumerate([paths[0], *paths]):  # the first twice: a warm-up
+        with SimRobot(load_problem_scene(path)) as robot:
+            observation = robot.observe()
+        problem = PDDLReader().parse_problem(str(KITCHEN_DOMAIN), str(path))
+        params = {"observation": observation, "domain": KITCHEN_DOMAIN, "samples": samples}
+        planning = load_planning_problem(path)
+        # In turn first and second: the second of two runs is often the faster.
+        for first in ("engine", "planner") if index % 2 else ("planner", "engine"):
+            start = time.perf_counter()
+            if first == "engine":
+                with OneshotPlanner(name="points2plans", params=params) as engine:
+                    result = engine.solve(problem)
+                through_engine = time.perf_counter() - start
+            else:
+                planned = direct.plan(planning, observation)
+                plain = time.perf_counter() - start
+        if index:
+            rows.append(
+                {
+                    "problem": path.stem,
+                    "engine_s": round(through_engine, 3),
+                    "planner_s": round(plain, 3),
+                    "status": result.status.name,
+                    "planner_status": planned.status.value,
+                }
+            )
+    overhead = statistics.median(r["engine_s"] - r["planner_s"] for r in rows)
+    return BenchFigure(
+        "engine", overhead, "s median overhead of the engine", "< 0.3 s", {"problems": rows}
+    )
+
+
 BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "datagen": lambda a: bench_datagen(a.workers, a.transitions),
     "encoder": lambda a: bench_encoder(a.batch, a.repeats),
@@ -255,4 +309,5 @@ BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "symbolic": lambda a: bench_symbolic(a.problems),
     "stopping": lambda a: bench_stopping(a.problems),
     "observations": lambda a: bench_observations(a.problems),
+    "engine": lambda a: bench_engine(a.problems, a.samples),
 }

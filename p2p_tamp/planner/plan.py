@@ -359,7 +359,7 @@ class Planner:
             task.to_pddl("init: detected"),
             log,
         )
-        return replace(planned, complete=not partial)
+        return replace(planned, complete=not partial, skeleton=skeleton)
 
     def _result(
         self,

@@ -13,7 +13,7 @@ import numpy as np
 from p2p_tamp.optimise.cem import OptimiseStatus, PredictedStep
 from p2p_tamp.proposers.base import Dropped, Message
 from p2p_tamp.symbolic.facts import ScoredFact
-from p2p_tamp.symbolic.records import Fact, PlanStatus
+from p2p_tamp.symbolic.records import Fact, PlanStatus, Skeleton
 from p2p_tamp.vocabulary import PlanStep as PlanStep  # the record the executor takes
 
 
@@ -88,6 +88,8 @@ class PlanResult:
     present: tuple[bool, ...] = ()  # which clouds were seen (or remembered)
     detected_problem: str = ""  # the PDDL problem the proposers saw: detected :init, the goal
     proposer_log: ProposerLog = field(default_factory=ProposerLog)
+    #: the accepted task plan, every action of it (a partial plan's steps are its first ones)
+    skeleton: Skeleton | None = None
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
