@@ -10,35 +10,31 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from p2p_tamp.registry import Registry
+
 
 @dataclass(frozen=True)
 class Method:
     name: str
     checkpoint: str  # directory name under learned_models/
     rollout: str  # rollout strategy (p2p_tamp.rollout)
-    optimiser: str  # "cem", "greedy" or "oracle"
+    optimiser: str  # an optimiser of optimise/registry.py: "cem", "greedy" or "oracle"
     description: str
 
 
-_METHODS: dict[str, Method] = {}
+METHODS: Registry[Method] = Registry("method")
 
 
 def register_method(method: Method) -> Method:
-    if method.name in _METHODS:
-        raise ValueError(f"method {method.name!r} is already registered")
-    _METHODS[method.name] = method
-    return method
+    return METHODS.add(method.name, method)
 
 
 def method_names() -> tuple[str, ...]:
-    return tuple(_METHODS)
+    return METHODS.names()
 
 
 def get_method(name: str) -> Method:
-    method = _METHODS.get(name)
-    if method is None:
-        raise ValueError(f"unknown method {name!r}; known: {', '.join(_METHODS)}")
-    return method
+    return METHODS.get(name)
 
 
 for _method in (
