@@ -14,6 +14,7 @@ DOCS = [
     ROOT / "README.md",
     ROOT / "docs" / "results" / "README.md",
     ROOT / "docs" / "planning-history.md",
+    ROOT / "docs" / "writing-a-proposer.md",
     ROOT / "learned_models" / "README.md",
     *sorted((ROOT / "docs" / "results").glob("*/report.md")),
 ]

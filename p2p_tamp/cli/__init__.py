@@ -15,6 +15,7 @@ from typing import Final
 
 from p2p_tamp.allocator import keep_freed_memory
 from p2p_tamp.cli.common import EXIT_BAD_INPUT, Parser
+from p2p_tamp.registry import plugin_errors
 
 #: command → (its module in p2p_tamp.cli, its one-line summary), in the order `p2p --help` lists
 #: them. Only the module of the command being run is imported: the others' dependencies (torch,
@@ -66,7 +67,10 @@ def build_parser(command: str | None = None) -> Parser:
 def main(argv: Sequence[str] | None = None) -> int:
     words = list(sys.argv[1:] if argv is None else argv)
     command = next((w for w in words if not w.startswith("-")), None)
-    args = build_parser(command if command in COMMANDS else None).parse_args(words)
+    parser = build_parser(command if command in COMMANDS else None)
+    for error in plugin_errors():  # a broken plugin of another package: said, then skipped
+        print(f"p2p: warning: {error}", file=sys.stderr)
+    args = parser.parse_args(words)
     args.argv = words
     # Tensors freed between encoder chunks are reused instead of page-faulted back in.
     keep_freed_memory()

@@ -39,6 +39,7 @@ from p2p_tamp.cli.common import (
 )
 from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
+from p2p_tamp.proposers import proposer_names
 from p2p_tamp.shipped import MODELS, test_problems
 
 if TYPE_CHECKING:
@@ -86,7 +87,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ev.add_argument(
         "--limit-proposers",
         nargs="+",
-        choices=("pddl", "enumerate", "llm"),
+        choices=proposer_names(),
         metavar="PROPOSER",
         help="only these proposers (suites that compare them)",
     )

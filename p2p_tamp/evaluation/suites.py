@@ -185,7 +185,10 @@ def _keep(names: Sequence[str], wanted: tuple[str, ...] | None) -> list[str]:
 
 
 def _proposers(options: SuiteOptions) -> list[str]:
-    names = ["pddl", "enumerate"] + (["llm"] if options.llm else [])
+    """Every registered proposer (plugins too); the llm one only with an endpoint."""
+    from p2p_tamp.proposers import proposer_names
+
+    names = [n for n in proposer_names() if n != "llm"] + (["llm"] if options.llm else [])
     return _keep(names, options.proposers)
 
 

@@ -50,7 +50,19 @@ class Optimiser:
     privileged: bool = False
 
 
-OPTIMISERS: Registry[Optimiser] = Registry("optimiser")
+def _plugin(name: str, loaded: object) -> Optimiser:
+    """An optimiser from another package's entry point: an Optimiser, or a function
+    run(problem, context) -> OptimiseResult registered under the entry point's name."""
+    if isinstance(loaded, Optimiser):
+        return loaded
+    if callable(loaded):
+        return Optimiser(name, loaded)
+    raise TypeError(f"{loaded!r} is neither an Optimiser nor a function")
+
+
+#: Entry-point group of optimisers from other packages.
+PLUGIN_GROUP = "p2p_tamp.optimisers"
+OPTIMISERS: Registry[Optimiser] = Registry("optimiser", PLUGIN_GROUP, _plugin)
 
 
 def register_optimiser(

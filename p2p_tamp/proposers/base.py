@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, ClassVar, Final
 
+from p2p_tamp.registry import Registry
 from p2p_tamp.symbolic.bindings import Bindings
 from p2p_tamp.symbolic.pddl import PddlTask
 from p2p_tamp.symbolic.records import Goal, Skeleton, SymbolicState
@@ -147,24 +148,35 @@ class Proposer(abc.ABC):
     ) -> Iterator[Proposal]: ...
 
 
-_PROPOSERS: dict[str, type[Proposer]] = {}
+def _plugin(name: str, loaded: object) -> type[Proposer]:
+    """A proposer from another package's entry point: a Proposer subclass, named by it."""
+    if not (isinstance(loaded, type) and issubclass(loaded, Proposer)):
+        raise TypeError(f"{loaded!r} is not a subclass of p2p_tamp.proposers.Proposer")
+    named = loaded.__dict__.get("name")
+    if named is not None and named != name:
+        raise ValueError(f"{loaded.__name__} is the proposer {named!r} already")
+    loaded.name = name
+    return loaded
+
+
+#: Entry-point group of proposers from other packages (a Proposer subclass each).
+PLUGIN_GROUP: Final = "p2p_tamp.proposers"
+PROPOSERS: Registry[type[Proposer]] = Registry("proposer", PLUGIN_GROUP, _plugin)
 
 
 def register_proposer(name: str) -> Callable[[type[Proposer]], type[Proposer]]:
     """Class decorator: make a proposer reachable by name (`p2p plan --proposer NAME`)."""
 
     def wrap(cls: type[Proposer]) -> type[Proposer]:
-        if name in _PROPOSERS:
-            raise ValueError(f"proposer {name!r} is already registered")
+        PROPOSERS.add(name, cls)
         cls.name = name
-        _PROPOSERS[name] = cls
         return cls
 
     return wrap
 
 
 def proposer_names() -> tuple[str, ...]:
-    return tuple(_PROPOSERS)
+    return PROPOSERS.names()
 
 
 #: The planner's fallback order (paper: the task planner, then search).
@@ -178,7 +190,4 @@ def fallback_chain(first: str) -> tuple[str, ...]:
 
 
 def build_proposer(name: str, config: ProposerConfig) -> Proposer:
-    cls = _PROPOSERS.get(name)
-    if cls is None:
-        raise ValueError(f"unknown proposer {name!r}; known: {', '.join(_PROPOSERS)}")
-    return cls(config)
+    return PROPOSERS.get(name)(config)

@@ -85,8 +85,8 @@ def skeleton(*actions: str) -> Skeleton:
 @pytest.fixture
 def registry(monkeypatch: pytest.MonkeyPatch) -> dict[str, type[Proposer]]:
     """A private copy of the proposer registry: what a test registers is gone afterwards."""
-    copy = dict(proposer_base._PROPOSERS)
-    monkeypatch.setattr(proposer_base, "_PROPOSERS", copy)
+    copy = dict(proposer_base.PROPOSERS._entries)
+    monkeypatch.setattr(proposer_base.PROPOSERS, "_entries", copy)
     return copy
 
 
