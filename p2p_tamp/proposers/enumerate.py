@@ -1,7 +1,12 @@
 """The enumerate proposer: the paper's search fallback. Every precondition-valid primitive
-sequence up to the depth, shortest first, from pddlgym's successor states; at each depth the
-sequences whose symbolic effects reach the goal come first, then the others, because the
-detected state may be wrong: the model, not the symbolic goal test, has the last word.
+sequence up to the depth: first every sequence whose symbolic effects reach the goal, shortest
+first across depths, then the others, shortest first, because the detected state may be wrong
+and the model, not the symbolic goal test, has the last word.
+
+The goal-reaching ones are found by a search over symbolic states, not by listing every
+sequence: a breadth-first search from the detected state (each state once) gives every state's
+distance to the nearest goal state, and the sequences of each depth are then walked only through
+states from which the goal is still reachable in the steps left.
 
 Pruning (counted by `count_sequences`): a sequence is dropped when it revisits a symbolic state
 it has already been in (a primitive that undoes itself, e.g. picking a cup from the table and
@@ -11,7 +16,7 @@ sequences, but the optimiser chooses positions within each step anyway.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 from p2p_tamp.proposers.base import Proposal, Proposer, register_proposer
@@ -47,9 +52,15 @@ def _complete(state: SymbolicState, start: SymbolicState) -> bool:
 
 
 def _paths(
-    graph: _Graph, start: SymbolicState, depth: int, prune: bool
+    graph: _Graph,
+    start: SymbolicState,
+    depth: int,
+    prune: bool,
+    to_goal: dict[SymbolicState, int] | None = None,
 ) -> Iterator[tuple[tuple[GroundAction, ...], SymbolicState]]:
-    """Every sequence of exactly `depth` actions from `start` (depth-first, sorted actions)."""
+    """Every sequence of exactly `depth` actions from `start` (depth-first, sorted actions);
+    with `to_goal` (state → steps to the nearest goal state), only those through states whose
+    goal is within the steps left."""
     stack: list[tuple[SymbolicState, tuple[GroundAction, ...], frozenset[SymbolicState]]] = [
         (start, (), frozenset({start}))
     ]
@@ -58,10 +69,43 @@ def _paths(
         if len(path) == depth:
             yield path, state
             continue
+        left = depth - len(path) - 1
         for action, after in reversed(graph.edges(state)):
             if prune and after in visited:
                 continue
+            if to_goal is not None and to_goal.get(after, depth + 1) > left:
+                continue
             stack.append((after, (*path, action), visited | {after}))
+
+
+def goal_distances(
+    graph: _Graph, start: SymbolicState, depth: int, is_goal: Callable[[SymbolicState], bool]
+) -> dict[SymbolicState, int]:
+    """Steps from each state within `depth` of `start` to the nearest state where `is_goal`
+    holds (states that reach none are left out): a breadth-first search forwards, then one
+    backwards from the goal states over the edges it found."""
+    seen, frontier = {start}, [start]
+    parents: dict[SymbolicState, set[SymbolicState]] = {}
+    for _ in range(depth):
+        following = []
+        for state in frontier:
+            for _, after in graph.edges(state):
+                parents.setdefault(after, set()).add(state)
+                if after not in seen:
+                    seen.add(after)
+                    following.append(after)
+        frontier = following
+    distance = {s: 0 for s in seen if is_goal(s)}
+    layer = list(distance)
+    while layer:
+        following = []
+        for state in layer:
+            for parent in parents.get(state, ()):
+                if parent not in distance:
+                    distance[parent] = distance[state] + 1
+                    following.append(parent)
+        layer = following
+    return distance
 
 
 @register_proposer("enumerate")
@@ -72,12 +116,20 @@ class EnumerateProposer(Proposer):
         graph = _Graph(transitions)
         start = transitions.initial_state()
         goal = task.goal()
-        for depth in range(1, self.config.depth + 1):
-            for reaching in (True, False):
-                for path, end in _paths(graph, start, depth, prune=True):
-                    if _complete(end, start) and goal.satisfied_by(end) == reaching:
-                        note = f"depth {depth}" + (", reaches the goal" if reaching else "")
-                        yield Proposal(Skeleton(path), self.name, note)
+
+        def reached(state: SymbolicState) -> bool:
+            return _complete(state, start) and goal.satisfied_by(state)
+
+        depths = range(1, self.config.depth + 1)
+        to_goal = goal_distances(graph, start, self.config.depth, reached)
+        for depth in depths:
+            for path, end in _paths(graph, start, depth, prune=True, to_goal=to_goal):
+                if reached(end):
+                    yield Proposal(Skeleton(path), self.name, f"depth {depth}, reaches the goal")
+        for depth in depths:
+            for path, end in _paths(graph, start, depth, prune=True):
+                if _complete(end, start) and not reached(end):
+                    yield Proposal(Skeleton(path), self.name, f"depth {depth}")
 
 
 @dataclass(frozen=True)

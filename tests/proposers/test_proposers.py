@@ -267,16 +267,17 @@ def test_enumerate_proposer_order_and_validity(transitions_for: Transitions) -> 
     skeletons = [p.skeleton for p in proposals]
     assert len(set(skeletons)) == len(skeletons)
     lengths = [len(s) for s in skeletons]
-    assert lengths == sorted(lengths), "not shortest first"
     assert max(lengths) <= depth
     reaching = [reaches_goal(task, s) for s in skeletons]
+    # every goal-reaching sequence first, across depths, then the others; each shortest first
+    assert reaching == sorted(reaching, reverse=True)
+    first = reaching.count(True)
+    assert first and lengths[:first] == sorted(lengths[:first])
+    assert lengths[first:] == sorted(lengths[first:])
     for d in set(lengths):
         at_depth = [r for r, n in zip(reaching, lengths, strict=True) if n == d]
-        # goal-reaching ones first at each depth: True* then False*
-        assert at_depth == sorted(at_depth, reverse=True), f"depth {d}: {at_depth}"
         # the proposer yields exactly the pruned sequences count_sequences counts
         assert len(at_depth) == counts[d].pruned and sum(at_depth) == counts[d].reaching_goal
-    assert reaching[lengths.index(4)] is True  # the first of depth 4 solves the problem
     invalid = [str(s) for s in skeletons if not preconditions_hold(task, s)]
     assert not invalid, f"precondition-invalid skeletons: {invalid}"
     # the note and the protocol's reaches_goal say which ones reach the goal
