@@ -102,16 +102,30 @@ class Proposer(abc.ABC):
     def propose(
         self, task: PddlTask, bindings: Bindings, transitions: TransitionModel
     ) -> Iterator[Proposal]:
-        """Distinct, precondition-valid, bindable skeletons within the depth, best first."""
+        """Distinct, precondition-valid, bindable skeletons within the depth, best first.
+        Whatever a proposer (or the symbolic model under it) cannot handle ends it with a
+        ProposerError naming the construct, so that the planner goes on to the next one."""
         seen: set[Skeleton] = set()
-        for proposal in self._propose(task, bindings, transitions):
-            skeleton = proposal.skeleton
-            if skeleton in seen:
-                continue
-            seen.add(skeleton)
-            # A validated plan of the task's goal needs no replay.
-            replay = not (proposal.validated and proposal.goal is None)
-            reason, state = self._check(skeleton, bindings, transitions if replay else None)
+        proposals = self._propose(task, bindings, transitions)
+        while True:
+            try:
+                proposal = next(proposals, None)
+                if proposal is None:
+                    return
+                skeleton = proposal.skeleton
+                if skeleton in seen:
+                    continue
+                seen.add(skeleton)
+                # A validated plan of the task's goal needs no replay.
+                replay = not (proposal.validated and proposal.goal is None)
+                reason, state = self._check(skeleton, bindings, transitions if replay else None)
+            except ProposerError:
+                raise
+            except Exception as error:  # e.g. pddlgym: "Duplicate variables in predicates"
+                text = " ".join(str(error).split()) or "no message"
+                raise ProposerError(
+                    f"cannot handle this task: {type(error).__name__}: {text}"
+                ) from error
             if reason:
                 self.drop(str(skeleton), reason)  # an invalid candidate is never optimised
                 continue

@@ -23,6 +23,7 @@ from p2p_tamp.proposers import (
     register_proposer,
 )
 from p2p_tamp.proposers import base as proposer_base
+from p2p_tamp.proposers.base import ProposerError
 from p2p_tamp.proposers.enumerate import count_sequences
 from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
 from p2p_tamp.symbolic.pddl import PddlTask, load_task
@@ -411,3 +412,26 @@ def test_kitchen_place_only_onto_surfaces_and_containers(tmp_path: Path) -> None
         A("place(cup_1, bowl_1)"),
         A("toss(cup_1, bin_1)"),
     }
+
+
+class CrashingProposer(Proposer):
+    """Fails as pddlgym's inference does on some user domains."""
+
+    def _propose(
+        self, task: PddlTask, bindings: Bindings, transitions: TransitionModel
+    ) -> Iterator[Proposal]:
+        yield Proposal(MOVE_CUP_1, self.name, "first")
+        raise AssertionError("Duplicate variables in predicates not supported")
+
+
+def test_what_a_proposer_cannot_handle_is_a_proposer_error(
+    registry: dict[str, type[Proposer]], transitions_for: Transitions
+) -> None:
+    register_proposer("test-crashing")(CrashingProposer)
+    task, bindings = task_and_bindings(RETRIEVAL_3)
+    proposals = build_proposer("test-crashing", ProposerConfig()).propose(
+        task, bindings, transitions_for(RETRIEVAL_3)
+    )
+    assert next(proposals).skeleton == MOVE_CUP_1  # what came before the failure is kept
+    with pytest.raises(ProposerError, match=r"cannot handle this task: AssertionError: Dupl"):
+        next(proposals)
