@@ -30,6 +30,7 @@ from p2p_tamp.planner.problem import PlanningProblem
 from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStatus, PlanStep, StepOutcome
 from p2p_tamp.planner.robot import LookAt, Robot
 from p2p_tamp.symbolic.bindings import PrimitiveStep
+from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 #: Closed loop replans when an object's observed cloud ends farther than this from the
@@ -64,11 +65,12 @@ def plan_now(
     robot: Robot,
     memory: Mapping[str, np.ndarray] | None = None,
     truth: Callable[[], TrueState] | None = None,
+    known: frozenset[Fact] | None = None,
 ) -> PlanResult:
-    """Plan from what `robot` observes now; `truth` is asked for the true state only when the
-    method is privileged (the oracle)."""
+    """Plan from what `robot` observes now (and the facts no camera shows, `known`); `truth` is
+    asked for the true state only when the method is privileged (the oracle)."""
     privileged = truth() if truth is not None and planner.optimiser.privileged else None
-    return planner.plan(problem, robot.observe(), memory=memory, truth=privileged)
+    return planner.plan(problem, robot.observe(), memory=memory, truth=privileged, known=known)
 
 
 def run_episode(
@@ -150,6 +152,7 @@ def _execute_observing(
     current, index = first, 0
     origin = robot.positions()
     outcomes: list[StepOutcome] = []
+    known = problem.static_facts()  # what no camera shows, as the executed steps left it
     looked = False
     while True:
         finished = index >= len(current.plan)
@@ -159,6 +162,8 @@ def _execute_observing(
             predicted = current.predicted[index] if index < len(current.predicted) else None
             outcomes.append(run_step(robot, current.plan[index], predicted, origin))
             index += 1
+            if len(current.tracked) >= index:
+                known = current.tracked[index - 1]
             expected = predicted_clouds(current, index)
             seed = planner.config.seed + len(outcomes)
             observed = planner.detect(problem, robot.observe(), seed)
@@ -181,12 +186,13 @@ def _execute_observing(
                 memory.update(seen)
         if len(replans) >= MAX_REPLANS:
             break
-        replanned = plan_now(planner, problem, robot, memory, truth)
+        replanned = plan_now(planner, problem, robot, memory, truth, known)
         replans.append(replanned)
         if replanned.status is not PlanStatus.SOLVED or not replanned.plan:
             break
         current, index, origin = replanned, 0, robot.positions()
-    return Episode(first, tuple(replans), check(robot, problem, tuple(outcomes), len(replans)))
+    execution = check(robot, problem, tuple(outcomes), len(replans), known)
+    return Episode(first, tuple(replans), execution)
 
 
 def look_into(

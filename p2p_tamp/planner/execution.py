@@ -14,6 +14,7 @@ from p2p_tamp.optimise.cem import PredictedStep
 from p2p_tamp.planner.problem import PlanningProblem
 from p2p_tamp.planner.records import ExecutionResult, PlanResult, PlanStep, StepOutcome
 from p2p_tamp.planner.robot import Robot
+from p2p_tamp.symbolic.records import Fact
 
 
 def run_step(
@@ -37,9 +38,15 @@ def run_step(
 
 
 def check(
-    robot: Robot, problem: PlanningProblem, steps: tuple[StepOutcome, ...], replans: int = 0
+    robot: Robot,
+    problem: PlanningProblem,
+    steps: tuple[StepOutcome, ...],
+    replans: int = 0,
+    known: frozenset[Fact] | None = None,
 ) -> ExecutionResult:
-    """The success check on the state of `robot` after `steps`."""
+    """The success check on the state of `robot` after `steps`: its perceived facts, and the
+    facts no camera shows as the executed steps' symbolic effects left them (`known`; default:
+    the problem's :init's)."""
     failures = []
     for t, outcome in enumerate(steps):
         if outcome.penetration > robot.penetration_tolerance:
@@ -49,7 +56,8 @@ def check(
         fallen = [name for name in outcome.fell if name not in later]
         if fallen:
             failures.append(f"step {t + 1}: {', '.join(fallen)} fell")
-    final = tuple(sorted(robot.facts() | problem.static_facts()))
+    tracked = problem.static_facts() if known is None else known
+    final = tuple(sorted(robot.facts() | tracked))
     missing = tuple(sorted(problem.task.goal().facts - set(final)))
     if missing:
         failures.insert(0, "goal not met: " + ", ".join(map(str, missing)))
@@ -64,4 +72,12 @@ def execute(robot: Robot, problem: PlanningProblem, result: PlanResult) -> Execu
         run_step(robot, step, result.predicted[t] if t < len(result.predicted) else None, origin)
         for t, step in enumerate(result.plan)
     )
-    return check(robot, problem, steps)
+    return check(robot, problem, steps, known=known_after(problem, result, len(steps)))
+
+
+def known_after(problem: PlanningProblem, result: PlanResult, done: int) -> frozenset[Fact]:
+    """The facts no camera shows after `done` steps of `result` (the problem's :init's before
+    any, or for a plan that does not say)."""
+    if done and len(result.tracked) >= done:
+        return result.tracked[done - 1]
+    return problem.static_facts()

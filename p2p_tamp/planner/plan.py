@@ -44,8 +44,9 @@ from p2p_tamp.proposers import ProposerConfig, build_proposer, proposer_names
 from p2p_tamp.proposers.base import FALLBACK, Proposer, ProposerError
 from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.bindings import PrimitiveStep
-from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact
-from p2p_tamp.symbolic.records import Fact, Skeleton, SymbolicState
+from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact, tracked_facts
+from p2p_tamp.symbolic.pddl import PddlTask
+from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
 
 DEFAULT_MODEL_DIR: Final = MODELS
@@ -149,16 +150,18 @@ class Planner:
         observation: Observation,
         memory: Mapping[str, np.ndarray] | None = None,
         truth: TrueState | None = None,
+        known: frozenset[Fact] | None = None,
     ) -> tuple[Detection, SymbolicState]:
         """The detection and the symbolic state the proposers plan from
-        (`detect.state.symbolic_state`; the true facts for a privileged method). ValueError
-        for a problem object that the observation neither names nor explains as hidden."""
+        (`detect.state.symbolic_state`; the true facts for a privileged method). known: the
+        facts no camera shows that hold now (default: the problem's :init's). ValueError for a
+        problem object that the observation neither names nor explains as hidden."""
         detection = self.detect(problem, observation, self.config.seed, memory)
         estimate = symbolic_state(
             detection,
             observation.scene_map,
             problem.task.objects(),
-            problem.static_facts(),
+            problem.static_facts() if known is None else known,
             feasibility_facts=self.config.feasibility_facts,
             true_facts=truth.facts if self.optimiser.privileged and truth is not None else None,
         )
@@ -201,10 +204,12 @@ class Planner:
         *,
         memory: Mapping[str, np.ndarray] | None = None,
         truth: TrueState | None = None,
+        known: frozenset[Fact] | None = None,
     ) -> PlanResult:
         """Plan `problem` from `observation` (with `memory` for objects it does not show).
         truth: the true state, for a privileged method (the oracle) only; ValueError when such a
-        method is not given it."""
+        method is not given it. known: the facts no camera shows that hold now (after a plan's
+        steps: its `tracked`; default: the problem's :init's)."""
         if self.optimiser.privileged and truth is None:
             raise ValueError(
                 f"method {self.method.name} reads the true state: pass truth= (a simulator's "
@@ -213,7 +218,7 @@ class Planner:
         check_goal(problem, observation)
         config = self.config
         start = time.perf_counter()
-        detection, state = self.estimate(problem, observation, memory, truth)
+        detection, state = self.estimate(problem, observation, memory, truth, known)
         present = detection.scene.mask[0].numpy()
         visible = {n for n, ok in zip(detection.names, present, strict=True) if ok}
         task = problem.task.with_initial_state(state)
@@ -359,7 +364,12 @@ class Planner:
             task.to_pddl("init: detected"),
             log,
         )
-        return replace(planned, complete=not partial, skeleton=skeleton)
+        return replace(
+            planned,
+            complete=not partial,
+            skeleton=skeleton,
+            tracked=tracked_after(task, problem.bindings.to_primitives(skeleton)[: len(plan)]),
+        )
 
     def _result(
         self,
@@ -395,6 +405,21 @@ class Planner:
             detected_problem=detected_problem,
             proposer_log=log,
         )
+
+
+def tracked_after(task: PddlTask, steps: Sequence[PrimitiveStep]) -> tuple[frozenset[Fact], ...]:
+    """Per step: the tracked facts (`symbolic.facts.tracked_facts`) after it, replaying the
+    steps' actions from `task`'s (detected) initial state."""
+    out: list[frozenset[Fact]] = []
+    actions: list[GroundAction] = []
+    with TransitionModel(task) as transitions:
+        for step in steps:
+            actions += step.actions
+            why, state = transitions.replay(actions)
+            if state is None:
+                raise ValueError(f"the accepted skeleton does not replay: {why}")
+            out.append(tracked_facts(state.facts))
+    return tuple(out)
 
 
 def check_observation(problem: PlanningProblem, observation: Observation) -> None:

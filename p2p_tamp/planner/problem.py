@@ -13,7 +13,7 @@ import numpy as np
 from p2p_tamp.detect.state import type_masks
 from p2p_tamp.shipped import shipped_domain
 from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
-from p2p_tamp.symbolic.facts import FACT_DEFINITIONS
+from p2p_tamp.symbolic.facts import FACT_DEFINITIONS, tracked_facts
 from p2p_tamp.symbolic.pddl import PddlError, PddlTask, load_task
 from p2p_tamp.symbolic.records import Fact, Goal
 
@@ -28,11 +28,10 @@ class PlanningProblem:
         return self.task.name
 
     def static_facts(self) -> frozenset[Fact]:
-        """The :init facts that are not geometry (hand-empty, container): clouds cannot show
-        them, the robot knows them."""
-        return frozenset(
-            f for f in self.task.initial_state().facts if f.predicate not in FACT_DEFINITIONS
-        )
+        """The :init facts that are not perceived (hand-empty, container, a domain's own
+        bookkeeping): clouds cannot show them, the robot knows them; from here on they follow
+        the plan's symbolic effects (`PlanResult.tracked`)."""
+        return tracked_facts(self.task.initial_state().facts)
 
     def true_geometric_facts(self) -> frozenset[Fact]:
         """The :init facts that are geometry (for comparing detection, never for planning)."""

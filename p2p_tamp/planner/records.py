@@ -90,6 +90,9 @@ class PlanResult:
     proposer_log: ProposerLog = field(default_factory=ProposerLog)
     #: the accepted task plan, every action of it (a partial plan's steps are its first ones)
     skeleton: Skeleton | None = None
+    #: per step of `plan`: the facts no camera shows (`symbolic.facts.tracked_facts`) that hold
+    #: after it, by the skeleton's symbolic effects
+    tracked: tuple[frozenset[Fact], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)

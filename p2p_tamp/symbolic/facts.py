@@ -17,7 +17,7 @@ and on torch tensors alike).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any, Final, Literal
 
@@ -49,6 +49,18 @@ FACT_DEFINITIONS: Final[dict[str, FactDefinition]] = {
         FactDefinition("closed", "not", ("drawer_open",), 1),
     )
 }
+
+#: The predicates perception gives (the model's facts, and `hidden` for what no cloud shows);
+#: every other predicate of a domain (hand-empty, container, a user's bookkeeping such as
+#: "put away") is tracked symbolically: the :init's value, then the plan's effects.
+PERCEIVED_PREDICATES: Final = frozenset({*FACT_DEFINITIONS, "hidden"})
+
+
+def tracked_facts(facts: Iterable[Fact]) -> frozenset[Fact]:
+    """The facts of `facts` that are tracked symbolically, not perceived."""
+    return frozenset(f for f in facts if f.predicate not in PERCEIVED_PREDICATES)
+
+
 #: The relations the facts are made of, i.e. the thresholds a detector needs.
 FACT_RELATIONS: Final = (
     "above",

@@ -1,0 +1,80 @@
+"""A domain written elsewhere, with a bookkeeping predicate of its own: planned from the
+simulator's observation and executed, its goal checked with the facts no camera shows as the
+plan's effects left them; a goal its preconditions make unreachable ends with a status."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from p2p_tamp.data.problems import load_problem_scene
+from p2p_tamp.optimise.cem import CemConfig
+from p2p_tamp.planner import Planner, PlannerConfig, PlanStatus, load_planning_problem
+from p2p_tamp.planner.episode import run_episode
+from p2p_tamp.sim.robot import SimRobot
+from p2p_tamp.symbolic.records import Fact
+from tests.conftest import PROBLEMS
+
+pytestmark = [pytest.mark.usefixtures("one_torch_thread"), pytest.mark.sim]
+
+SCENE = PROBLEMS / "test" / "packing" / "packing-1-0.pddl"  # mug_1 on the table
+DOMAIN = """(define (domain shelving)
+  (:requirements :typing :equality :disjunctive-preconditions :negative-preconditions)
+  (:types movable fixed - object)
+  (:constants table - fixed)
+  (:predicates (on ?a - movable ?b - object) (allowed ?a - movable ?b - object)
+               (stored ?a - movable))
+  (:action move
+    :parameters (?a - movable ?from - object ?to - object)
+    :precondition (and (on ?a ?from) (not (= ?from ?to)) (or (allowed ?a ?to) (= ?to table)))
+    :effect (and (not (on ?a ?from)) (on ?a ?to) (stored ?a))))
+"""
+BINDINGS = """[actions.move]
+primitive = "pick_and_place"
+object = "a"
+target = "to"
+parameters.x = { low = -0.25, high = 0.25, unit = "m", frame = "target" }
+parameters.y = { low = -0.25, high = 0.25, unit = "m", frame = "target" }
+"""
+
+
+def problem_file(folder: Path, init: str) -> Path:
+    (folder / "shelving.pddl").write_text(DOMAIN)
+    (folder / "shelving.bindings.toml").write_text(BINDINGS)
+    path = folder / "task.pddl"
+    path.write_text(
+        "(define (problem shelve) (:domain shelving)\n"
+        "  (:objects mug_1 - movable shelf_low shelf_high - fixed)\n"
+        f"  (:init (on mug_1 table) {init})\n"
+        "  (:goal (and (on mug_1 shelf_low) (stored mug_1))))\n"
+    )
+    return path
+
+
+@pytest.mark.slow
+def test_a_bookkeeping_goal_follows_the_plan_and_the_execution_meets_it(tmp_path: Path) -> None:
+    path = problem_file(tmp_path, "(allowed mug_1 shelf_low)")
+    problem = load_planning_problem(path, tmp_path / "shelving.pddl")
+    planner = Planner(PlannerConfig(cem=CemConfig(samples=64, iterations=2, elites=8)))
+    with SimRobot(load_problem_scene(SCENE)) as robot:
+        episode = run_episode(planner, problem, robot, execute_plan=True)
+    plan = episode.plan
+    assert plan.status is PlanStatus.SOLVED, plan.message
+    assert [(s.primitive, s.object, s.target) for s in plan.plan] == [
+        ("pick_and_place", "mug_1", "shelf_low")
+    ]
+    assert Fact("stored", ("mug_1",)) in plan.tracked[-1]  # tracked symbolically
+    assert Fact("stored", ("mug_1",)) not in problem.static_facts()
+    assert episode.execution is not None and episode.execution.success, episode.execution
+    assert Fact("stored", ("mug_1",)) in episode.execution.final_facts
+
+
+def test_a_goal_the_preconditions_make_unreachable_ends_with_a_status(tmp_path: Path) -> None:
+    path = problem_file(tmp_path, "")
+    problem = load_planning_problem(path, tmp_path / "shelving.pddl")
+    planner = Planner(PlannerConfig(cem=CemConfig(samples=32, iterations=1, elites=4)))
+    with SimRobot(load_problem_scene(SCENE)) as robot:
+        result = planner.plan(problem, robot.observe())
+    assert result.status in (PlanStatus.NO_SKELETON, PlanStatus.INFEASIBLE)
+    assert result.message and result.plan == ()
