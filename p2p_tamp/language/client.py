@@ -53,10 +53,12 @@ def chat(
     messages: Sequence[Message],
     transcript: list[Message],
     sleep: Callable[[float], None] = time.sleep,
+    deadline: float | None = None,
 ) -> str:
     """Send `messages` and return the reply's text. Appends the messages, each failed try (role
     "error") and the reply (role "assistant") to `transcript`; raises LlmCallError with a
-    one-line reason once no try is left (or at once, for an error that is not transient)."""
+    one-line reason once no try is left (or at once, for an error that is not transient).
+    deadline: a `time.monotonic()` that every try, its wait included, ends by."""
     import openai  # seconds to import: only the llm proposer pays for it
 
     transcript.extend(messages)
@@ -72,8 +74,13 @@ def chat(
         for k in range(tries):
             if k:
                 sleep(settings.backoff * 2 ** (k - 1))
+            timeout = settings.timeout
+            if deadline is not None:
+                timeout = min(timeout, deadline - time.monotonic())
+                if timeout <= 0:
+                    raise LlmCallError(f"no time left in the planning timeout ({failure})")
             try:
-                completion = api.chat.completions.create(
+                completion = api.with_options(timeout=timeout).chat.completions.create(
                     model=settings.model,
                     messages=payload,  # type: ignore[arg-type]
                     temperature=settings.temperature,
@@ -81,8 +88,8 @@ def chat(
                     n=1,
                 )
             except openai.APITimeoutError:
-                failure = f"timed out after {settings.timeout} s ({_tries(k + 1)})"
-                detail = f"timed out after {settings.timeout} s"
+                failure = f"timed out after {round(timeout, 2)} s ({_tries(k + 1)})"
+                detail = f"timed out after {round(timeout, 2)} s"
             except openai.APIConnectionError as error:
                 cause = error.__cause__ if error.__cause__ is not None else error
                 detail = f"cannot reach {settings.base_url}: {_one_line(cause)}"

@@ -239,8 +239,13 @@ class Planner:
         used: list[Proposer] = []
         warnings: list[str] = []
         with TransitionModel(task) as transitions:
-            for name in config.proposers:
-                proposer = build_proposer(name, config.proposer)
+            for n, name in enumerate(config.proposers):
+                # Each proposer's share: what remains of the timeout over the proposers left
+                # (one that finishes early leaves its time to the next).
+                remaining = config.timeout - (time.perf_counter() - start)
+                share = max(0.0, remaining) / (len(config.proposers) - n)
+                deadline = time.monotonic() + share
+                proposer = build_proposer(name, replace(config.proposer, deadline=deadline))
                 used.append(proposer)
                 tick = time.perf_counter()
                 proposals = proposer.propose(task, problem.bindings, transitions)

@@ -10,6 +10,7 @@ within the depth, and no skeleton is yielded twice.
 from __future__ import annotations
 
 import abc
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -32,7 +33,9 @@ class ProposerConfig:
     for proposers that read language (empty: they phrase the task's goal themselves); llm: the
     endpoint of the llm proposer; plan_cache: a folder where the pddl proposer keeps its
     planner's outcomes and reads them back for the same call (`symbolic.planning.PlanCache`;
-    None plans every time)."""
+    None plans every time); deadline: the `time.monotonic()` by which the proposer must be
+    done, its share of the planning timeout (set by the planner; None: no limit), which its
+    planner calls and the llm's calls and retries keep within."""
 
     depth: int = 12
     timeout: float = 30.0
@@ -40,6 +43,17 @@ class ProposerConfig:
     instruction: str = ""
     llm: LlmSettings | None = None
     plan_cache: Path | None = None
+    deadline: float | None = None
+
+    def left(self, limit: float) -> float:
+        """Seconds the next call may take: `limit`, or less when the deadline is nearer;
+        ProposerError when it has passed."""
+        if self.deadline is None:
+            return limit
+        left = self.deadline - time.monotonic()
+        if left <= 0:
+            raise ProposerError("its share of the planning timeout is spent")
+        return min(limit, left)
 
     def __post_init__(self) -> None:
         if self.depth < 1:

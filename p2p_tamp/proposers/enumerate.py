@@ -31,13 +31,17 @@ _HAND_EMPTY = Fact("hand-empty")
 class _Graph:
     """Successors memoised by state: the same states recur on many paths."""
 
-    def __init__(self, transitions: TransitionModel) -> None:
+    def __init__(
+        self, transitions: TransitionModel, check: Callable[[], object] = lambda: None
+    ) -> None:
         self.transitions = transitions
+        self._check = check  # raises when the search must stop (its share of the time spent)
         self._edges: dict[SymbolicState, list[tuple[GroundAction, SymbolicState]]] = {}
 
     def edges(self, state: SymbolicState) -> list[tuple[GroundAction, SymbolicState]]:
         found = self._edges.get(state)
         if found is None:
+            self._check()
             found = [
                 (a, self.transitions.successor(state, a))
                 for a in self.transitions.applicable(state)
@@ -113,7 +117,7 @@ class EnumerateProposer(Proposer):
     def _propose(
         self, task: PddlTask, bindings: Bindings, transitions: TransitionModel
     ) -> Iterator[Proposal]:
-        graph = _Graph(transitions)
+        graph = _Graph(transitions, lambda: self.config.left(1.0))
         start = transitions.initial_state()
         goal = task.goal()
 

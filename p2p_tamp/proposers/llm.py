@@ -157,6 +157,7 @@ class LlmProposer(Proposer):
                 prompts.goal_messages(instruction, scene, n, blocking),
                 self.transcript,
                 self.sleep,
+                self.config.deadline,
             )
             predicted = answers.parse_goals(reply)
         except (client.LlmCallError, answers.AnswerError) as error:
@@ -179,6 +180,7 @@ class LlmProposer(Proposer):
                 prompts.plan_messages(instruction, scene, [g for _, g in goals], n, blocking),
                 self.transcript,
                 self.sleep,
+                self.config.deadline,
             )
             plans = answers.parse_plans(reply)
         except (client.LlmCallError, answers.AnswerError) as error:

@@ -64,7 +64,10 @@ class PddlProposer(Proposer):
             tried.add(banned)
             calls += 1
             result = solve(
-                forbid(task, banned), self.config.planner, self.config.timeout, cache=cache
+                forbid(task, banned),
+                self.config.planner,
+                self.config.left(self.config.timeout),
+                cache=cache,
             )
             if result.status is PlanStatus.ERROR:
                 if banned:

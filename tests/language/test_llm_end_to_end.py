@@ -4,7 +4,9 @@ model → a plan; and the planner's fallback to pddl when the endpoint keeps fai
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
+from dataclasses import replace
 
 import pytest
 import torch
@@ -88,3 +90,28 @@ def test_a_failing_endpoint_falls_back_to_pddl() -> None:
         "try 1/2: http 500: scripted http 500",
         "try 2/2: http 500: scripted http 500",
     ]
+
+
+def test_an_endpoint_that_never_answers_leaves_the_fallback_its_time() -> None:
+    """The llm proposer's calls and retries keep within its share of the planning timeout (a
+    third of it, first of three proposers): the pddl proposer then plans, and the call returns
+    within the timeout."""
+    config = PlannerConfig(
+        proposers=("llm", "pddl", "enumerate"),
+        skeletons=2,
+        cem=CemConfig(samples=64, iterations=2, elites=8),
+        timeout=15.0,
+    )
+    problem = load_planning_problem(PACKING)
+    with SimRobot(load_problem_scene(PACKING)) as robot:
+        observation = robot.observe()
+    with Loopback(default=Reply("never sent", delay=600.0)) as server:
+        llm = LlmSettings(server.url, "silent", retries=3, timeout=60.0, backoff=0.0)
+        planner = Planner(replace(config, proposer=ProposerConfig(llm=llm)), MODELS)
+        start = time.monotonic()
+        result = planner.plan(problem, observation)
+        seconds = time.monotonic() - start
+    assert result.status is PlanStatus.SOLVED and result.proposer == "pddl", result.message
+    assert seconds < 15.0, seconds
+    (warning,) = result.proposer_log.warnings
+    assert warning.startswith("llm proposer failed: goal prediction:") and "timed out" in warning
