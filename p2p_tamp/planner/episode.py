@@ -163,7 +163,7 @@ def _execute_observing(
             outcomes.append(run_step(robot, current.plan[index], predicted, origin))
             index += 1
             if len(current.tracked) >= index:
-                known = current.tracked[index - 1]
+                known = frozenset(current.tracked[index - 1])
             expected = predicted_clouds(current, index)
             seed = planner.config.seed + len(outcomes)
             observed = planner.detect(problem, robot.observe(), seed)

@@ -79,5 +79,5 @@ def known_after(problem: PlanningProblem, result: PlanResult, done: int) -> froz
     """The facts no camera shows after `done` steps of `result` (the problem's :init's before
     any, or for a plan that does not say)."""
     if done and len(result.tracked) >= done:
-        return result.tracked[done - 1]
+        return frozenset(result.tracked[done - 1])
     return problem.static_facts()

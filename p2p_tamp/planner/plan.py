@@ -412,10 +412,10 @@ class Planner:
         )
 
 
-def tracked_after(task: PddlTask, steps: Sequence[PrimitiveStep]) -> tuple[frozenset[Fact], ...]:
+def tracked_after(task: PddlTask, steps: Sequence[PrimitiveStep]) -> tuple[tuple[Fact, ...], ...]:
     """Per step: the tracked facts (`symbolic.facts.tracked_facts`) after it, replaying the
     steps' actions from `task`'s (detected) initial state."""
-    out: list[frozenset[Fact]] = []
+    out: list[tuple[Fact, ...]] = []
     actions: list[GroundAction] = []
     with TransitionModel(task) as transitions:
         for step in steps:
@@ -423,7 +423,7 @@ def tracked_after(task: PddlTask, steps: Sequence[PrimitiveStep]) -> tuple[froze
             why, state = transitions.replay(actions)
             if state is None:
                 raise ValueError(f"the accepted skeleton does not replay: {why}")
-            out.append(tracked_facts(state.facts))
+            out.append(tuple(sorted(tracked_facts(state.facts))))
     return tuple(out)
 
 

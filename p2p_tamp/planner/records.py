@@ -92,7 +92,7 @@ class PlanResult:
     skeleton: Skeleton | None = None
     #: per step of `plan`: the facts no camera shows (`symbolic.facts.tracked_facts`) that hold
     #: after it, by the skeleton's symbolic effects
-    tracked: tuple[frozenset[Fact], ...] = ()
+    tracked: tuple[tuple[Fact, ...], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)

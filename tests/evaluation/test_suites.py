@@ -184,21 +184,18 @@ def test_enumerate_searches_in_the_retrieval_suite() -> None:
 
 @pytest.mark.slow
 @pytest.mark.sim
-def test_enumerate_needs_the_search_budget_to_reach_a_retrieval_goal() -> None:
-    """retrieval-2-0 needs 4 actions; enumerate offers the depth-2 sequences first, so with the
-    planner's 4 skeletons it gives up before any of them could reach the goal."""
+def test_enumerate_reaches_a_retrieval_goal_within_the_planners_budget() -> None:
+    """retrieval-2-0 needs 4 actions; enumerate offers the goal-reaching sequences first
+    (before, it offered the depth-2 sequences first and needed the search budget)."""
     path = TEST_PROBLEMS / "retrieval" / "retrieval-2-0.pddl"
     problem = load_planning_problem(path)
     with SimRobot(load_problem_scene(path)) as robot:
         observation = robot.observe()
-    results = {}
-    for budget in (PLANNER_SKELETONS, SEARCH_SKELETONS):
-        config = PlannerConfig(proposers=("enumerate",), skeletons=budget, seed=0)
-        results[budget] = Planner(config, ROOT / "learned_models").plan(problem, observation)
-    capped, searched = results[PLANNER_SKELETONS], results[SEARCH_SKELETONS]
-    assert capped.status is not PlanStatus.SOLVED and len(capped.attempts) == PLANNER_SKELETONS
-    assert searched.status is PlanStatus.SOLVED and len(searched.attempts) > PLANNER_SKELETONS
-    assert len(searched.plan) == 2  # two pick-and-places: the blocker, then the target
+    config = PlannerConfig(proposers=("enumerate",), skeletons=PLANNER_SKELETONS, seed=0)
+    result = Planner(config, ROOT / "learned_models").plan(problem, observation)
+    assert result.status is PlanStatus.SOLVED, result.message
+    assert all(a.reaches_goal for a in result.attempts)
+    assert len(result.plan) == 2  # two pick-and-places: the blocker, then the target
 
 
 @pytest.mark.sim

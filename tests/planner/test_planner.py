@@ -459,6 +459,7 @@ class ScriptedPlanner(Planner):
         *,
         memory: Mapping[str, np.ndarray] | None = None,
         truth: object = None,
+        known: object = None,
     ) -> PlanResult:
         detection = self.detect(problem, observation, self.config.seed, memory)
         steps, predicted = self.script[len(self.calls)]
