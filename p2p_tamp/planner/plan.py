@@ -45,8 +45,7 @@ from p2p_tamp.proposers.base import FALLBACK, Proposer, ProposerError
 from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.symbolic.facts import FactThresholds, ScoredFact, tracked_facts
-from p2p_tamp.symbolic.pddl import PddlTask
-from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton, SymbolicState
+from p2p_tamp.symbolic.records import Fact, Skeleton, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
 
 DEFAULT_MODEL_DIR: Final = MODELS
@@ -312,6 +311,7 @@ class Planner:
                     tick = time.perf_counter()
                 if best is not None or status is PlanStatus.TIMEOUT:
                     break  # the best feasible skeleton of this proposer, before the next
+            tracked = () if best is None else tracked_after(transitions, problem, *best[:2])
         seconds = StageSeconds(perception, proposing, optimising, time.perf_counter() - start)
         log = ProposerLog(
             tuple(d for p in used for d in p.dropped),
@@ -373,7 +373,7 @@ class Planner:
             planned,
             complete=not partial,
             skeleton=skeleton,
-            tracked=tracked_after(task, problem.bindings.to_primitives(skeleton)[: len(plan)]),
+            tracked=tracked,
         )
 
     def _result(
@@ -412,19 +412,21 @@ class Planner:
         )
 
 
-def tracked_after(task: PddlTask, steps: Sequence[PrimitiveStep]) -> tuple[tuple[Fact, ...], ...]:
-    """Per step: the tracked facts (`symbolic.facts.tracked_facts`) after it, replaying the
-    steps' actions from `task`'s (detected) initial state."""
-    out: list[tuple[Fact, ...]] = []
-    actions: list[GroundAction] = []
-    with TransitionModel(task) as transitions:
-        for step in steps:
-            actions += step.actions
-            why, state = transitions.replay(actions)
-            if state is None:
-                raise ValueError(f"the accepted skeleton does not replay: {why}")
-            out.append(tuple(sorted(tracked_facts(state.facts))))
-    return tuple(out)
+def tracked_after(
+    transitions: TransitionModel,
+    problem: PlanningProblem,
+    result: OptimiseResult,
+    skeleton: Skeleton,
+) -> tuple[tuple[Fact, ...], ...]:
+    """Per planned step of `skeleton` (as many as `result` has parameters for): the tracked facts
+    (`symbolic.facts.tracked_facts`) after it, replaying its actions from the detected state."""
+    steps = problem.bindings.to_primitives(skeleton)[: len(result.params)]
+    actions = [a for step in steps for a in step.actions]
+    why, states = transitions.replay_states(actions)
+    if why:
+        raise ValueError(f"the accepted skeleton does not replay: {why}")
+    ends = np.cumsum([len(step.actions) for step in steps]) - 1
+    return tuple(tuple(sorted(tracked_facts(states[int(i)].facts))) for i in ends)
 
 
 def check_observation(problem: PlanningProblem, observation: Observation) -> None:

@@ -20,6 +20,7 @@ import shutil
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 # gym (pulled in by pddlgym) prints an unmaintained-package notice to stderr on import; we use only
 # pddlgym's PDDL core, not gym environments, so the notice is noise for our users.
@@ -148,6 +149,16 @@ class TransitionModel:
         """Apply `actions` in turn from the initial state: ("", the state reached), or (why the
         first inapplicable one is, None). The same states `successor` gives, without building
         the pddlgym model (unified-planning's simulator on the lifted task)."""
+        actions = tuple(actions)
+        why, states = self.replay_states(actions, every=False)
+        return why, (states[-1] if not why else None)
+
+    def replay_states(
+        self, actions: Iterable[GroundAction], every: bool = True
+    ) -> tuple[str, list[SymbolicState]]:
+        """`replay`, with the state after each action (after the last only, unless `every`;
+        the initial state for no action); on an inapplicable action, why and the states so
+        far."""
         if self._simulator is None:
             problem = self._task.problem
             self._simulator = SequentialSimulator(problem=problem)
@@ -158,18 +169,25 @@ class TransitionModel:
                 if exp.fluent().type.is_bool_type()
             )
         simulator = self._simulator
+
+        def read(state: Any) -> SymbolicState:
+            return SymbolicState(
+                frozenset(f for exp, f in self._fluents if state.get_value(exp).is_true())
+            )
+
         state = simulator.get_initial_state()
+        states: list[SymbolicState] = []
         for t, action in enumerate(actions):
             try:
                 instance = self._task.action_instance(action)
             except ValueError as error:
-                return f"step {t + 1}: {error}", None
+                return f"step {t + 1}: {error}", states
             if not simulator.is_applicable(state, instance):
-                return f"step {t + 1}: {action} is not applicable", None
+                return f"step {t + 1}: {action} is not applicable", states
             state = simulator.apply_unsafe(state, instance)
-        return "", SymbolicState(
-            frozenset(f for exp, f in self._fluents if state.get_value(exp).is_true())
-        )
+            if every:
+                states.append(read(state))
+        return "", states if every and states else [read(state)]
 
     def _from_literals(self, literals: Iterable[Literal]) -> set[Fact]:
         return {
