@@ -275,9 +275,13 @@ class Planner:
                     steps = steps[:reach]
                     target = proposal.goal if proposal.goal is not None else task.goal()
                     goal = sorted(target.facts) if reach == len(seen) else []
-                    opt_problem = self.optimisation_problem(
-                        problem, detection, observation.scene_map, steps, goal
-                    )
+                    try:
+                        opt_problem = self.optimisation_problem(
+                            problem, detection, observation.scene_map, steps, goal
+                        )
+                    except ValueError as error:  # a target neither seen nor in the map
+                        proposer.drop(str(proposal.skeleton), str(error))
+                        continue
                     if not proposal.reaches_goal and scored_goal(opt_problem)[1]:
                         # The model cannot score goal facts on objects no cloud shows (shut in
                         # a drawer): only a skeleton reaching them symbolically may leave them.

@@ -78,3 +78,109 @@ def test_a_goal_the_preconditions_make_unreachable_ends_with_a_status(tmp_path: 
         result = planner.plan(problem, robot.observe())
     assert result.status in (PlanStatus.NO_SKELETON, PlanStatus.INFEASIBLE)
     assert result.message and result.plan == ()
+
+
+#: User-style domains: one action bound to pick_and_place, each with another PDDL construct in
+#: its precondition or effect; `allowed`-like static facts make the second goal unreachable.
+#: name → (requirements, predicates, precondition, effect, init of the solvable problem, of the
+#: unsolvable one, goal)
+CONSTRUCTS = {
+    "equality-disjunction": (
+        ":equality :disjunctive-preconditions",
+        "(allowed ?a - movable ?b - object)",
+        "(and (on ?a ?from) (not (= ?from ?to)) (or (allowed ?a ?to) (= ?to table)))",
+        "(and (not (on ?a ?from)) (on ?a ?to))",
+        "(allowed mug_1 shelf_low)",
+        "",
+        "(on mug_1 shelf_low)",
+    ),
+    "implication": (
+        ":disjunctive-preconditions",
+        "(fragile ?a - movable) (soft ?b - object)",
+        "(and (on ?a ?from) (imply (fragile ?a) (soft ?to)))",
+        "(and (not (on ?a ?from)) (on ?a ?to))",
+        "(fragile mug_1) (soft shelf_low)",
+        "(fragile mug_1)",  # without it the implication holds whatever the target
+        "(on mug_1 shelf_low)",
+    ),
+    "universal": (
+        ":universal-preconditions",
+        "(open-for ?a - movable ?b - object)",
+        "(and (on ?a ?from) (forall (?c - movable) (open-for ?c ?to)))",
+        "(and (not (on ?a ?from)) (on ?a ?to))",
+        "(open-for mug_1 shelf_low)",
+        "",
+        "(on mug_1 shelf_low)",
+    ),
+    "existential": (
+        ":existential-preconditions",
+        "(reaches ?k - key ?b - object)",
+        "(and (on ?a ?from) (exists (?k - key) (reaches ?k ?to)))",
+        "(and (not (on ?a ?from)) (on ?a ?to))",
+        "(reaches key_1 shelf_low)",
+        "",
+        "(on mug_1 shelf_low)",
+    ),
+    "conditional": (
+        ":conditional-effects",
+        "(fragile ?a - movable) (cushioned ?a - movable)",
+        "(on ?a ?from)",
+        "(and (not (on ?a ?from)) (on ?a ?to) (when (fragile ?a) (cushioned ?a)))",
+        "(fragile mug_1)",
+        "",
+        "(and (on mug_1 shelf_low) (cushioned mug_1))",
+    ),
+}
+
+
+def construct_problem(folder: Path, name: str, solvable: bool) -> Path:
+    requirements, predicates, precondition, effect, init, blocked, goal = CONSTRUCTS[name]
+    (folder / "user.pddl").write_text(
+        f"(define (domain user) (:requirements :typing :negative-preconditions {requirements})\n"
+        "  (:types movable fixed key - object) (:constants table - fixed)\n"
+        f"  (:predicates (on ?a - movable ?b - object) {predicates})\n"
+        "  (:action move :parameters (?a - movable ?from - object ?to - object)\n"
+        f"    :precondition {precondition}\n    :effect {effect}))\n"
+    )
+    (folder / "user.bindings.toml").write_text(BINDINGS)
+    path = folder / f"{name}-{'solvable' if solvable else 'unsolvable'}.pddl"
+    path.write_text(
+        f"(define (problem {path.stem}) (:domain user)\n"
+        "  (:objects mug_1 - movable shelf_low shelf_high - fixed key_1 - key)\n"
+        f"  (:init (on mug_1 table) {init if solvable else blocked})\n"
+        f"  (:goal (and {goal})))\n"
+    )
+    return path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("first", ["pddl", "enumerate"])
+def test_user_domains_plan_or_end_with_a_status_whichever_proposer_is_first(
+    first: str, tmp_path: Path
+) -> None:
+    from p2p_tamp.proposers import fallback_chain
+
+    config = PlannerConfig(
+        proposers=fallback_chain(first), cem=CemConfig(samples=32, iterations=1, elites=4)
+    )
+    planner = Planner(config)
+    with SimRobot(load_problem_scene(SCENE)) as robot:
+        observation = robot.observe()
+    outcomes, messages = {}, {}
+    for name in CONSTRUCTS:
+        for solvable in (True, False):
+            path = construct_problem(tmp_path, name, solvable)
+            result = planner.plan(load_planning_problem(path, tmp_path / "user.pddl"), observation)
+            outcomes[path.stem], messages[path.stem] = result.status, result.message
+            assert result.message or result.status is PlanStatus.SOLVED, path.stem
+    solved = {k for k, v in outcomes.items() if v is PlanStatus.SOLVED}
+    expected = {f"{name}-solvable" for name in CONSTRUCTS}
+    if first == "enumerate":
+        # pddlgym cannot take this conditional effect: enumerate says so, in one line, and
+        # there is no proposer after it in its chain
+        expected.discard("conditional-solvable")
+        assert messages["conditional-solvable"] == (
+            "enumerate proposer failed: cannot handle this task: AssertionError: Duplicate "
+            "variables in predicates not supported."
+        )
+    assert solved == expected, outcomes
