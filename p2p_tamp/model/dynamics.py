@@ -34,19 +34,18 @@ from torch import Tensor, nn
 
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.decoders import mlp
+from p2p_tamp.registry import Registry
 from p2p_tamp.vocabulary import MAX_PARAMETERS, PRIMITIVE_PARAMETERS, PRIMITIVES
 
-_REGISTRY: dict[str, type[Dynamics]] = {}
+DYNAMICS: Registry[type[Dynamics]] = Registry("dynamics variant")
 
 
 def register_dynamics(name: str) -> Callable[[type[Dynamics]], type[Dynamics]]:
     """Class decorator adding a dynamics variant to the registry under `name`."""
 
     def add(cls: type[Dynamics]) -> type[Dynamics]:
-        if name in _REGISTRY:
-            raise ValueError(f"dynamics variant {name!r} registered twice")
+        DYNAMICS.add(name, cls)
         cls.variant = name
-        _REGISTRY[name] = cls
         return cls
 
     return add
@@ -54,18 +53,12 @@ def register_dynamics(name: str) -> Callable[[type[Dynamics]], type[Dynamics]]:
 
 def dynamics_variants() -> tuple[str, ...]:
     """Names of all registered dynamics variants."""
-    return tuple(_REGISTRY)
+    return DYNAMICS.names()
 
 
 def build_dynamics(name: str, config: ModelConfig) -> Dynamics:
     """Instantiate a registered variant; an unknown name lists the known ones."""
-    try:
-        cls = _REGISTRY[name]
-    except KeyError:
-        raise ValueError(
-            f"unknown dynamics variant {name!r}; known: {', '.join(_REGISTRY)}"
-        ) from None
-    return cls(config)
+    return DYNAMICS.get(name)(config)
 
 
 class ActionEncoder(nn.Module):

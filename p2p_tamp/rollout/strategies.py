@@ -24,6 +24,7 @@ from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
 from p2p_tamp.model.rd_model import RDModel, action_input, default_slots
+from p2p_tamp.registry import Registry
 from p2p_tamp.translate import ActionSequence
 from p2p_tamp.vocabulary import PRIMITIVES
 
@@ -57,21 +58,18 @@ RolloutFn = Callable[
     [RDModel, Tensor, Tensor, ActionSequence, Tensor, Tensor, Tensor, bool, StepCheck | None],
     RolloutResult,
 ]
-_STRATEGIES: dict[str, RolloutFn] = {}
+STRATEGIES: Registry[RolloutFn] = Registry("rollout strategy")
 
 
 def register(name: str) -> Callable[[RolloutFn], RolloutFn]:
     def wrap(fn: RolloutFn) -> RolloutFn:
-        if name in _STRATEGIES:
-            raise ValueError(f"rollout strategy {name!r} is already registered")
-        _STRATEGIES[name] = fn
-        return fn
+        return STRATEGIES.add(name, fn)
 
     return wrap
 
 
 def rollout_strategies() -> tuple[str, ...]:
-    return tuple(_STRATEGIES)
+    return STRATEGIES.names()
 
 
 def rollout(
@@ -95,9 +93,7 @@ def rollout(
     displacements, z_final, points_final).
     Runs without autograd.
     """
-    fn = _STRATEGIES.get(strategy)
-    if fn is None:
-        raise ValueError(f"unknown rollout strategy {strategy!r}; known: {', '.join(_STRATEGIES)}")
+    fn = STRATEGIES.get(strategy)
     k, m = mask.shape
     slots = default_slots(mask) if slots is None else slots
     shared = features is not None and features.shape[0] == 1
