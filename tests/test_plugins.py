@@ -73,3 +73,36 @@ def test_the_documented_proposer_installed_from_its_own_package_plans(tmp_path: 
     ]
     builtin = p2p(tmp_path, "plan", problem, "--samples", "64", "--json")  # pddl: the built-in
     assert builtin.returncode == 0 and json.loads(builtin.stdout)["plan"]["proposer"] == "pddl"
+
+
+SUITE_PLUGIN = """
+from p2p_tamp.evaluation.suites import Cell, Suite
+
+def _cells(options):
+    return [Cell("points2plans", "pddl", ("pddl",), "packing", 1)]
+
+TINY = Suite("tiny", "one packing cell", _cells)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.sim
+def test_a_suite_from_another_package_runs_through_p2p_evaluate(tmp_path: Path) -> None:
+    install(
+        tmp_path,
+        "my-suites",
+        "my_suites",
+        SUITE_PLUGIN,
+        "[p2p_tamp.suites]\ntiny = my_suites:TINY\n",
+    )
+    install(tmp_path, "wrong-suite", "wrong", "NOT_A_SUITE = 3\n",
+            "[p2p_tamp.suites]\nwrong = wrong:NOT_A_SUITE\n")  # fmt: skip
+    helped = p2p(tmp_path, "evaluate", "--help")
+    assert helped.returncode == 0 and "tiny" in helped.stdout and "wrong" not in helped.stdout
+    out = tmp_path / "run"
+    run = p2p(tmp_path, "evaluate", "--suite", "tiny", "--trials", "1", "--workers", "0",
+              "--samples", "64", "--out", str(out), "--json")  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    trials = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    assert [t["cell"]["family"] + "-" + str(t["cell"]["objects"]) for t in trials] == ["packing-1"]
+    assert "suite plugin 'wrong' (wrong:NOT_A_SUITE, from wrong-suite): 3 is not a" in run.stderr

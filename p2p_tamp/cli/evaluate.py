@@ -215,7 +215,7 @@ def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSe
     from p2p_tamp.evaluation.runner import PlannerSettings
     from p2p_tamp.evaluation.suites import SUITES, skeleton_budget
 
-    cache = not args.no_plan_cache and SUITES[args.suite].cache_plans
+    cache = not args.no_plan_cache and SUITES.get(args.suite).cache_plans
     return PlannerSettings(
         model_dir=args.model_dir,
         samples=args.samples,

@@ -47,6 +47,7 @@ import numpy as np
 
 from p2p_tamp.data.problems import CATALOGUE_COUNTS, FAMILY_SIZES
 from p2p_tamp.planner.methods import method_names
+from p2p_tamp.registry import Registry
 from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
 
 #: Shipped test problems per (family, size); scenes k ≥ this are generated.
@@ -284,38 +285,49 @@ def _memory(options: SuiteOptions) -> list[Cell]:
     ]
 
 
-SUITES: Final[dict[str, Suite]] = {
-    s.name: s
-    for s in (
-        Suite("packing", "constrained packing: success against objects, every method", _packing),
-        Suite(
-            "proposers",
-            "planning time against task size, per proposer",
-            _proposer_cells,
-            skeletons=SEARCH_SKELETONS,
-            cache_plans=False,
-        ),
-        Suite(
-            "feasibility",
-            "pddl proposer with and without Blocking facts: success, task-plan correctness",
-            _feasibility,
-            check_skeleton=True,
-        ),
-        Suite("retrieval", "retrieval families with each proposer", _retrieval),
-        Suite("closed-loop", "open against closed-loop execution", _closed_loop),
-        Suite(
-            "noise",
-            "constrained packing under segmentation-mask noise, masks as given and cleaned",
-            _noise,
-        ),
-        Suite(
-            "generalization",
-            "constrained packing in scenes unlike the training's",
-            functools.partial(_appendix, "shift", tuple(GENERALIZATION_SHIFTS)),
-        ),
-        Suite("memory", "occluded drawer retrieval: planning from memory or re-observing", _memory),
-    )
-}
+def _plugin(name: str, loaded: object) -> Suite:
+    """A suite from another package's entry point: a Suite, registered under its own name."""
+    if not isinstance(loaded, Suite):
+        raise TypeError(f"{loaded!r} is not a p2p_tamp.evaluation.suites.Suite")
+    if loaded.name != name:
+        raise ValueError(f"the entry point is {name!r} but the suite is {loaded.name!r}")
+    return loaded
+
+
+#: Entry-point group of suites from other packages (a Suite each).
+PLUGIN_GROUP: Final = "p2p_tamp.suites"
+SUITES: Final[Registry[Suite]] = Registry("suite", PLUGIN_GROUP, _plugin)
+for _suite in (
+    Suite("packing", "constrained packing: success against objects, every method", _packing),
+    Suite(
+        "proposers",
+        "planning time against task size, per proposer",
+        _proposer_cells,
+        skeletons=SEARCH_SKELETONS,
+        cache_plans=False,
+    ),
+    Suite(
+        "feasibility",
+        "pddl proposer with and without Blocking facts: success, task-plan correctness",
+        _feasibility,
+        check_skeleton=True,
+    ),
+    Suite("retrieval", "retrieval families with each proposer", _retrieval),
+    Suite("closed-loop", "open against closed-loop execution", _closed_loop),
+    Suite(
+        "noise",
+        "constrained packing under segmentation-mask noise, masks as given and cleaned",
+        _noise,
+    ),
+    Suite(
+        "generalization",
+        "constrained packing in scenes unlike the training's",
+        functools.partial(_appendix, "shift", tuple(GENERALIZATION_SHIFTS)),
+    ),
+    Suite("memory", "occluded drawer retrieval: planning from memory or re-observing", _memory),
+):
+    SUITES.add(_suite.name, _suite)
+
 #: Suites that are not trial grids (handled by the command itself).
 OTHER_SUITES: Final = ("horizon",)
 
@@ -337,7 +349,7 @@ def skeleton_budget(suite: str, requested: int | None) -> int:
     check_suite(suite)
     if requested is not None:
         return requested
-    return SUITES[suite].skeletons if suite in SUITES else PLANNER_SKELETONS
+    return SUITES.get(suite).skeletons if suite in SUITES else PLANNER_SKELETONS
 
 
 def trial_seed(seed: int, family: str, objects: int, index: int) -> int:
@@ -373,7 +385,7 @@ def trial_specs(
         raise ValueError(f"suite {suite!r} has no trial grid")
     if options.trials < 1:
         raise ValueError(f"trials: must be at least 1, got {options.trials}")
-    definition = SUITES[suite]
+    definition = SUITES.get(suite)
     cells = definition.cells(options)
     if not cells:
         raise ValueError(
