@@ -1,9 +1,12 @@
 """Points2Plans as a unified-planning engine: through `OneshotPlanner` on problems PDDLReader read,
-plans the validator accepts and that are the planner's own, and the statuses of the other paths."""
+plans the validator accepts and that are `p2p plan --observation`'s with the same settings and
+seed, and the statuses of the other paths."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -14,10 +17,10 @@ from unified_planning.model import Fluent, InstantaneousAction, Problem
 from unified_planning.shortcuts import IntType, OneshotPlanner, PlanValidator
 
 import p2p_tamp.up
+from p2p_tamp.cli import main
 from p2p_tamp.data.problems import load_problem_scene
-from p2p_tamp.evaluation.roundtrip import same_plan
 from p2p_tamp.perception.observation import Observation, save_observation
-from p2p_tamp.planner import Planner, load_planning_problem
+from p2p_tamp.planner.records import PlanResult
 from p2p_tamp.sim.robot import SimRobot
 from tests.conftest import KITCHEN, PROBLEMS
 
@@ -36,26 +39,49 @@ def observed(path: Path) -> Observation:
         return robot.observe()
 
 
+def cli_plan(path: Path, folder: Path, capsys: pytest.CaptureFixture[str]) -> dict[str, Any]:
+    """`p2p plan PATH --observation FOLDER --json` with the engine's settings, in this process."""
+    capsys.readouterr()
+    args = ["--samples", "64", "--iterations", "2", "--skeletons", "2", "--seed", "0"]
+    code = main(["plan", str(path), "--observation", str(folder), "--json", *args])
+    plan: dict[str, Any] = json.loads(capsys.readouterr().out)["plan"]
+    assert code == (0 if plan["status"] == "solved" else 1)
+    return plan
+
+
+def same_steps(printed: dict[str, Any], ours: PlanResult) -> bool:
+    """The printed plan (parameters rounded to 1e-6) is `ours`: status, steps, score, facts."""
+    steps = [(s["primitive"], s["object"], s["target"]) for s in printed["plan"]]
+    return (
+        printed["status"] == ours.status.value
+        and steps == [(s.primitive, s.object, s.target) for s in ours.plan]
+        and all(
+            np.allclose(s["params"], t.params, atol=2e-6)
+            for s, t in zip(printed["plan"], ours.plan, strict=True)
+        )
+        and abs(printed["score"] - ours.score) <= 2e-6
+        and printed["detected"] == ours.to_dict()["detected"]
+    )
+
+
 @pytest.mark.slow
 @pytest.mark.sim
 @pytest.mark.parametrize("family", FAMILIES)
-def test_the_engine_plans_as_the_planner_and_the_validator_accepts(
-    family: str, tmp_path: Path
+def test_the_engine_plans_as_the_command_line_and_the_validator_accepts(
+    family: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     reader = PDDLReader()
-    settings = p2p_tamp.up.EngineSettings(observation=tmp_path, domain=KITCHEN, **SMALL)
-    direct = Planner(settings.config(None))
     solved = 0
     for path in first_problems(family):
-        observation = observed(path)
-        save_observation(observation, tmp_path / path.stem)
+        folder = tmp_path / path.stem
+        save_observation(observed(path), folder)
         problem = reader.parse_problem(str(KITCHEN), str(path))
-        params = {"observation": tmp_path / path.stem, "domain": KITCHEN, **SMALL}
+        params = {"observation": folder, "domain": KITCHEN, **SMALL}
         with OneshotPlanner(name="points2plans", params=params) as engine:
             result = engine.solve(problem)
         assert isinstance(result, p2p_tamp.up.Points2PlansResult)
-        ours = direct.plan(load_planning_problem(path), observation)
-        assert result.planned is not None and same_plan(result.planned, ours), path.stem
+        ours = result.planned
+        assert ours is not None and same_steps(cli_plan(path, folder, capsys), ours), path.stem
         complete = ours.status.value == "solved" and ours.complete
         assert (result.status is Status.SOLVED_SATISFICING) == complete, path.stem
         if not complete:  # no plan, or one up to an `open` that must show a hidden object

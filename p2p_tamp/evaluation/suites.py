@@ -12,8 +12,9 @@ so differences between cells are the methods'.
 Suites:
 
 * packing (the paper's results figure, a): success against objects 1..6, seven methods;
-* proposers (e): planning time against task size on retrieval (2..5 objects: 1..4 blockers) and
-  drawer retrieval (1..4 objects), each proposer alone (no fallback) offering skeletons until one
+* proposers (e): planning time against task size on packing (1..6 objects: 2..12 actions, the
+  proposers' default depth), retrieval (2..5 objects: 1..4 blockers) and drawer retrieval (1..4
+  objects), each proposer alone (no fallback) offering skeletons until one
   is accepted or the timeout (`SEARCH_SKELETONS`), llm only when configured;
 * feasibility (f): the pddl proposer alone with and without Blocking facts on retrieval 2..5:
   success and whether its task plan reaches the goal from the problem's true initial state;
@@ -208,7 +209,7 @@ def _packing(options: SuiteOptions) -> list[Cell]:
 
 
 def _proposer_cells(options: SuiteOptions) -> list[Cell]:
-    families = {"retrieval": range(2, 6), "drawer": range(1, 5)}
+    families = {"packing": range(1, 7), "retrieval": range(2, 6), "drawer": range(1, 5)}
     return [
         Cell(method, proposer, (proposer,), family, n)
         for method in _keep(("points2plans",), options.methods)

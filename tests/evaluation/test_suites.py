@@ -104,6 +104,8 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
     assert all(s.check_skeleton and s.cell.proposers == ("pddl",) for s in feasibility)
     proposers = trial_specs("proposers", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)
     assert {s.cell.proposer for s in proposers} == {"pddl", "enumerate"}  # no llm endpoint
+    sizes = {(s.cell.family, s.cell.objects) for s in proposers if s.cell.proposer == "enumerate"}
+    assert {n for family, n in sizes if family == "packing"} == set(range(1, 7))
     closed = trial_specs("closed-loop", SuiteOptions(trials=1), TEST_PROBLEMS, tmp_path)
     assert {(s.cell.family, s.cell.objects, s.cell.closed_loop) for s in closed} == {
         (f, 4, c) for f in ("packing", "retrieval") for c in (False, True)

@@ -9,12 +9,15 @@ from pathlib import Path
 import pytest
 
 from p2p_tamp.data.problems import load_problem_scene
+from p2p_tamp.language.endpoint import LlmSettings
 from p2p_tamp.optimise.cem import CemConfig
 from p2p_tamp.planner import Planner, PlannerConfig, PlanStatus, load_planning_problem
 from p2p_tamp.planner.episode import run_episode
+from p2p_tamp.proposers.base import ProposerConfig
 from p2p_tamp.sim.robot import SimRobot
 from p2p_tamp.symbolic.records import Fact
 from tests.conftest import PROBLEMS
+from tests.language.loopback import Loopback, Reply
 
 pytestmark = [pytest.mark.usefixtures("one_torch_thread"), pytest.mark.sim]
 
@@ -154,25 +157,34 @@ def construct_problem(folder: Path, name: str, solvable: bool) -> Path:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("first", ["pddl", "enumerate"])
+@pytest.mark.parametrize("first", ["pddl", "enumerate", "llm"])
 def test_user_domains_plan_or_end_with_a_status_whichever_proposer_is_first(
     first: str, tmp_path: Path
 ) -> None:
     from p2p_tamp.proposers import fallback_chain
 
+    # the llm first: a real endpoint on loopback whose model answers nothing usable, so the chain
+    # goes on to pddl and enumerate
+    server = Loopback(default=Reply("I am not sure what you mean."))
+    llm = LlmSettings(server.url, "scripted", retries=0)
     config = PlannerConfig(
-        proposers=fallback_chain(first), cem=CemConfig(samples=32, iterations=1, elites=4)
+        proposers=fallback_chain(first),
+        cem=CemConfig(samples=32, iterations=1, elites=4),
+        proposer=ProposerConfig(llm=llm),
     )
     planner = Planner(config)
     with SimRobot(load_problem_scene(SCENE)) as robot:
         observation = robot.observe()
     outcomes, messages = {}, {}
-    for name in CONSTRUCTS:
-        for solvable in (True, False):
-            path = construct_problem(tmp_path, name, solvable)
-            result = planner.plan(load_planning_problem(path, tmp_path / "user.pddl"), observation)
-            outcomes[path.stem], messages[path.stem] = result.status, result.message
-            assert result.message or result.status is PlanStatus.SOLVED, path.stem
+    with server:
+        for name in CONSTRUCTS:
+            for solvable in (True, False):
+                path = construct_problem(tmp_path, name, solvable)
+                problem = load_planning_problem(path, tmp_path / "user.pddl")
+                result = planner.plan(problem, observation)
+                outcomes[path.stem], messages[path.stem] = result.status, result.message
+                assert result.message or result.status is PlanStatus.SOLVED, path.stem
+    assert bool(server.requests) == (first == "llm")
     solved = {k for k, v in outcomes.items() if v is PlanStatus.SOLVED}
     expected = {f"{name}-solvable" for name in CONSTRUCTS}
     if first == "enumerate":
