@@ -192,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
     payload = {
         "status": result.status.value,
         "plan": result.to_dict(),
+        "fallbacks": [asdict(f) for f in result.proposer_log.fallbacks],
         "execution": execution.to_dict() if execution is not None else None,
         "replans": [r.to_dict() for r in episode.replans],
     }
@@ -208,8 +209,8 @@ def run(args: argparse.Namespace) -> int:
         plan_picture(result, initial, final, out / "plan.png")
         payload["out"] = str(out)
     emit(args, payload, _describe(result, execution, args.out))
-    for warning in result.proposer_log.warnings:
-        print(f"p2p plan: warning: {warning}; fell back to the next proposer", file=sys.stderr)
+    for fallback in result.proposer_log.fallbacks:  # never silent: the proposer asked for
+        print(f"p2p plan: warning: {fallback}", file=sys.stderr)
     if result.status is not PlanStatus.SOLVED:
         if not args.json:
             print(f"p2p plan: {result.status.value}: {result.message}", file=sys.stderr)

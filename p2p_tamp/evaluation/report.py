@@ -150,6 +150,8 @@ def summarise(cell: Cell, trials: Sequence[TrialRecord]) -> dict[str, Any]:
         if trials
         else None,
         "errors": sorted({t.error for t in trials if t.error}),
+        # trials whose first plan came from a proposer after the cell's first, or from none
+        "fell_back": sum(bool(t.fallbacks) for t in trials),
     }
     judged = [t for t in trials if t.skeleton_correct is not None]
     if judged:

@@ -120,6 +120,9 @@ class TrialRecord:
     skeleton_correct: bool | None = None
     error: str = ""
     attempts: int = 0
+    #: Every move of the first plan's proposer chain to the next proposer, one line each
+    #: (`planner.records.Fallback`): a plan from a proposer other than the cell's first says why.
+    fallbacks: tuple[str, ...] = ()
     #: The commit of the code that ran the trial (`source_commit`; "" where not known): a run
     #: resumed after the code changed holds trials of more than one.
     commit: str = ""
@@ -131,6 +134,7 @@ class TrialRecord:
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
         data["cell"] = self.cell.to_dict()
+        data["fallbacks"] = list(self.fallbacks)
         data["key"] = self.key
         return data
 
@@ -138,6 +142,7 @@ class TrialRecord:
     def from_dict(cls, data: dict[str, Any]) -> TrialRecord:
         values = {k: v for k, v in data.items() if k != "key"}
         values["cell"] = Cell.from_dict(values["cell"])
+        values["fallbacks"] = tuple(values.get("fallbacks", ()))
         return cls(**values)
 
 
@@ -268,6 +273,7 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
             skeleton=skeleton,
             skeleton_correct=correct,
             attempts=len(plan.attempts),
+            fallbacks=tuple(str(f) for f in plan.proposer_log.fallbacks),
         )
     except Exception as error:  # one trial's failure must not end the run
         # The exception's first line: some (qhull's) run to dozens of lines.

@@ -34,6 +34,7 @@ from p2p_tamp.planner.methods import Method, get_method
 from p2p_tamp.planner.problem import PlanningProblem
 from p2p_tamp.planner.records import (
     Attempt,
+    Fallback,
     PlanResult,
     PlanStatus,
     PlanStep,
@@ -236,7 +237,7 @@ class Planner:
         status = PlanStatus.NO_SKELETON
         message = ""
         used: list[Proposer] = []
-        warnings: list[str] = []
+        fallbacks: list[Fallback] = []
         with TransitionModel(task) as transitions:
             for n, name in enumerate(config.proposers):
                 # Each proposer's share: what remains of the timeout over the proposers left
@@ -248,6 +249,7 @@ class Planner:
                 used.append(proposer)
                 tick = time.perf_counter()
                 proposals = proposer.propose(task, problem.bindings, transitions)
+                offered, failure = 0, ""
                 for _ in range(config.skeletons):
                     if time.perf_counter() - start > config.timeout:
                         status, message = PlanStatus.TIMEOUT, f"timed out after {config.timeout} s"
@@ -255,11 +257,12 @@ class Planner:
                     try:
                         proposal = next(proposals, None)
                     except ProposerError as error:
-                        proposal, message = None, f"{name} proposer failed: {error}"
-                        warnings.append(message)
+                        proposal, failure = None, f"failed: {error}"
+                        message = f"{name} proposer {failure}"
                     proposing += time.perf_counter() - tick
                     if proposal is None:
                         break
+                    offered += 1
                     tick = time.perf_counter()
                     steps = problem.bindings.to_primitives(proposal.skeleton)
                     if not steps:
@@ -315,12 +318,15 @@ class Planner:
                     tick = time.perf_counter()
                 if best is not None or status is PlanStatus.TIMEOUT:
                     break  # the best feasible skeleton of this proposer, before the next
+                if n + 1 < len(config.proposers):
+                    reason = failure or _no_plan(proposer, offered, config.skeletons)
+                    fallbacks.append(Fallback(name, reason, config.proposers[n + 1]))
             tracked = () if best is None else tracked_after(transitions, problem, *best[:2])
         seconds = StageSeconds(perception, proposing, optimising, time.perf_counter() - start)
         log = ProposerLog(
             tuple(d for p in used for d in p.dropped),
             tuple(m for p in used for m in p.transcript),
-            tuple(warnings),
+            tuple(fallbacks),
         )
         if best is None:
             if attempts and status is not PlanStatus.TIMEOUT:
@@ -414,6 +420,22 @@ class Planner:
             detected_problem=detected_problem,
             proposer_log=log,
         )
+
+
+def _no_plan(proposer: Proposer, offered: int, budget: int) -> str:
+    """Why a proposer that did not fail gave no plan, in one line."""
+    if offered == 0:
+        text = "offered no skeleton"
+        if proposer.dropped:
+            first, k = proposer.dropped[0], len(proposer.dropped)
+            text += (
+                f" ({k} {'candidate' if k == 1 else 'candidates'} dropped; the first, "
+                f"{first.candidate}: {first.reason})"
+            )
+        return text
+    plural = "skeleton" if offered == 1 else "skeletons"
+    spent = f", its budget of {budget}," if offered == budget else ""
+    return f"offered {offered} {plural}{spent} and the optimiser accepted none"
 
 
 def tracked_after(

@@ -51,13 +51,25 @@ class StageSeconds:
 
 
 @dataclass(frozen=True)
+class Fallback:
+    """The chain moved on: `proposer` gave no plan (`reason`, one line), so `next` was tried."""
+
+    proposer: str
+    reason: str
+    next: str
+
+    def __str__(self) -> str:
+        return f"the {self.proposer} proposer {self.reason}; fell back to {self.next}"
+
+
+@dataclass(frozen=True)
 class ProposerLog:
     """What the proposers did besides proposing: candidates dropped (and why), messages
-    exchanged with an external model, and warnings (a proposer that failed and was skipped)."""
+    exchanged with an external model, and every fallback from one proposer to the next."""
 
     dropped: tuple[Dropped, ...] = ()
     transcript: tuple[Message, ...] = ()
-    warnings: tuple[str, ...] = ()
+    fallbacks: tuple[Fallback, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

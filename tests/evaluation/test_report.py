@@ -92,6 +92,17 @@ def test_summary_counts_failures_and_task_plans() -> None:
     assert summary["median_plan_seconds"] == 5.5
     assert (summary["skeleton_correct"], summary["skeleton_judged"]) == (1, 4)
     assert summary["options"] == "no-feasibility-facts"
+    assert summary["fell_back"] == 0
+
+
+def test_a_trial_keeps_its_fallbacks_through_trials_jsonl() -> None:
+    cell = Cell("points2plans", "llm", ("llm", "pddl"), "packing", 1)
+    moved = "the llm proposer offered no skeleton; fell back to pddl"
+    record = replace(_record(cell, 0, "", 4.0), fallbacks=(moved,))
+    again = TrialRecord.from_dict(json.loads(json.dumps(record.to_dict())))
+    assert again == record and summarise(cell, [record, again])["fell_back"] == 2
+    older = {k: v for k, v in record.to_dict().items() if k != "fallbacks"}  # before the field
+    assert TrialRecord.from_dict(older).fallbacks == ()
 
 
 def test_the_proposers_table_counts_timeouts(tmp_path: Path) -> None:

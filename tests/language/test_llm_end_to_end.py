@@ -4,6 +4,7 @@ model → a plan; and the planner's fallback to pddl when the endpoint keeps fai
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Iterator
 from dataclasses import replace
@@ -67,7 +68,7 @@ def test_the_llm_plan_is_optimised_and_returned() -> None:
     first = server.requests[0]["messages"][-1]["content"]
     assert "'On(mug_1, table)'" in first and "Instructions: Put mug_1 on shelf_low." in first
     log = result.proposer_log
-    assert log.warnings == () and log.dropped == ()
+    assert log.fallbacks == () and log.dropped == ()
     roles = [m.role for m in log.transcript]
     assert roles.count("assistant") >= 2 and roles[0] == "system" and "error" not in roles
     assert log.transcript[-1].content.startswith("Plans: ")
@@ -82,9 +83,9 @@ def test_a_failing_endpoint_falls_back_to_pddl() -> None:
     assert [(s.primitive, s.object, s.target) for s in result.plan] == [
         ("pick_and_place", "mug_1", "shelf_low")
     ]
-    assert result.proposer_log.warnings == (
-        "llm proposer failed: goal prediction: http 500 after 2 tries",
-    )
+    assert [str(f) for f in result.proposer_log.fallbacks] == [
+        "the llm proposer failed: goal prediction: http 500 after 2 tries; fell back to pddl"
+    ]
     errors = [m.content for m in result.proposer_log.transcript if m.role == "error"]
     assert errors == [
         "try 1/2: http 500: scripted http 500",
@@ -113,5 +114,27 @@ def test_an_endpoint_that_never_answers_leaves_the_fallback_its_time() -> None:
         seconds = time.monotonic() - start
     assert result.status is PlanStatus.SOLVED and result.proposer == "pddl", result.message
     assert seconds < 15.0, seconds
-    (warning,) = result.proposer_log.warnings
-    assert warning.startswith("llm proposer failed: goal prediction:") and "timed out" in warning
+    (fallback,) = result.proposer_log.fallbacks
+    assert (fallback.proposer, fallback.next) == ("llm", "pddl")
+    assert fallback.reason.startswith("failed: goal prediction:") and "timed out" in fallback.reason
+
+
+def test_a_fallback_is_never_silent(capsys: pytest.CaptureFixture[str]) -> None:
+    """Every goal the model predicts is dropped by validation: the plan comes from pddl, and
+    stderr and --json say that the llm proposer gave none, and why."""
+    from p2p_tamp.cli import main
+
+    with Loopback(default=Reply("Goals: [['Blocking(mug_1, shelf_low)']]")) as server:
+        args = ["--llm-base-url", server.url, "--llm-model", "scripted", "--llm-retries", "0"]
+        code = main(["plan", str(PACKING), "--proposer", "llm", "--samples", "64", "--json", *args])
+    printed = capsys.readouterr()
+    assert code == 0
+    payload = json.loads(printed.out)
+    assert payload["plan"]["proposer"] == "pddl"
+    reason = (
+        "offered no skeleton (1 candidate dropped; the first, goal 1: ['Blocking(mug_1, "
+        "shelf_low)']: Blocking(mug_1, shelf_low): 'blocking' is not a goal predicate; goals "
+        "use on, inside, opened, closed)"
+    )
+    assert payload["fallbacks"] == [{"proposer": "llm", "reason": reason, "next": "pddl"}]
+    assert f"p2p plan: warning: the llm proposer {reason}; fell back to pddl" in printed.err
