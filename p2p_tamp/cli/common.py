@@ -59,6 +59,14 @@ def add_llm_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--llm-retries", type=int, default=3, help="on 429, 5xx and timeouts")
     group.add_argument("--candidates", type=positive_int, default=5, help="task plans asked, N")
     group.add_argument("--temperature", type=float, default=0.0)
+    group.add_argument(
+        "--llm-output",
+        choices=("auto", "json_schema", "json_object", "text"),
+        default="auto",
+        help="constrain answers to the problem's JSON schema as response_format json_schema "
+        "(OpenAI, vLLM, llama.cpp) or json_object (llama-cpp-python), or free text; auto: the "
+        "first the endpoint accepts, remembered for the run",
+    )
 
 
 def llm_settings(args: argparse.Namespace) -> LlmSettings:
@@ -74,4 +82,5 @@ def llm_settings(args: argparse.Namespace) -> LlmSettings:
         candidates=args.candidates,
         temperature=args.temperature,
         seed=args.seed,
+        output=args.llm_output,
     )

@@ -5,7 +5,10 @@ The openai client's own retries are off (`max_retries=0`): ours are bounded by
 `LlmSettings.retries`, wait `backoff·2^k` s before try k+2 through an injectable `sleep` (tests
 pass a recorder), and leave a trace of every failed try in the transcript. Retried: HTTP 429,
 5xx, timeouts and connection errors (transient); any other 4xx, or a reply that is not a chat
-completion, fails at once (asking again would get the same answer).
+completion, fails at once (asking again would get the same answer). With a schema, the answer is
+asked for as constrained JSON (`language.schemas`): an endpoint that refuses one form of
+`response_format` is asked again at once in the next, and the form it took is remembered for
+the rest of the run (this process).
 """
 
 from __future__ import annotations
@@ -13,8 +16,10 @@ from __future__ import annotations
 import re
 import time
 from collections.abc import Callable, Sequence
+from typing import Final
 
 from p2p_tamp.language.endpoint import LlmSettings
+from p2p_tamp.language.schemas import FORMS, AnswerSchema
 from p2p_tamp.proposers.base import Message
 
 
@@ -48,22 +53,59 @@ def _content(completion: object) -> str:
     return content
 
 
+#: The form each endpoint (base URL, model) last accepted: later calls of the run start there
+#: instead of being refused again.
+_ACCEPTED: dict[tuple[str, str], str] = {}
+#: Words of a 5xx body that refuses the request's response_format rather than failing (e.g.
+#: llama-cpp-python's "Input should be 'text' or 'json_object'").
+_FORMAT_WORDS: Final = ("response_format", "json_schema", "json_object", "'text'", "schema")
+
+
+def forms(settings: LlmSettings, schema: AnswerSchema | None) -> tuple[str, ...]:
+    """The forms to try, in order: the one asked for, or from the one this endpoint last
+    accepted down to free text."""
+    if schema is None:
+        return ("text",)
+    if settings.output != "auto":
+        return (settings.output,)
+    known = _ACCEPTED.get((settings.base_url, settings.model), FORMS[0])
+    return FORMS[FORMS.index(known) :]
+
+
+def with_hint(messages: list[dict[str, str]], hint: str) -> list[dict[str, str]]:
+    """`messages` with `hint` closing the system prompt (one is added first if there is none)."""
+    if messages and messages[0]["role"] == "system":
+        first = messages[0]
+        text = first["content"].rstrip("\n")
+        return [{**first, "content": f"{text}\n{hint}"}, *messages[1:]]
+    return [{"role": "system", "content": hint}, *messages]
+
+
+def _refuses_format(status: int, message: str) -> bool:
+    text = message.lower()
+    return status in (400, 422) or (status >= 500 and any(w in text for w in _FORMAT_WORDS))
+
+
 def chat(
     settings: LlmSettings,
     messages: Sequence[Message],
     transcript: list[Message],
     sleep: Callable[[float], None] = time.sleep,
     deadline: float | None = None,
+    schema: AnswerSchema | None = None,
 ) -> str:
     """Send `messages` and return the reply's text. Appends the messages, each failed try (role
     "error") and the reply (role "assistant") to `transcript`; raises LlmCallError with a
     one-line reason once no try is left (or at once, for an error that is not transient).
-    deadline: a `time.monotonic()` that every try, its wait included, ends by."""
+    deadline: a `time.monotonic()` that every try, its wait included, ends by. schema: ask for
+    answers constrained to it, in the first form (`forms`) the endpoint accepts; a refusal of
+    one form moves to the next at once, without spending a try."""
     import openai  # seconds to import: only the llm proposer pays for it
 
     transcript.extend(messages)
-    payload: list[dict[str, str]] = [{"role": m.role, "content": m.content} for m in messages]
+    plain: list[dict[str, str]] = [{"role": m.role, "content": m.content} for m in messages]
     tries = settings.retries + 1
+    options = forms(settings, schema)
     with openai.OpenAI(
         base_url=settings.base_url,
         api_key=settings.api_key,
@@ -71,7 +113,13 @@ def chat(
         max_retries=0,
     ) as api:
         failure = ""
-        for k in range(tries):
+        k = form_index = 0
+        while k < tries:
+            form = options[form_index]
+            response_format = schema.response_format(form) if schema is not None else None
+            payload = plain
+            if schema is not None and response_format is not None:  # the shape, in words too
+                payload = with_hint(plain, schema.hint())
             if k:
                 sleep(settings.backoff * 2 ** (k - 1))
             timeout = settings.timeout
@@ -86,6 +134,8 @@ def chat(
                     temperature=settings.temperature,
                     seed=settings.seed if settings.seed is not None else openai.omit,
                     n=1,
+                    # a dict as the endpoint takes it (json_object's "schema" is not OpenAI's)
+                    response_format=response_format or openai.omit,  # type: ignore[arg-type]
                 )
             except openai.APITimeoutError:
                 failure = f"timed out after {round(timeout, 2)} s ({_tries(k + 1)})"
@@ -97,7 +147,20 @@ def chat(
             except openai.APIStatusError as error:
                 message = re.sub(r"^Error code: \d+ - ", "", str(error.message))
                 detail = f"http {error.status_code}: {_one_line(message)}"
-                if not _retryable(error.status_code):
+                refused = response_format is not None and _refuses_format(
+                    error.status_code, message
+                )
+                if refused and form_index + 1 < len(options):
+                    form_index += 1
+                    transcript.append(
+                        Message(
+                            "error",
+                            f"try {k + 1}/{tries}: {detail}; response_format {form} refused, "
+                            f"asking with {options[form_index]}",
+                        )
+                    )
+                    continue  # the next form at once: a refusal is not a failed try
+                if not _retryable(error.status_code) or refused:
                     transcript.append(Message("error", f"try {k + 1}/{tries}: {detail}"))
                     raise LlmCallError(detail) from None
                 failure = f"http {error.status_code} after {_tries(k + 1)}"
@@ -111,7 +174,10 @@ def chat(
                 except LlmCallError as error:
                     transcript.append(Message("error", f"try {k + 1}/{tries}: {error}"))
                     raise
+                if schema is not None:
+                    _ACCEPTED[(settings.base_url, settings.model)] = form
                 transcript.append(Message("assistant", content))
                 return content
             transcript.append(Message("error", f"try {k + 1}/{tries}: {detail}"))
+            k += 1
     raise LlmCallError(failure)

@@ -6,6 +6,12 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Final
+
+from p2p_tamp.language.schemas import FORMS
+
+#: `LlmSettings.output`: one form of the schemas module, or the first the endpoint accepts.
+OUTPUTS: Final = ("auto", *FORMS)
 
 
 class EndpointNotConfigured(ValueError):
@@ -16,7 +22,9 @@ class EndpointNotConfigured(ValueError):
 class LlmSettings:
     """An endpoint and how to query it. timeout: seconds per HTTP call; retries: further tries
     after a 429 or 5xx answer (or a timeout), waiting backoff·2^k s before try k+1;
-    candidates: task plans asked for (the paper's N); temperature and seed go to the endpoint."""
+    candidates: task plans asked for (the paper's N); temperature and seed go to the endpoint;
+    output: how answers are constrained (`language.schemas.FORMS`: "json_schema",
+    "json_object" or "text"), or "auto": the first of them the endpoint accepts."""
 
     base_url: str
     model: str
@@ -27,6 +35,7 @@ class LlmSettings:
     candidates: int = 5
     temperature: float = 0.0
     seed: int | None = 0
+    output: str = "auto"
 
     def __post_init__(self) -> None:
         if not self.base_url:
@@ -43,6 +52,10 @@ class LlmSettings:
             raise ValueError(f"llm candidates: must be at least 1, got {self.candidates}")
         if not 0 <= self.temperature <= 2:
             raise ValueError(f"llm temperature: must be in [0, 2], got {self.temperature}")
+        if self.output not in OUTPUTS:
+            raise ValueError(
+                f"llm output: must be one of {', '.join(OUTPUTS)}, got {self.output!r}"
+            )
 
     @classmethod
     def from_env(
@@ -51,7 +64,7 @@ class LlmSettings:
         model: str | None = None,
         api_key: str | None = None,
         environ: Mapping[str, str] | None = None,
-        **options: float | int | None,
+        **options: float | int | str | None,
     ) -> LlmSettings:
         """Flags first, then OPENAI_BASE_URL, P2P_LLM_MODEL (or OPENAI_MODEL) and
         OPENAI_API_KEY. Raises EndpointNotConfigured naming what is missing."""

@@ -14,6 +14,10 @@ optimiser only ever sees candidates that make sense:
   tossing); then `Proposer.invalid` (preconditions from the detected state, step by step;
   bindability; depth). A plan without a goal at its index is dropped.
 
+Both calls ask for JSON constrained to the problem (`language.schemas`: enums of its typed ground
+goal facts and actions) where the endpoint takes a `response_format`, else free text; the answer
+is read the same way in either case.
+
 The valid ones are yielded in the model's order as Proposal(skeleton, "llm", "candidate i",
 goal=the predicted goal), for the optimiser to score against that goal. A failed call or an
 answer that cannot be read at all raises ProposerError: the planner then falls back.
@@ -29,7 +33,7 @@ import unified_planning.model as up_model
 
 # Modules, not names: p2p_tamp.language imports proposers.base, whose package imports this
 # module, so names would not exist yet when p2p_tamp.language is imported first.
-from p2p_tamp.language import answers, client, prompts
+from p2p_tamp.language import answers, client, prompts, schemas
 from p2p_tamp.proposers.base import (
     Proposal,
     Proposer,
@@ -124,6 +128,33 @@ class Vocabulary:
             raise ValueError("empty goal")
         return Goal.of(self.fact(answers.read_fact(item)) for item in items)
 
+    def _signature(self, types: Sequence[up_model.Type]) -> list[list[str]]:
+        """Per parameter, the objects of its type."""
+        objects = list(self.objects.values())
+        return [
+            [o for o in objects if expected.is_compatible(self.problem.object(o).type)]
+            for expected in types
+        ]
+
+    def goal_items(self) -> tuple[str, ...]:
+        """Every well-typed goal fact, as the prompts write them (the goal schema's enum)."""
+        items: list[str] = []
+        for name in GOAL_PREDICATES:
+            fluent = self.fluents.get(name)
+            if fluent is not None:
+                paper = prompts.PAPER_PREDICATES.get(name, name)
+                signature = self._signature([p.type for p in fluent.signature])
+                items += schemas.ground_items(paper, signature)
+        return schemas.bounded(items)
+
+    def action_items(self) -> tuple[str, ...]:
+        """Every well-typed ground action of the domain (the plan schema's enum)."""
+        items: list[str] = []
+        for action in self.actions.values():
+            signature = self._signature([p.type for p in action.parameters])
+            items += schemas.ground_items(action.name, signature)
+        return schemas.bounded(items)
+
 
 @register_proposer("llm")
 class LlmProposer(Proposer):
@@ -158,6 +189,8 @@ class LlmProposer(Proposer):
                 self.transcript,
                 self.sleep,
                 self.config.deadline,
+                # a goal names each object at most in a relation and a state
+                schemas.AnswerSchema("goals", vocabulary.goal_items(), n, 2 * len(task.objects())),
             )
             predicted = answers.parse_goals(reply)
         except (client.LlmCallError, answers.AnswerError) as error:
@@ -181,6 +214,9 @@ class LlmProposer(Proposer):
                 self.transcript,
                 self.sleep,
                 self.config.deadline,
+                schemas.AnswerSchema(
+                    "plans", vocabulary.action_items(), len(goals), self.config.depth
+                ),
             )
             plans = answers.parse_plans(reply)
         except (client.LlmCallError, answers.AnswerError) as error:

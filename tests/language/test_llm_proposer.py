@@ -8,9 +8,8 @@ independently of the pddlgym transition model the proposer uses.
 
 from __future__ import annotations
 
-import functools
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -32,12 +31,11 @@ from p2p_tamp.proposers.base import (
     proposer_names,
 )
 from p2p_tamp.proposers.llm import LlmProposer
-from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
-from p2p_tamp.symbolic.pddl import PddlTask, load_task
+from p2p_tamp.symbolic.pddl import PddlTask
 from p2p_tamp.symbolic.planning import validate
 from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, Skeleton
-from p2p_tamp.symbolic.successors import TransitionModel
-from tests.conftest import KITCHEN, PROBLEMS
+from tests.conftest import PROBLEMS
+from tests.language.conftest import Transitions, task_and_bindings
 from tests.language.loopback import Loopback, Reply
 
 RETRIEVAL_2 = PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl"  # box_1 blocks cylinder_1
@@ -50,36 +48,6 @@ RETRIEVE = (
     "Pick(cylinder_1, shelf_low)",
     "Place(cylinder_1, table)",
 )
-
-
-@functools.cache
-def task_and_bindings(problem: Path) -> tuple[PddlTask, Bindings]:
-    task = load_task(KITCHEN, problem)
-    return task, load_bindings(bindings_path_for(KITCHEN), task.problem)
-
-
-Transitions = Callable[[Path], TransitionModel]
-
-
-@pytest.fixture(scope="module")
-def transitions_for() -> Iterator[Transitions]:
-    """One transition model per problem (grounding takes seconds), only ever queried."""
-    models: dict[Path, TransitionModel] = {}
-
-    def get(problem: Path) -> TransitionModel:
-        if problem not in models:
-            models[problem] = TransitionModel(task_and_bindings(problem)[0])
-        return models[problem]
-
-    yield get
-    for model in models.values():
-        model.close()
-
-
-@pytest.fixture
-def server() -> Iterator[Loopback]:
-    with Loopback() as running:
-        yield running
 
 
 def settings_for(server: Loopback, **options: float | int | None) -> LlmSettings:
