@@ -242,6 +242,10 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         llm, note = _llm(args)
         if note:
             notes.append(note)
+        else:  # which model and server answered
+            from p2p_tamp.language.endpoint import describe_endpoint
+
+            notes.append(describe_endpoint(llm))
     options = SuiteOptions(
         trials=args.trials,
         seed=args.seed,

@@ -83,3 +83,20 @@ class LlmSettings:
             raise EndpointNotConfigured("the llm proposer needs " + " and ".join(missing))
         key = api_key or env.get("OPENAI_API_KEY") or "none"
         return cls(url, name, key, **options)  # type: ignore[arg-type]
+
+
+def describe_endpoint(settings: LlmSettings, timeout: float = 10.0) -> str:
+    """One line for a report: the model asked for, the endpoint, and the models it lists (with
+    their owner, which names the server: "me" for llama-cpp-python, "vllm", "library" for
+    Ollama), or why it listed none."""
+    import openai
+
+    where = f"llm: model {settings.model!r} at {settings.base_url}"
+    try:
+        with openai.OpenAI(
+            base_url=settings.base_url, api_key=settings.api_key, timeout=timeout, max_retries=0
+        ) as api:
+            listed = [f"{m.id} (owned by {m.owned_by})" for m in api.models.list()]
+    except openai.OpenAIError as error:
+        return f"{where}; it did not list its models: {' '.join(str(error).split())[:160]}"
+    return f"{where}, which lists {', '.join(listed) or 'no model'}"

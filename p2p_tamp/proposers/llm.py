@@ -46,6 +46,8 @@ from p2p_tamp.symbolic.pddl import PddlTask
 from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, Skeleton
 from p2p_tamp.symbolic.successors import TransitionModel
 
+#: How a fallback's reason says that the model's answer could not be read at all.
+UNREADABLE: Final = "unreadable answer"
 #: Predicates a predicted goal may use (the paper's goal vocabulary).
 GOAL_PREDICATES: Final = ("on", "inside", "opened", "closed")
 
@@ -193,8 +195,10 @@ class LlmProposer(Proposer):
                 schemas.AnswerSchema("goals", vocabulary.goal_items(), n, 2 * len(task.objects())),
             )
             predicted = answers.parse_goals(reply)
-        except (client.LlmCallError, answers.AnswerError) as error:
+        except client.LlmCallError as error:
             raise ProposerError(f"goal prediction: {error}") from None
+        except answers.AnswerError as error:
+            raise ProposerError(f"goal prediction: {UNREADABLE}: {error}") from None
         goals: list[tuple[int, Goal]] = []
         for i, items in enumerate(predicted, start=1):
             if i > n:
@@ -219,8 +223,10 @@ class LlmProposer(Proposer):
                 ),
             )
             plans = answers.parse_plans(reply)
-        except (client.LlmCallError, answers.AnswerError) as error:
+        except client.LlmCallError as error:
             raise ProposerError(f"task planning: {error}") from None
+        except answers.AnswerError as error:
+            raise ProposerError(f"task planning: {UNREADABLE}: {error}") from None
         for j, items in enumerate(plans):
             if j >= len(goals):
                 self.drop(

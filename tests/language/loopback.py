@@ -25,6 +25,7 @@ from types import TracebackType
 from typing import Any
 
 CHAT_PATH = "/v1/chat/completions"
+MODELS_PATH = "/v1/models"
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,15 @@ class Loopback:
                     self.wfile.write(data)
                 except (BrokenPipeError, ConnectionResetError):
                     pass  # the client gave up (timed out) before the delayed reply
+
+            def do_GET(self) -> None:  # the model list, as OpenAI's API gives it
+                if self.path.rstrip("/") != MODELS_PATH:
+                    data = json.dumps(error_body(404, f"no route {self.path}")).encode()
+                    self._send(404, data, "application/json")
+                    return
+                entry = {"id": "scripted", "object": "model", "created": 0, "owned_by": "loopback"}
+                data = json.dumps({"object": "list", "data": [entry]}).encode()
+                self._send(200, data, "application/json")
 
             def do_POST(self) -> None:
                 length = int(self.headers.get("Content-Length") or 0)

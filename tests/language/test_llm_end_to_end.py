@@ -8,6 +8,7 @@ import json
 import time
 from collections.abc import Iterator
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 import torch
@@ -138,3 +139,29 @@ def test_a_fallback_is_never_silent(capsys: pytest.CaptureFixture[str]) -> None:
     )
     assert payload["fallbacks"] == [{"proposer": "llm", "reason": reason, "next": "pddl"}]
     assert f"p2p plan: warning: the llm proposer {reason}; fell back to pddl" in printed.err
+
+
+def test_evaluate_names_the_endpoint_and_records_each_trials_fallbacks(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from p2p_tamp.cli import main
+
+    with Loopback(default=Reply("I would rather not.")) as server:
+        code = main(["evaluate", "--suite", "retrieval", "--limit-proposers", "llm", "--objects",
+                     "3", "--trials", "1", "--workers", "0", "--samples", "64", "--out",
+                     str(tmp_path), "--llm-base-url", server.url, "--llm-model", "scripted",
+                     "--llm-retries", "0", "--json"])  # fmt: skip
+    capsys.readouterr()
+    assert code == 0
+    report = (tmp_path / "report.md").read_text()
+    assert f"llm: model 'scripted' at {server.url}, which lists scripted (owned by loopback)" in (
+        report
+    )
+    trials = [json.loads(line) for line in (tmp_path / "trials.jsonl").read_text().splitlines()]
+    assert {t["cell"]["family"] for t in trials} == {"retrieval", "multi-retrieval", "drawer"}
+    for trial in trials:
+        assert trial["proposer_used"] in ("pddl", "")
+        assert trial["fallbacks"][0] == (
+            "the llm proposer failed: goal prediction: unreadable answer: no 'Goals:' list in the "
+            "answer; fell back to pddl"
+        )

@@ -362,11 +362,18 @@ def test_plans_beyond_the_goals_and_goals_beyond_n_are_dropped(
 @pytest.mark.parametrize(
     ("replies", "reason"),
     [
-        ([Reply("I would rather not.")], "goal prediction: no 'Goals:' list in the answer"),
-        ([Reply("Goals: [['On(mug_1, shelf_low)'")], "goal prediction: the list after 'Goals:'"),
+        (
+            [Reply("I would rather not.")],
+            "goal prediction: unreadable answer: no 'Goals:' list in the answer",
+        ),
+        (
+            [Reply("Goals: [['On(mug_1, shelf_low)'")],
+            "goal prediction: unreadable answer: the list after 'Goals:'",
+        ),
         (
             [goals(["On(mug_1, shelf_low)"]), Reply("Plans: [[1]]")],
-            "task planning: item 1 of the list after 'Plans:' is not a list of strings",
+            "task planning: unreadable answer: item 1 of the list after 'Plans:' is not a list of "
+            "strings",
         ),
         ([Reply(raw="<html>teapot</html>")], "goal prediction: the reply is not a chat completion"),
         ([Reply(status=401)], "goal prediction: http 401: scripted http 401"),
