@@ -301,6 +301,55 @@ def bench_engine(problems: int = 5, samples: int = 256) -> BenchFigure:
     )
 
 
+def bench_view(problems: int = 5, samples: int = 256) -> BenchFigure:
+    """The plan page (`evaluation.view`) of 4-object packing problems, planned and executed:
+    its size and the seconds to build and write it from the plan (median over the problems;
+    planning and execution not counted)."""
+    _check_count(problems, "--problems")
+    _check_count(samples, "--samples")
+    import statistics
+    from pathlib import Path
+
+    from p2p_tamp.data.problems import load_problem_scene
+    from p2p_tamp.evaluation.view import view_data, write_page
+    from p2p_tamp.optimise.cem import CemConfig
+    from p2p_tamp.planner.episode import run_episode
+    from p2p_tamp.planner.plan import Planner, PlannerConfig
+    from p2p_tamp.planner.problem import load_planning_problem
+    from p2p_tamp.sim.robot import SimRobot
+
+    planner = Planner(PlannerConfig(cem=CemConfig(samples=samples)))
+    rows: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory() as out:
+        for i in range(problems):
+            path = test_problems() / "packing" / f"packing-4-{i}.pddl"
+            with SimRobot(load_problem_scene(path)) as robot:
+                episode = run_episode(
+                    planner, load_planning_problem(path), robot, execute_plan=True
+                )
+                scene_map = robot.scene_map()
+            start = time.perf_counter()
+            page = write_page(
+                view_data(episode.plan, episode.execution, scene_map), Path(out, f"{i}.html")
+            )
+            seconds = time.perf_counter() - start
+            rows.append(
+                {
+                    "problem": path.stem,
+                    "steps": len(episode.plan.plan),
+                    "bytes": page.stat().st_size,
+                    "write_s": round(seconds, 3),
+                }
+            )
+    return BenchFigure(
+        "view",
+        statistics.median(r["write_s"] for r in rows),
+        "s median to write a 4-object packing page",
+        "< 1 s, < 5 MB",
+        {"largest_bytes": max(r["bytes"] for r in rows), "problems": rows},
+    )
+
+
 BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "datagen": lambda a: bench_datagen(a.workers, a.transitions),
     "encoder": lambda a: bench_encoder(a.batch, a.repeats),
@@ -310,4 +359,5 @@ BENCHMARKS: dict[str, Callable[[argparse.Namespace], BenchFigure]] = {
     "stopping": lambda a: bench_stopping(a.problems),
     "observations": lambda a: bench_observations(a.problems),
     "engine": lambda a: bench_engine(a.problems, a.samples),
+    "view": lambda a: bench_view(a.problems, a.samples),
 }

@@ -38,6 +38,7 @@ COMMANDS: Final[dict[str, tuple[str, str]]] = {
     "propose": ("propose", "list a proposer's skeletons for a problem"),
     "observe": ("observe", "write a scene's observation as files (observation.npz, map.json)"),
     "plan": ("plan", "plan from point clouds: a scene's or an observation's (and execute it)"),
+    "view": ("view", "(re)write the interactive 3D view of a plan from its plan.json"),
     "sweep": ("sweep", "plan + execute a family's test problems, count outcomes"),
     "evaluate": (
         "evaluate",

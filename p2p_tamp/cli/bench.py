@@ -21,9 +21,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=5,
         help="plan: packing-4 problems timed; cleaning: scenes per family; symbolic: problems "
         "per family and size; stopping: packing problems per size (5 and 6 objects); "
-        "observations: problems per family; engine: packing-4 problems",
+        "observations: problems per family; engine, view: packing-4 problems",
     )
-    bench.add_argument("--samples", type=int, default=256, help="plan, engine: CEM samples K")
+    bench.add_argument("--samples", type=int, default=256, help="plan, engine, view: CEM samples K")
     bench.add_argument(
         "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: default)"
     )

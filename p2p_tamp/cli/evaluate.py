@@ -131,6 +131,13 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "times planning",
     )
     ev.add_argument(
+        "--views",
+        choices=("none", "failed"),
+        default="none",
+        help="failed: write each failed trial's interactive 3D plan page to <out>/views/ "
+        "(linked from the report)",
+    )
+    ev.add_argument(
         "--report-only",
         action="store_true",
         help="write results.json, report.md and plots from the trials finished in --out "
@@ -226,6 +233,7 @@ def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSe
         clearance=args.clearance,
         plan_cache=str(out / PLAN_CACHE) if cache else None,
         domain=args.domain,
+        views=str(out / "views") if args.views == "failed" else None,
     )
 
 

@@ -100,7 +100,10 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         action="store_true",
         help="with --execute: re-observe after each primitive, replan when it diverges",
     )
-    pl.add_argument("--out", help="folder for plan.json, plan.png and the detected problem")
+    pl.add_argument(
+        "--out",
+        help="folder for plan.json, plan.html (the 3D view), plan.png and the detected problem",
+    )
     pl.add_argument("--json", action="store_true", help="one JSON object on stdout")
     pl.set_defaults(func=run)
 
@@ -173,12 +176,14 @@ def run(args: argparse.Namespace) -> int:
     initial = final = None
     if observation is not None:
         episode = Episode(planner.plan(problem, observation), (), None)
+        scene_map = observation.scene_map
     else:
         from p2p_tamp.sim.robot import SimRobot
 
         assert scene is not None
         with SimRobot(scene) as robot:
             initial = robot.world.render().rgb if args.out else None
+            scene_map = robot.scene_map()
             episode = run_episode(
                 planner,
                 problem,
@@ -198,10 +203,14 @@ def run(args: argparse.Namespace) -> int:
     }
     if args.out:
         from p2p_tamp.evaluation.plan_picture import plan_picture
+        from p2p_tamp.evaluation.view import view_data, write_page
 
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "plan.json").write_text(json.dumps(payload, indent=1, sort_keys=True))
+        view = view_data(result, execution, scene_map)
+        written = {**payload, "view": view.to_dict()}  # what `p2p view` draws the page from
+        (out / "plan.json").write_text(json.dumps(written, indent=1, sort_keys=True))
+        write_page(view, out / "plan.html")
         (out / f"{result.problem}.detected.pddl").write_text(result.detected_problem)
         if result.proposer_log.transcript:
             messages = [asdict(m) for m in result.proposer_log.transcript]
@@ -251,5 +260,7 @@ def _describe(result, execution, out) -> str:  # type: ignore[no-untyped-def]
         if execution.replans:
             lines.append(f"replanned {execution.replans} times")
     if out:
-        lines.append(f"wrote plan.json, plan.png and {result.problem}.detected.pddl in {out}")
+        lines.append(
+            f"wrote plan.json, plan.html, plan.png and {result.problem}.detected.pddl in {out}"
+        )
     return "\n".join(lines)

@@ -518,6 +518,11 @@ def report_markdown(results: Mapping[str, Any], plots: Sequence[str] = ()) -> st
             "",
         ]
     lines += _failure_totals(results)
+    pages = [t for t in results.get("trials", []) if t.get("view")]
+    if pages:  # --views failed
+        lines += ["## Failed trials, each as an interactive 3D page", ""]
+        lines += [f"- [{t['key']}]({t['view']}): {t['reason']}" for t in pages]
+        lines.append("")
     lines += [f"![{Path(p).stem}]({Path(p).name})" for p in plots]
     if plots:
         lines.append("")

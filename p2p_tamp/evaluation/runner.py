@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import re
 import signal
 import subprocess
 import sys
@@ -47,6 +48,7 @@ from p2p_tamp.progress import ProgressBar
 from p2p_tamp.shipped import MODELS
 
 if TYPE_CHECKING:
+    from p2p_tamp.evaluation.sweep import Outcome
     from p2p_tamp.language.endpoint import LlmSettings
     from p2p_tamp.planner.plan import Planner, PlannerConfig
 
@@ -74,6 +76,9 @@ class PlannerSettings:
     plan_cache: str | None = None
     #: the domain of the catalogue's problems (None: found beside or above each, else shipped)
     domain: str | None = None
+    #: a folder where each failed trial's plan page (`evaluation.view`) is written; None: none.
+    #: Not part of the fingerprint: it adds files, it changes no outcome.
+    views: str | None = None
 
     def fingerprint(self) -> dict[str, Any]:
         """The settings a resumed run must share (the llm endpoint by URL and model only)."""
@@ -123,6 +128,8 @@ class TrialRecord:
     #: Every move of the first plan's proposer chain to the next proposer, one line each
     #: (`planner.records.Fallback`): a plan from a proposer other than the cell's first says why.
     fallbacks: tuple[str, ...] = ()
+    #: the failed trial's plan page, relative to the run folder ("" when none was written)
+    view: str = ""
     #: The commit of the code that ran the trial (`source_commit`; "" where not known): a run
     #: resumed after the code changed holds trials of more than one.
     commit: str = ""
@@ -255,6 +262,9 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
         skeleton, correct = None, None
         if spec.check_skeleton:
             skeleton, correct = judge_skeleton(spec.scene, plan, domain)
+        view = ""
+        if settings.views is not None and not outcome.success:
+            view = write_trial_view(spec, outcome, Path(settings.views))
         return TrialRecord(
             **base,
             status=plan.status.value,
@@ -274,6 +284,7 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
             skeleton_correct=correct,
             attempts=len(plan.attempts),
             fallbacks=tuple(str(f) for f in plan.proposer_log.fallbacks),
+            view=view,
         )
     except Exception as error:  # one trial's failure must not end the run
         # The exception's first line: some (qhull's) run to dozens of lines.
@@ -292,6 +303,17 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
             wall_seconds=round(time.perf_counter() - start, 3),
             error=last,
         )
+
+
+def write_trial_view(spec: TrialSpec, outcome: Outcome, folder: Path) -> str:
+    """The trial's plan page in `folder`, named after the trial; its path relative to the run
+    folder (`folder`'s parent)."""
+    from p2p_tamp.evaluation.view import view_data, write_page
+
+    folder.mkdir(parents=True, exist_ok=True)
+    name = re.sub(r"[^\w.-]+", "_", spec.key) + ".html"
+    write_page(view_data(outcome.plan, outcome.episode.execution, outcome.scene_map), folder / name)
+    return f"{folder.name}/{name}"
 
 
 def scene_domain(spec: TrialSpec, domain: str | None = None) -> Path | None:

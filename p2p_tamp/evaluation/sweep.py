@@ -27,6 +27,7 @@ from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.records import GroundAction, Skeleton
 
 if TYPE_CHECKING:
+    from p2p_tamp.perception.scene_map import SceneMap
     from p2p_tamp.planner.episode import Episode
     from p2p_tamp.planner.plan import Planner
     from p2p_tamp.planner.problem import PlanningProblem
@@ -100,6 +101,7 @@ class Outcome:
     success: bool
     reason: str
     failure: str
+    scene_map: SceneMap | None = None  # the map the robot gave the planner
 
     @property
     def plan(self) -> PlanResult:
@@ -167,8 +169,9 @@ def run_trial(
             memory=memory,
             truth=robot.truth,
         )
+        scene_map = robot.scene_map()
     success, reason, failure = classify(episode)
-    return Outcome(episode, success, reason, failure)
+    return Outcome(episode, success, reason, failure, scene_map)
 
 
 #: run_trial's occlusion settings.
