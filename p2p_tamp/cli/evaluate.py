@@ -131,6 +131,12 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "times planning",
     )
     ev.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run the trials on a Ray cluster instead of --workers: 'local' starts one on this "
+        "machine, 'auto' joins RAY_ADDRESS's, or the head's host:port (needs the cluster extra)",
+    )
+    ev.add_argument(
         "--views",
         choices=("none", "failed"),
         default="none",
@@ -210,6 +216,13 @@ def run(args: argparse.Namespace) -> int:
     return _run_trials(args, out)
 
 
+def _nodes(records: Any) -> dict[str, int]:
+    """Trials per Ray node, of the trials this run holds that ran on Ray."""
+    from collections import Counter
+
+    return dict(sorted(Counter(r.node for r in records if r.node).items()))
+
+
 def _raise_interrupt(signum: int, frame: Any) -> None:
     """SIGTERM read as a Ctrl-C: the run stops the same way and writes its partial report."""
     raise KeyboardInterrupt
@@ -278,7 +291,13 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
     previous_handler = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         progress = run_trials(
-            specs, out, settings, workers=args.workers, threads=_threads(args), stream=stream
+            specs,
+            out,
+            settings,
+            workers=args.workers,
+            threads=_threads(args),
+            stream=stream,
+            ray=args.ray,
         )
     finally:
         signal.signal(signal.SIGTERM, previous_handler)
@@ -303,6 +322,7 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
             "scenes_generated": progress.scenes_made,
             "workers": args.workers,
             "threads": _threads(args),
+            **({"ray": args.ray, "nodes": _nodes(progress.records)} if args.ray else {}),
             "plan_cache": settings.plan_cache is not None,
         },
         scenes=scenes_used(specs),

@@ -40,6 +40,12 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         + ", ".join(f"{k}={v}" for k, v in PRIMITIVE_WEIGHTS.items())
         + ")",
     )
+    gen.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="make the shards on a Ray cluster instead of --workers: 'local', 'auto' "
+        "(RAY_ADDRESS) or the head's host:port (needs the cluster extra)",
+    )
     gen.add_argument("--json", action="store_true", help="one JSON object on stdout")
     gen.set_defaults(func=run)
 
@@ -59,7 +65,11 @@ def run(args: argparse.Namespace) -> int:
         primitive_weights=tuple(_weight(text) for text in args.weight),
     )
     manifest = generate(
-        config, args.out, resume=args.resume, stream=None if args.json else sys.stderr
+        config,
+        args.out,
+        resume=args.resume,
+        stream=None if args.json else sys.stderr,
+        ray=args.ray,
     )
     dropped = {
         k: sum(s.stats.get(k, 0) for s in manifest.shards)

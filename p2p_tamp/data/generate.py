@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Final, TextIO
@@ -34,6 +34,7 @@ from p2p_tamp.data.shards import (
     write_manifest,
     write_shard,
 )
+from p2p_tamp.files import atomic_write_bytes
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 from p2p_tamp.sim.generate import TASKS, random_scene
@@ -281,8 +282,11 @@ def generate(
     out: Path | str,
     resume: bool = False,
     stream: TextIO | None = sys.stderr,
+    ray: str | None = None,
 ) -> Manifest:
     """Generate a dataset into `out` (manifest + shards); with `resume`, continue a killed run.
+    ray: a cluster's address (`cluster.connect`): the shards are Ray tasks instead of
+    `config.workers` local processes, each shard's file sent back and written here.
 
     Raises ValueError when `out` already holds a different dataset or, without `resume`, any data.
     """
@@ -325,13 +329,66 @@ def generate(
     bar.update(manifest.written, f"({len(jobs)} shards to go)")
     if not jobs:
         return manifest
+
+    def finished(info: ShardInfo) -> None:
+        nonlocal manifest
+        done[info.file] = info
+        manifest = replace(manifest, shards=tuple(sorted(done.values(), key=lambda s: s.file)))
+        write_manifest(out, manifest)
+        bar.update(manifest.written, f"shard {info.file}")
+
+    if ray is not None:
+        _generate_on_ray(jobs, ray, finished)
+        return manifest
     context = multiprocessing.get_context("spawn")  # each worker builds its own PyBullet client
     workers = min(config.workers, len(jobs))
     with context.Pool(workers, die_with_parent) as pool:
         for info in pool.imap_unordered(_work, jobs):
-            done[info.file] = info
-            shards = tuple(sorted(done.values(), key=lambda s: s.file))
-            manifest = replace(manifest, shards=shards)
-            write_manifest(out, manifest)
-            bar.update(manifest.written, f"shard {info.file}")
+            finished(info)
     return manifest
+
+
+def _ray_shard(job: tuple[GenerateConfig, Path, int, int]) -> tuple[ShardInfo, bytes]:
+    """A Ray task: one shard, written in this worker's own folder; its entry and its bytes."""
+    import tempfile
+
+    config, _, index, count = job
+    with tempfile.TemporaryDirectory() as folder:
+        info = _work((config, Path(folder), index, count))
+        return info, (Path(folder) / info.file).read_bytes()
+
+
+def _generate_on_ray(
+    jobs: list[tuple[GenerateConfig, Path, int, int]],
+    address: str,
+    finished: Callable[[ShardInfo], None],
+) -> None:
+    """The shards as Ray tasks; each written here (atomically) as it arrives, then `finished`."""
+    from p2p_tamp import cluster
+
+    ray = cluster.ray_module()
+    started = cluster.connect(address)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=cluster.TRIES - 1)(_ray_shard)
+        running = {task.remote(job): job for job in jobs}
+        try:
+            while running:
+                (ref,), _ = ray.wait(list(running), num_returns=1)
+                _, out, index, _ = running.pop(ref)
+                try:
+                    info, data = ray.get(ref)
+                except ray.exceptions.RayError as error:
+                    text = " ".join(str(error).split())[:300]
+                    raise RuntimeError(
+                        f"shard {index}: the Ray task failed {cluster.TRIES} times: {text}; "
+                        "--resume makes the shards still missing"
+                    ) from None
+                atomic_write_bytes(out / info.file, data)
+                finished(info)
+        except KeyboardInterrupt:
+            for ref in running:
+                ray.cancel(ref, force=True)
+            raise
+    finally:
+        if started:
+            ray.shutdown()

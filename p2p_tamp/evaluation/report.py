@@ -297,6 +297,12 @@ def _header(results: Mapping[str, Any], title: str) -> list[str]:
             )
             + " (across every invocation that ran them)"
         )
+    if run.get("ray"):
+        nodes = run.get("nodes", {})
+        lines.append(
+            f"- Ray cluster `{run['ray']}`: trials per node "
+            + (", ".join(f"{n} {c}" for n, c in nodes.items()) or "none")
+        )
     commits = Counter(t.get("commit", "") for t in results.get("trials", []))
     if len(commits) > 1:
         lines.append(

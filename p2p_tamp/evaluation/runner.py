@@ -27,12 +27,14 @@ trial, resumable.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import multiprocessing
 import re
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import traceback
 from collections.abc import Iterable, Sequence
@@ -43,11 +45,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
 
 from p2p_tamp.evaluation.suites import PLANNER_SKELETONS, SEARCH_SKELETONS, Cell, TrialSpec
+from p2p_tamp.files import atomic_write_bytes
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
 from p2p_tamp.shipped import MODELS
 
 if TYPE_CHECKING:
+    from p2p_tamp.cluster import Bundle
     from p2p_tamp.evaluation.sweep import Outcome
     from p2p_tamp.language.endpoint import LlmSettings
     from p2p_tamp.planner.plan import Planner, PlannerConfig
@@ -130,6 +134,8 @@ class TrialRecord:
     fallbacks: tuple[str, ...] = ()
     #: the failed trial's plan page, relative to the run folder ("" when none was written)
     view: str = ""
+    #: the Ray node that ran it (`--ray`; "" for this machine's workers)
+    node: str = ""
     #: The commit of the code that ran the trial (`source_commit`; "" where not known): a run
     #: resumed after the code changed holds trials of more than one.
     commit: str = ""
@@ -462,13 +468,15 @@ def run_trials(
     threads: int = 1,
     stream: TextIO | None = sys.stderr,
     stop_after: int | None = None,
+    ray: str | None = None,
 ) -> Progress:
     """Run every spec without a finished record in `out/trials.jsonl`, appending each as it
     finishes; return the records of all specs that have one (sorted by key). stop_after: stop
     once that many trials were run now (what an interrupted run leaves; for tests). A
     KeyboardInterrupt stops the run instead of propagating: no new trial starts, the running
     ones finish and are recorded (a second interrupt abandons them; resuming runs them again),
-    and the progress says `interrupted`."""
+    and the progress says `interrupted`. ray: a cluster's address (`cluster.connect`) to run the
+    trials on instead of `workers` local processes (the same records, in the same file)."""
     if workers < 0:
         raise ValueError(f"workers: must be at least 0, got {workers}")
     out = Path(out)
@@ -496,7 +504,12 @@ def run_trials(
 
         if pending:
             try:
-                _execute(pending, scenes, settings, workers, threads, stream, stop_after, record)
+                if ray is not None:
+                    _execute_on_ray(pending, scenes, settings, ray, out, stream, stop_after, record)
+                else:
+                    _execute(
+                        pending, scenes, settings, workers, threads, stream, stop_after, record
+                    )
             except KeyboardInterrupt:
                 progress.interrupted = True
     progress.ran = len(new)
@@ -593,6 +606,167 @@ def _execute(
             raise
     finally:
         close_pool(pool, abandon)
+
+
+def _ray_scene(job: SceneJob) -> dict[str, bytes]:
+    """A Ray task: `make_scene` in this worker's own folder; the files, by name."""
+    with tempfile.TemporaryDirectory() as folder:
+        family, objects, index, _, shift = job
+        make_scene((family, objects, index, folder, shift))
+        return {p.name: p.read_bytes() for p in Path(folder).iterdir() if p.is_file()}
+
+
+def _ray_trial(
+    spec: TrialSpec,
+    settings: PlannerSettings,
+    files: Bundle,
+    scene: str,
+    domain: str | None,
+) -> tuple[TrialRecord, str | None]:
+    """A Ray task: `run_one` on the files unpacked here; the record as the driver's paths
+    name it, and the failed trial's page (its text) when one was written."""
+    from dataclasses import replace
+
+    import torch
+
+    from p2p_tamp import cluster
+
+    root = cluster.unpack(files)
+    threads = int(cluster.ray_module().get_runtime_context().get_assigned_resources().get("CPU", 1))
+    torch.set_num_threads(max(1, threads))
+    here = replace(
+        settings,
+        model_dir=str(root / "models"),
+        domain=None if domain is None else str(root / domain),
+        plan_cache=str(root / "plan-cache") if settings.plan_cache is not None else None,
+        views=str(root / "views") if settings.views is not None else None,
+    )
+    trial = run_one(replace(spec, scene=str(root / scene)), here)
+    page = (root / trial.view).read_text() if trial.view else None
+    return replace(trial, scene=spec.scene, node=cluster.node()), page
+
+
+def _bundle_for(
+    specs: Sequence[TrialSpec], settings: PlannerSettings
+) -> tuple[Bundle, dict[str, tuple[str, str | None]]]:
+    """What the trials read, as one bundle (the checkpoints, every scene's files, the domains
+    with their bindings), and per spec key its scene's and domain's names in it."""
+    from p2p_tamp import cluster
+    from p2p_tamp.planner.problem import domain_name_of, find_domain
+    from p2p_tamp.symbolic.bindings import bindings_path_for
+
+    sources: dict[str, Path] = {"models": Path(settings.model_dir)}
+    names: dict[str, tuple[str, str | None]] = {}
+    for spec in specs:
+        scene = Path(spec.scene)
+        folder = "scenes/" + hashlib.sha256(str(scene.resolve().parent).encode()).hexdigest()[:12]
+        sources[f"{folder}/{scene.name}"] = scene
+        scene_json = scene.with_suffix(".scene.json")
+        if scene_json.exists():
+            sources[f"{folder}/{scene_json.name}"] = scene_json
+        given = scene_domain(spec, settings.domain)
+        domain = Path(given) if given is not None else find_domain(scene, domain_name_of(scene))
+        key = "domains/" + hashlib.sha256(str(domain.resolve()).encode()).hexdigest()[:12]
+        sources[f"{key}/{domain.name}"] = domain
+        if bindings_path_for(domain).exists():
+            sources[f"{key}/{bindings_path_for(domain).name}"] = bindings_path_for(domain)
+        names[spec.key] = (f"{folder}/{scene.name}", f"{key}/{domain.name}")
+    return cluster.bundle(sources), names
+
+
+def _execute_on_ray(
+    pending: list[TrialSpec],
+    scenes: list[SceneJob],
+    settings: PlannerSettings,
+    address: str,
+    out: Path,
+    stream: TextIO | None,
+    stop_after: int | None,
+    record: Any,
+) -> None:
+    """`_execute` on a Ray cluster: scenes, then trials, as many running as the cluster has
+    CPUs; each result written as it arrives."""
+
+    from p2p_tamp import cluster
+
+    ray = cluster.ray_module()
+    started = cluster.connect(address)
+    try:
+        if scenes:
+            bar = ProgressBar(len(scenes), "scenes", stream)
+            scene_task = ray.remote(num_cpus=1, max_retries=cluster.TRIES - 1)(_ray_scene)
+            made = {scene_task.remote(job): job for job in scenes}
+            for i in range(len(scenes)):
+                (ref,), _ = ray.wait(list(made), num_returns=1)
+                job = made.pop(ref)
+                files = ray.get(ref)
+                folder = Path(job[3])
+                for name in sorted(files, key=lambda n: n.endswith(".pddl")):  # the .pddl last
+                    atomic_write_bytes(folder / name, files[name])
+                bar.update(i + 1, f"{job[0]}-{job[1]}-{job[2]}")
+        limit = len(pending) if stop_after is None else min(stop_after, len(pending))
+        files, names = _bundle_for(pending[:limit], settings)
+        shared = ray.put(files)
+        task = ray.remote(num_cpus=1, max_retries=cluster.TRIES - 1)(_ray_trial)
+        queue = iter(pending[:limit])
+        running: dict[Any, TrialSpec] = {}
+
+        def hand_out() -> None:
+            spec = next(queue, None)
+            if spec is not None:
+                scene, domain = names[spec.key]
+                running[task.remote(spec, settings, shared, scene, domain)] = spec
+
+        for _ in range(cluster.cluster_cpus()):
+            hand_out()
+        bar = ProgressBar(limit, "trials", stream)
+        done = 0
+        try:
+            while running:
+                (ref,), _ = ray.wait(list(running), num_returns=1)
+                spec = running.pop(ref)
+                try:
+                    trial, page = ray.get(ref)
+                except ray.exceptions.RayError as error:  # its worker died TRIES times
+                    first = " ".join(str(error).split())[:300]
+                    trial, page = _failed_on_ray(spec, first), None
+                if page is not None:
+                    (out / trial.view).parent.mkdir(parents=True, exist_ok=True)
+                    atomic_write_bytes(out / trial.view, page.encode())
+                record(trial)
+                done += 1
+                bar.update(done, _describe(trial))
+                hand_out()
+        except KeyboardInterrupt:
+            for ref in running:
+                ray.cancel(ref, force=True)
+            raise
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _failed_on_ray(spec: TrialSpec, error: str) -> TrialRecord:
+    from p2p_tamp import cluster
+
+    return TrialRecord(
+        suite=spec.suite,
+        cell=spec.cell,
+        scene=spec.scene,
+        index=spec.index,
+        seed=spec.seed,
+        status=EXCEPTION,
+        success=False,
+        failure=EXCEPTION,
+        reason=EXCEPTION,
+        score=0.0,
+        steps=0,
+        replans=0,
+        proposer_used="",
+        seconds={},
+        wall_seconds=0.0,
+        error=f"the Ray task failed {cluster.TRIES} times: {error}",
+    )
 
 
 #: Seconds a terminated worker gets to exit before it is killed.

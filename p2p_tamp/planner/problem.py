@@ -65,7 +65,7 @@ def find_domain(problem_path: Path, domain_name: str) -> Path:
     )
 
 
-def _domain_name(problem_path: Path) -> str:
+def domain_name_of(problem_path: Path) -> str:
     try:
         text = problem_path.read_text()
     except FileNotFoundError:
@@ -85,7 +85,7 @@ def load_planning_problem(
     domain = (
         Path(domain_path)
         if domain_path is not None
-        else find_domain(problem_path, _domain_name(problem_path))
+        else find_domain(problem_path, domain_name_of(problem_path))
     )
     task = load_task(domain, problem_path)
     bindings = load_bindings(bindings_path_for(domain), task.problem)

@@ -1,0 +1,107 @@
+"""Ray for `p2p evaluate --ray` and `p2p generate --ray` (the optional `cluster` extra).
+
+Each trial (or shard) is one Ray task of one CPU: its own PyBullet client, torch threads set to
+the task's CPUs, the planner's checkpoint loaded once per worker process and kept there (the
+runner's per-process cache). Nothing assumes a shared file system: what a task reads (the scene
+files, the domain, the checkpoints) goes to the workers through Ray's object store as a `Bundle`,
+unpacked once per worker process; what it writes comes back as its return value and is written
+by the driver, as results arrive, into the same files the local workers write, so that
+`--resume` and `--report-only` work unchanged and a run may switch between local workers and
+Ray between invocations.
+
+Faults: a task whose worker dies (killed, out of memory) is run again by Ray, up to `TRIES`
+times in all; after that the driver records the trial as an exception naming the failure (a
+trial is never dropped). A driver that dies leaves the trials recorded so far, and `--resume`
+runs the rest. Ctrl-C cancels the running tasks.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+#: Runs of one task at most: the first, and Ray's retries when its worker dies.
+TRIES: Final = 3
+MISSING: Final = "--ray needs Ray, the cluster extra: python3 -m pip install -e '.[cluster]'"
+
+
+def ray_module() -> Any:
+    """The ray package; ValueError with the install line when it is not installed."""
+    try:
+        import ray
+    except ImportError:
+        raise ValueError(MISSING) from None
+    return ray
+
+
+def connect(address: str) -> bool:
+    """Connect this process to a cluster: "local" starts one on this machine (its CPUs), "auto"
+    joins the one RAY_ADDRESS names (or that runs here), anything else is the head's address.
+    Returns whether this call started Ray (and so should `shutdown` it)."""
+    ray = ray_module()
+    if ray.is_initialized():
+        return False
+    options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+    try:
+        if address == "local":
+            ray.init(num_cpus=os.cpu_count(), **options)
+        else:
+            ray.init(address=address, **options)
+    except (ConnectionError, RuntimeError, ValueError) as error:
+        text = " ".join(str(error).split())[:200]
+        raise ValueError(f"--ray {address}: cannot connect to a Ray cluster: {text}") from None
+    return True
+
+
+def cluster_cpus() -> int:
+    """The CPUs of the connected cluster, at least 1."""
+    return max(1, int(ray_module().cluster_resources().get("CPU", 1)))
+
+
+def node() -> str:
+    """The node this task runs on (its IP address), for per-node counts."""
+    return str(ray_module().util.get_node_ip_address())
+
+
+@dataclass(frozen=True)
+class Bundle:
+    """Files as bytes by relative path; `key` names the content (workers unpack it once)."""
+
+    files: Mapping[str, bytes]
+    key: str
+
+
+def bundle(sources: Mapping[str, Path]) -> Bundle:
+    """Relative name → a file or a folder (its files, recursively) on the driver."""
+    files: dict[str, bytes] = {}
+    for name, source in sources.items():
+        if source.is_dir():
+            for path in sorted(p for p in source.rglob("*") if p.is_file()):
+                files[f"{name}/{path.relative_to(source).as_posix()}"] = path.read_bytes()
+        else:
+            files[name] = source.read_bytes()
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(files[name]).digest())
+    return Bundle(files, digest.hexdigest()[:16])
+
+
+_UNPACKED: dict[str, Path] = {}
+
+
+def unpack(files: Bundle) -> Path:
+    """The folder in this worker process where `files` are (written on first use)."""
+    root = _UNPACKED.get(files.key)
+    if root is None:
+        root = Path(tempfile.mkdtemp(prefix=f"p2p-{files.key}-"))
+        for name, data in files.files.items():
+            path = root / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(data)
+        _UNPACKED[files.key] = root
+    return root
