@@ -14,6 +14,35 @@ from pathlib import Path
 FAMILIES = ("packing", "retrieval", "drawer", "multi-retrieval")
 
 
+def replies(transcript: list[dict[str, str]]) -> list[tuple[str, str]]:
+    """(call, the model's answer) per call that was answered: a call starts at its system
+    prompt, and is answered when it holds one assistant message more than its few-shot pairs."""
+    calls: list[list[dict[str, str]]] = []
+    for message in transcript:
+        if message["role"] == "system":
+            calls.append([])
+        if calls:
+            calls[-1].append(message)
+    found = []
+    for call in calls:
+        roles = [m["role"] for m in call]
+        if roles.count("assistant") == roles.count("user") and roles[-1] == "assistant":
+            kind = "goals" if "Goals: List" in call[0]["content"] else "plans"
+            found.append((kind, call[-1]["content"]))
+    return found
+
+
+def parsed(kind: str, text: str) -> str:
+    """How many lists the answer holds, read as the proposer reads it, or why it cannot be read."""
+    from p2p_tamp.language import answers
+
+    try:
+        lists = answers.parse_goals(text) if kind == "goals" else answers.parse_plans(text)
+    except answers.AnswerError as error:
+        return f"{kind}: unreadable ({error})"
+    return f"{kind}: {len(lists)} read"
+
+
 def run(p2p: str, problem: Path, base_url: str, model: str, out: Path) -> dict[str, object]:
     command = [p2p, "plan", str(problem), "--proposer", "llm", "--llm-base-url", base_url,
                "--llm-model", model, "--llm-retries", "1", "--execute", "--json", "--out", str(out)]  # fmt: skip
@@ -23,7 +52,7 @@ def run(p2p: str, problem: Path, base_url: str, model: str, out: Path) -> dict[s
     payload = json.loads(done.stdout) if done.stdout.strip() else {}
     plan = payload.get("plan", {})
     transcript = json.loads((out / "messages.json").read_text()) if (out / "messages.json").exists() else []  # fmt: skip
-    answers = [m["content"] for m in transcript if m["role"] == "assistant"]
+    answers = replies(transcript)
     dropped = plan.get("proposer_log", {}).get("dropped", [])
     offered = [a for a in plan.get("attempts", []) if a["proposer"] == "llm"]
     execution = payload.get("execution") or {}
@@ -32,7 +61,8 @@ def run(p2p: str, problem: Path, base_url: str, model: str, out: Path) -> dict[s
         "exit": done.returncode,
         "status": payload.get("status", "no output"),
         "answers": len(answers),
-        "answers_text": answers,
+        "parsed": [parsed(kind, text) for kind, text in answers],
+        "answers_text": [text for _, text in answers],
         "unparseable": sum(
             "cannot" in f["reason"] and "read" in f["reason"] for f in payload.get("fallbacks", [])
         ),
@@ -60,7 +90,8 @@ def main() -> None:
         row = run(args.p2p, problem, args.base_url, args.model, args.out / problem.stem)
         rows.append(row)
         print(
-            f"{row['problem']}: {row['answers']} answers, {row['passed_validation']} candidates "
+            f"{row['problem']}: {row['answers']} answers ({'; '.join(row['parsed'])}), "  # type: ignore[arg-type]
+            f"{row['passed_validation']} candidates "
             f"passed validation, {len(row['dropped'])} dropped; planned by "
             f"{row['planned_by'] or 'none'} ({row['status']}, executed: {row['executed']}); "
             f"{row['wall_seconds']} s wall"
