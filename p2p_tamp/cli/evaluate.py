@@ -115,6 +115,14 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "4 mm)",
     )
     ev.add_argument(
+        "--constraints",
+        choices=("geometric", "learned", "both"),
+        default="geometric",
+        help="how placements' collisions are judged: geometric (the predicted footprints' gap "
+        "against --clearance), learned (the paper's: the relation decoder's contact between the "
+        "placed object and the others after the step, against the checkpoint's threshold), both",
+    )
+    ev.add_argument(
         "--skeletons",
         type=positive_int,
         default=None,
@@ -244,6 +252,7 @@ def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSe
         llm=llm,
         skeletons=skeleton_budget(args.suite, args.skeletons),
         clearance=args.clearance,
+        constraints=args.constraints,
         plan_cache=str(out / PLAN_CACHE) if cache else None,
         domain=args.domain,
         views=str(out / "views") if args.views == "failed" else None,

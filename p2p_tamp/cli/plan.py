@@ -19,6 +19,7 @@ from p2p_tamp.cli.common import (
     positive,
     positive_int,
 )
+from p2p_tamp.optimise.problem import CHECKERS
 from p2p_tamp.planner.methods import method_names
 from p2p_tamp.proposers import fallback_chain, proposer_names
 from p2p_tamp.shipped import MODELS
@@ -86,6 +87,14 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=None,
         help="gap (m) the optimiser keeps between a placed object's predicted footprint and "
         "the others' (default: PlannerConfig's, 4 mm)",
+    )
+    pl.add_argument(
+        "--constraints",
+        choices=CHECKERS,
+        default="geometric",
+        help="how placements' collisions are judged: geometric (the predicted footprints' gap "
+        "against --clearance), learned (the paper's: the relation decoder's contact between the "
+        "placed object and the others after the step, against the checkpoint's threshold), both",
     )
     pl.add_argument("--depth", type=positive_int, default=12, help="most PDDL actions per plan")
     pl.add_argument("--skeletons", type=positive_int, default=4, help="per proposer, at most")
@@ -171,6 +180,7 @@ def run(args: argparse.Namespace) -> int:
         mask_kernel=args.mask_kernel,
         clean_masks=args.clean_masks,
         **({} if args.clearance is None else {"clearance": args.clearance}),
+        constraints=args.constraints,
     )
     planner = Planner(config, args.model_dir)
     initial = final = None

@@ -74,6 +74,7 @@ class PlannerSettings:
     llm: LlmSettings | None = None
     skeletons: int = PLANNER_SKELETONS  # per proposer (PlannerConfig.skeletons)
     clearance: float | None = None  # PlannerConfig.clearance (m); None: the planner's
+    constraints: str = "geometric"  # PlannerConfig.constraints
     #: ProposerConfig.plan_cache: the workers share the planner's outcomes through it (the
     #: methods of a scene mostly detect the same state); not part of the fingerprint, since
     #: it changes timings only.
@@ -96,6 +97,7 @@ class PlannerSettings:
             "llm": llm,
             # only when set, so that runs made before it existed still resume
             **({"clearance": self.clearance} if self.clearance is not None else {}),
+            **({"constraints": self.constraints} if self.constraints != "geometric" else {}),
             **({"domain": self.domain} if self.domain is not None else {}),
         }
 
@@ -221,6 +223,7 @@ def planner_config(spec: TrialSpec, settings: PlannerSettings) -> PlannerConfig:
         mask_kernel=cell.mask_kernel,
         clean_masks=cell.clean_masks,
         **({} if settings.clearance is None else {"clearance": settings.clearance}),
+        constraints=settings.constraints,
     )
 
 

@@ -33,13 +33,15 @@ from p2p_tamp.rollout.strategies import RolloutResult, rollout
 from p2p_tamp.symbolic.facts import fact_value, relation_lookup
 from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.translate import action_rows
+from p2p_tamp.vocabulary import SPATIAL_PREDICATES
 
-CONSTRAINTS: Final = ("blocked", "collision", "off-surface")
+CONSTRAINTS: Final = ("blocked", "collision", "contact", "off-surface")
 #: Angle step (degrees) of the footprint rectangles' orientation search.
 FOOTPRINT_STEP: Final = 5.0
 #: How far a placed footprint may stick out of its region (m).
 SURFACE_TOLERANCE: Final = 0.01
 _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
+_CONTACT: Final = SPATIAL_PREDICATES.index("contact")
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,11 +115,34 @@ def evaluate(
     shortfall = torch.zeros(k)
     stopped = torch.zeros(k, dtype=torch.bool)
 
+    geometric = problem.checker in ("geometric", "both")
+    learned = problem.checker in ("learned", "both")
+
+    def contact_after(s: int, rows: Tensor, rel: Relations) -> None:
+        """The learned checker for step s, from `rel` decoded after it: contact between the
+        placed object and another movable one (not its target, nothing inside it)."""
+        step = problem.steps[s]
+        if step.primitive not in _TRANSLATIONS or step.region is None:
+            return
+        m = names.index(step.obj)
+        others = movable.clone()
+        others[m] = False
+        if step.target in names:
+            others[names.index(step.target)] = False
+        carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m)
+        contact = rel.spatial[:, m, :, _CONTACT]  # contact(m, o) (K', M)
+        near = others & ~carried
+        violations["contact"][rows, s] = ((contact > thresholds.contact) & near).any(-1)
+        shortfall[rows] += ((contact - thresholds.contact).clamp(min=0) * near).sum(-1)
+
     def check(t: int, rows: Tensor, rel: Relations, moved: Tensor) -> Tensor:
         """Step t's constraints for candidates `rows`, from the relations before it and the
-        displacements (K', M, 3) after it; the rows to roll on."""
+        displacements (K', M, 3) after it; the rows to roll on. The relations before step t
+        are those after step t − 1: the learned checker judges the step before."""
         step = problem.steps[t]
         m = names.index(step.obj)
+        if learned and t > 0:
+            contact_after(t - 1, rows, rel)
         others = movable.clone()
         others[m] = False
         blocking = (rel.feasibility[:, :, m, 0] > thresholds.blocking_behind) | (
@@ -140,8 +165,9 @@ def evaluate(
             carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m): moves with m
             near = overlap_z & others & ~carried
             hits = (gap < problem.clearance) & near
-            violations["collision"][rows, t] = hits.any(-1)
-            missed = ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
+            if geometric:
+                violations["collision"][rows, t] = hits.any(-1)
+            missed = ((problem.clearance - gap).clamp(min=0) * near).sum(-1) * geometric
             r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
             r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE
             outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)
@@ -172,8 +198,10 @@ def evaluate(
         articulated,
         check,
     )
-    scored, _ = scored_goal(problem)
     final = result.relations[-1]
+    if learned:  # the last step, from the final relations (rows stopped early stay rejected)
+        contact_after(h - 1, torch.arange(k), final)
+    scored, _ = scored_goal(problem)
     score = torch.ones(k)
     for fact, indices in scored:
         score = score * fact_score(final, fact, indices)

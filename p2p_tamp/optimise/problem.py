@@ -59,12 +59,18 @@ class StepSpec:
 #: smaller than the objects by a few millimetres, and execution tolerates 5 mm of
 #: interpenetration.
 CLEARANCE: Final = 0.004
+#: How placements' collisions are judged: "geometric", the predicted footprints' gap against
+#: the clearance; "learned", the paper's checker (Eq. 2): the relation decoder's contact between
+#: the placed object and every other movable object, decoded after the step from the rollout,
+#: against the checkpoint's calibrated threshold; "both", either rejects.
+CHECKERS: Final = ("geometric", "learned", "both")
 
 
 @dataclass(frozen=True, eq=False)
 class OptimisationProblem:
     """A skeleton's steps over a detection, the goal facts to score and the thresholds;
-    clearance: the gap (m) a placement must keep from every other movable object."""
+    clearance: the gap (m) a placement must keep from every other movable object; checker:
+    how a placement's collisions are judged (`CHECKERS`)."""
 
     detection: Detection
     steps: tuple[StepSpec, ...]
@@ -72,6 +78,7 @@ class OptimisationProblem:
     thresholds: FactThresholds
     movable: np.ndarray  # (M,) bool
     clearance: float = CLEARANCE
+    checker: str = "geometric"
 
     @property
     def horizon(self) -> int:
@@ -128,6 +135,7 @@ def build_problem(
     fixed_centres: Mapping[str, Sequence[float]],
     mapped_footprints: Mapping[str, tuple[np.ndarray, np.ndarray]],
     clearance: float = CLEARANCE,
+    checker: str = "geometric",
 ) -> OptimisationProblem:
     """StepSpecs for `steps`. fixed_centres: xy(z) of unobserved targets (the bin);
     mapped_footprints: xy lower and upper corners of surfaces the map knows (the shelves), which
@@ -171,4 +179,8 @@ def build_problem(
             StepSpec(step.primitive, step.object, step.target, lo, hi, len(step.parameters), region)
         )
     assert all(s.low.shape == (MAX_PARAMETERS,) for s in specs)
-    return OptimisationProblem(detection, tuple(specs), tuple(goal), thresholds, movable, clearance)
+    if checker not in CHECKERS:
+        raise ValueError(f"constraints: unknown {checker!r}; known: {', '.join(CHECKERS)}")
+    return OptimisationProblem(
+        detection, tuple(specs), tuple(goal), thresholds, movable, clearance, checker
+    )

@@ -24,7 +24,7 @@ from p2p_tamp.detect.state import detect_scene, symbolic_state
 from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
 from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus
 from p2p_tamp.optimise.evaluate import scored_goal
-from p2p_tamp.optimise.problem import CLEARANCE, OptimisationProblem, build_problem
+from p2p_tamp.optimise.problem import CHECKERS, CLEARANCE, OptimisationProblem, build_problem
 from p2p_tamp.optimise.registry import OptimiserContext, TrueState, get_optimiser
 from p2p_tamp.perception.cleaning import MaskCleaning
 from p2p_tamp.perception.clouds import SceneClouds
@@ -67,7 +67,9 @@ class PlannerConfig:
     clean_masks: clean every observation's masks with depth before making clouds
     (:mod:`~p2p_tamp.perception.cleaning`): movable objects as objects, fixed ones (the table,
     shelves) as surfaces, drawers not at all; clearance: the gap (m) the optimiser keeps between
-    a placed object's predicted footprint and every other movable object's."""
+    a placed object's predicted footprint and every other movable object's; constraints: how
+    placements' collisions are judged (`optimise.problem.CHECKERS`: the footprints' gap, the
+    relation decoder's contact, or both)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -82,9 +84,14 @@ class PlannerConfig:
     mask_kernel: int = 0
     clean_masks: bool = False
     clearance: float = CLEARANCE
+    constraints: str = "geometric"
 
     def __post_init__(self) -> None:
         get_method(self.method)
+        if self.constraints not in CHECKERS:
+            raise ValueError(
+                f"constraints: unknown {self.constraints!r}; known: {', '.join(CHECKERS)}"
+            )
         if not self.clearance >= 0.0:
             raise ValueError(f"clearance: must be ≥ 0 m, got {self.clearance}")
         if self.mask_kernel < 0:
@@ -195,6 +202,7 @@ class Planner:
             scene_map.centres(),
             scene_map.shelf_footprints(),
             self.config.clearance,
+            self.config.constraints,
         )
 
     def plan(

@@ -174,6 +174,7 @@ def test_placements_on_the_table() -> None:
     assert result == {
         "blocked": [False] * 6,
         "collision": [False, True, False, False, False, False],
+        "contact": [False] * 6,  # the learned checker is not asked by default
         "off-surface": [False, False, False, True, False, True],
         "feasible": [True, False, True, False, True, False],
     }, dict(zip(candidates, zip(*result.values(), strict=True), strict=True))
@@ -188,6 +189,28 @@ def test_a_larger_clearance_rejects_a_placement_the_default_keeps() -> None:
     assert verdicts(run(model, problem, beside))["collision"] == [False]
     wide = replace(problem, clearance=0.015)
     assert verdicts(run(model, wide, beside))["collision"] == [True]
+
+
+@pytest.mark.parametrize("checker", ["geometric", "learned", "both"])
+def test_the_learned_checker_reads_the_decoders_contact_after_the_step(checker: str) -> None:
+    """contact(box_1, box_2) decoded at 0.9 after every step: the learned checker rejects every
+    placement of box_1, the geometric one only the overlapping one; contact with the target
+    (the table) never counts."""
+    relations = blank_relations()
+    set_relation(relations, "contact", "box_1", "box_2", 0.9)
+    set_relation(relations, "contact", "box_1", "table", 0.9)
+    model, problem = problem_for([place("box_1", "table")], relations)
+    problem = replace(problem, checker=checker)
+    result = verdicts(run(model, problem, [[(-0.3, -0.3)], [(0.02, -0.2)]]))
+    geometric, learned = checker in ("geometric", "both"), checker in ("learned", "both")
+    assert result["collision"] == [False, geometric]
+    assert result["contact"] == [learned, learned]
+    assert result["feasible"] == [not learned, False]
+    two = replace(problem_for([place("box_1", "table"), place("box_2", "shelf")], relations)[1],
+                  checker=checker)  # fmt: skip
+    evaluation = run(model, two, [[(-0.3, -0.3), (-0.2, 0.15)]])
+    # step 1 is judged from the relations after it, which the rollout decodes before step 2
+    assert evaluation.violations["contact"][0].tolist() == [learned, False]
 
 
 def test_placements_on_the_shelf_are_checked_at_the_shelf_height() -> None:
