@@ -64,8 +64,10 @@ def cluster_cpus() -> int:
 
 
 def node() -> str:
-    """The node this task runs on (its IP address), for per-node counts."""
-    return str(ray_module().util.get_node_ip_address())
+    """The node this task runs on, "IP/node id" (the id's first 8 digits: several nodes may
+    share an address), for per-node counts."""
+    ray = ray_module()
+    return f"{ray.util.get_node_ip_address()}/{ray.get_runtime_context().get_node_id()[:8]}"
 
 
 @dataclass(frozen=True)
