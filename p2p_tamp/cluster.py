@@ -20,10 +20,13 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Final
+from typing import Any, Final, TypeVar
+
+T = TypeVar("T")
 
 #: Runs of one task at most: the first, and Ray's retries when its worker dies.
 TRIES: Final = 3
@@ -56,6 +59,41 @@ def connect(address: str) -> bool:
         text = " ".join(str(error).split())[:200]
         raise ValueError(f"--ray {address}: cannot connect to a Ray cluster: {text}") from None
     return True
+
+
+@contextmanager
+def session(address: str) -> Iterator[Any]:
+    """The ray module, connected to `address` for the block (and shut down after it when the
+    block's connection started Ray)."""
+    started = connect(address)
+    ray = ray_module()
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def completed(running: dict[Any, T]) -> Iterator[tuple[T, Any, str]]:
+    """(what the task was for, its value, "") as each task of `running` (object ref → the
+    caller's key; the caller may add more while iterating) finishes, or (key, None, the error
+    in one line) for a task that failed `TRIES` times. Ctrl-C cancels the running tasks."""
+    ray = ray_module()
+    try:
+        while running:
+            (ref,), _ = ray.wait(list(running), num_returns=1)
+            key = running.pop(ref)
+            try:
+                value = ray.get(ref)
+            except ray.exceptions.RayError as error:  # its worker died TRIES times
+                text = " ".join(str(error).split())[:300]
+                yield key, None, f"the Ray task failed {TRIES} times: {text}"
+                continue
+            yield key, value, ""
+    except KeyboardInterrupt:
+        for ref in running:
+            ray.cancel(ref, force=True)
+        raise
 
 
 def cluster_cpus() -> int:

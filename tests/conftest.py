@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import functools
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
+
+if TYPE_CHECKING:
+    from p2p_tamp.symbolic.bindings import Bindings
+    from p2p_tamp.symbolic.pddl import PddlTask
+    from p2p_tamp.symbolic.successors import TransitionModel
 
 ROOT = Path(__file__).resolve().parents[1]
 #: An absolute path of a machine (/word/...; a URL's "//" is not one), which docs and shipped
@@ -71,3 +78,35 @@ def planner_calls(monkeypatch: pytest.MonkeyPatch) -> list[str]:
 
     monkeypatch.setattr(planning, "_solve", counted)
     return calls
+
+
+@functools.cache
+def task_and_bindings(problem: Path) -> tuple[PddlTask, Bindings]:
+    """A kitchen problem's task and bindings, parsed once per session (tasks are not changed by
+    the code under test)."""
+    from p2p_tamp.symbolic.bindings import bindings_path_for, load_bindings
+    from p2p_tamp.symbolic.pddl import load_task
+
+    task = load_task(KITCHEN, problem)
+    return task, load_bindings(bindings_path_for(KITCHEN), task.problem)
+
+
+Transitions = Callable[[Path], "TransitionModel"]
+
+
+@pytest.fixture(scope="module")
+def transitions_for() -> Iterator[Transitions]:
+    """One transition model per problem, built on first use (grounding takes seconds); the
+    models are only queried, never changed."""
+    from p2p_tamp.symbolic.successors import TransitionModel
+
+    models: dict[Path, TransitionModel] = {}
+
+    def get(problem: Path) -> TransitionModel:
+        if problem not in models:
+            models[problem] = TransitionModel(task_and_bindings(problem)[0])
+        return models[problem]
+
+    yield get
+    for model in models.values():
+        model.close()

@@ -366,29 +366,12 @@ def _generate_on_ray(
     """The shards as Ray tasks; each written here (atomically) as it arrives, then `finished`."""
     from p2p_tamp import cluster
 
-    ray = cluster.ray_module()
-    started = cluster.connect(address)
-    try:
+    with cluster.session(address) as ray:
         task = ray.remote(num_cpus=1, max_retries=cluster.TRIES - 1)(_ray_shard)
         running = {task.remote(job): job for job in jobs}
-        try:
-            while running:
-                (ref,), _ = ray.wait(list(running), num_returns=1)
-                _, out, index, _ = running.pop(ref)
-                try:
-                    info, data = ray.get(ref)
-                except ray.exceptions.RayError as error:
-                    text = " ".join(str(error).split())[:300]
-                    raise RuntimeError(
-                        f"shard {index}: the Ray task failed {cluster.TRIES} times: {text}; "
-                        "--resume makes the shards still missing"
-                    ) from None
-                atomic_write_bytes(out / info.file, data)
-                finished(info)
-        except KeyboardInterrupt:
-            for ref in running:
-                ray.cancel(ref, force=True)
-            raise
-    finally:
-        if started:
-            ray.shutdown()
+        for (_, out, index, _), value, error in cluster.completed(running):
+            if error:
+                raise RuntimeError(f"shard {index}: {error}; --resume makes the shards missing")
+            info, data = value
+            atomic_write_bytes(out / info.file, data)
+            finished(info)

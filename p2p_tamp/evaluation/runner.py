@@ -154,6 +154,29 @@ class TrialRecord:
         return data
 
     @classmethod
+    def failed(cls, spec: TrialSpec, commit: str, error: str, wall_seconds: float) -> TrialRecord:
+        """The record of a trial that raised (or whose worker died): status "exception"."""
+        return cls(
+            suite=spec.suite,
+            cell=spec.cell,
+            scene=spec.scene,
+            index=spec.index,
+            seed=spec.seed,
+            commit=commit,
+            status=EXCEPTION,
+            success=False,
+            failure=EXCEPTION,
+            reason=EXCEPTION,
+            score=0.0,
+            steps=0,
+            replans=0,
+            proposer_used="",
+            seconds={},
+            wall_seconds=wall_seconds,
+            error=error,
+        )
+
+    @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrialRecord:
         values = {k: v for k, v in data.items() if k != "key"}
         values["cell"] = Cell.from_dict(values["cell"])
@@ -298,19 +321,8 @@ def run_one(spec: TrialSpec, settings: PlannerSettings | None = None) -> TrialRe
     except Exception as error:  # one trial's failure must not end the run
         # The exception's first line: some (qhull's) run to dozens of lines.
         last = traceback.format_exception_only(type(error), error)[-1].strip().splitlines()[0]
-        return TrialRecord(
-            **base,
-            status=EXCEPTION,
-            success=False,
-            failure=EXCEPTION,
-            reason=EXCEPTION,
-            score=0.0,
-            steps=0,
-            replans=0,
-            proposer_used="",
-            seconds={},
-            wall_seconds=round(time.perf_counter() - start, 3),
-            error=last,
+        return TrialRecord.failed(
+            spec, _STATE["commit"], last, round(time.perf_counter() - start, 3)
         )
 
 
@@ -689,20 +701,17 @@ def _execute_on_ray(
 ) -> None:
     """`_execute` on a Ray cluster: scenes, then trials, as many running as the cluster has
     CPUs; each result written as it arrives."""
-
     from p2p_tamp import cluster
 
-    ray = cluster.ray_module()
-    started = cluster.connect(address)
-    try:
+    commit = source_commit()
+    with cluster.session(address) as ray:
         if scenes:
             bar = ProgressBar(len(scenes), "scenes", stream)
             scene_task = ray.remote(num_cpus=1, max_retries=cluster.TRIES - 1)(_ray_scene)
             made = {scene_task.remote(job): job for job in scenes}
-            for i in range(len(scenes)):
-                (ref,), _ = ray.wait(list(made), num_returns=1)
-                job = made.pop(ref)
-                files = ray.get(ref)
+            for i, (job, files, error) in enumerate(cluster.completed(made)):
+                if error:
+                    raise RuntimeError(f"scene {job[0]}-{job[1]}-{job[2]}: {error}")
                 folder = Path(job[3])
                 for name in sorted(files, key=lambda n: n.endswith(".pddl")):  # the .pddl last
                     atomic_write_bytes(folder / name, files[name])
@@ -723,53 +732,16 @@ def _execute_on_ray(
         for _ in range(cluster.cluster_cpus()):
             hand_out()
         bar = ProgressBar(limit, "trials", stream)
-        done = 0
-        try:
-            while running:
-                (ref,), _ = ray.wait(list(running), num_returns=1)
-                spec = running.pop(ref)
-                try:
-                    trial, page = ray.get(ref)
-                except ray.exceptions.RayError as error:  # its worker died TRIES times
-                    first = " ".join(str(error).split())[:300]
-                    trial, page = _failed_on_ray(spec, first), None
-                if page is not None:
-                    (out / trial.view).parent.mkdir(parents=True, exist_ok=True)
-                    atomic_write_bytes(out / trial.view, page.encode())
-                record(trial)
-                done += 1
-                bar.update(done, _describe(trial))
-                hand_out()
-        except KeyboardInterrupt:
-            for ref in running:
-                ray.cancel(ref, force=True)
-            raise
-    finally:
-        if started:
-            ray.shutdown()
-
-
-def _failed_on_ray(spec: TrialSpec, error: str) -> TrialRecord:
-    from p2p_tamp import cluster
-
-    return TrialRecord(
-        suite=spec.suite,
-        cell=spec.cell,
-        scene=spec.scene,
-        index=spec.index,
-        seed=spec.seed,
-        status=EXCEPTION,
-        success=False,
-        failure=EXCEPTION,
-        reason=EXCEPTION,
-        score=0.0,
-        steps=0,
-        replans=0,
-        proposer_used="",
-        seconds={},
-        wall_seconds=0.0,
-        error=f"the Ray task failed {cluster.TRIES} times: {error}",
-    )
+        for done, (spec, value, error) in enumerate(cluster.completed(running), 1):
+            trial, page = value if value is not None else (None, None)
+            if trial is None:
+                trial = TrialRecord.failed(spec, commit, error, 0.0)
+            if page is not None:
+                (out / trial.view).parent.mkdir(parents=True, exist_ok=True)
+                atomic_write_bytes(out / trial.view, page.encode())
+            record(trial)
+            bar.update(done, _describe(trial))
+            hand_out()
 
 
 #: Seconds a terminated worker gets to exit before it is killed.

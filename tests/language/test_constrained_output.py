@@ -11,7 +11,7 @@ import pytest
 from p2p_tamp.language import client
 from p2p_tamp.language.schemas import MAX_ENUM, AnswerSchema, ground_items
 from p2p_tamp.proposers.llm import Vocabulary
-from tests.language.conftest import Transitions, task_and_bindings
+from tests.conftest import Transitions, task_and_bindings
 from tests.language.loopback import Loopback, Reply, error_body
 from tests.language.test_llm_proposer import (
     PACKING_1,

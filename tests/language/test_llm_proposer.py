@@ -34,8 +34,7 @@ from p2p_tamp.proposers.llm import LlmProposer
 from p2p_tamp.symbolic.pddl import PddlTask
 from p2p_tamp.symbolic.planning import validate
 from p2p_tamp.symbolic.records import Fact, Goal, GroundAction, Skeleton
-from tests.conftest import PROBLEMS
-from tests.language.conftest import Transitions, task_and_bindings
+from tests.conftest import PROBLEMS, Transitions, task_and_bindings
 from tests.language.loopback import Loopback, Reply
 
 RETRIEVAL_2 = PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl"  # box_1 blocks cylinder_1

@@ -6,9 +6,8 @@ removed (`preconditions_hold`), independently of the pddlgym transition model th
 
 from __future__ import annotations
 
-import functools
 import itertools
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,43 +24,17 @@ from p2p_tamp.proposers import (
 from p2p_tamp.proposers import base as proposer_base
 from p2p_tamp.proposers.base import ProposerError
 from p2p_tamp.proposers.enumerate import count_sequences
-from p2p_tamp.symbolic.bindings import Bindings, bindings_path_for, load_bindings
+from p2p_tamp.symbolic.bindings import Bindings
 from p2p_tamp.symbolic.pddl import PddlTask, load_task
 from p2p_tamp.symbolic.planning import validate
 from p2p_tamp.symbolic.records import Fact, GroundAction, Skeleton, SymbolicState
 from p2p_tamp.symbolic.successors import TransitionModel
-from tests.conftest import KITCHEN, PROBLEMS
+from tests.conftest import KITCHEN, PROBLEMS, Transitions, task_and_bindings
 
 RETRIEVAL_2 = PROBLEMS / "test" / "retrieval" / "retrieval-2-0.pddl"  # box_1 blocks cylinder_1
 RETRIEVAL_3 = PROBLEMS / "test" / "retrieval" / "retrieval-3-1.pddl"  # cup_1, cup_2 block box_1
 PACKING_1 = PROBLEMS / "test" / "packing" / "packing-1-0.pddl"  # mug_1: table -> shelf_low
 PACKING_3 = PROBLEMS / "test" / "packing" / "packing-3-0.pddl"  # three objects -> shelf_low
-
-
-@functools.cache
-def task_and_bindings(problem: Path) -> tuple[PddlTask, Bindings]:
-    """Parsed once per problem (tasks are not changed by the code under test)."""
-    task = load_task(KITCHEN, problem)
-    return task, load_bindings(bindings_path_for(KITCHEN), task.problem)
-
-
-Transitions = Callable[[Path], TransitionModel]
-
-
-@pytest.fixture(scope="module")
-def transitions_for() -> Iterator[Transitions]:
-    """One transition model per problem, built on first use (grounding takes seconds); the
-    models are only queried, never changed."""
-    models: dict[Path, TransitionModel] = {}
-
-    def get(problem: Path) -> TransitionModel:
-        if problem not in models:
-            models[problem] = TransitionModel(task_and_bindings(problem)[0])
-        return models[problem]
-
-    yield get
-    for model in models.values():
-        model.close()
 
 
 def preconditions_hold(task: PddlTask, skeleton: Skeleton) -> bool:
