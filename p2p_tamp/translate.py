@@ -12,12 +12,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
-from torch import Tensor
 
 from p2p_tamp.vocabulary import MAX_OBJECTS, MAX_PARAMETERS, PRIMITIVE_PARAMETERS, primitive_index
+
+if TYPE_CHECKING:  # torch is imported where tensors are made: data generation's workers, which
+    # use only the numpy half of this module, start without it (seconds each)
+    from torch import Tensor
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,8 @@ def action_rows(
 
     steps: H (primitive, object, target) triples; params (K, H, MAX_PARAMETERS) world frame.
     """
+    import torch
+
     k, h = params.shape[0], len(steps)
     if tuple(params.shape[1:]) != (h, MAX_PARAMETERS):
         raise ValueError(f"params must be (K, {h}, {MAX_PARAMETERS}); got {tuple(params.shape)}")
@@ -127,6 +132,8 @@ class SceneTensors:
         cls, names: Sequence[str], points: np.ndarray, present: np.ndarray | None = None
     ) -> SceneTensors:
         """names (M,); points (M, P, 3) world frame; present (M,) bool (default all)."""
+        import torch
+
         cloud = torch.as_tensor(np.asarray(points, np.float32))
         if cloud.dim() != 3 or cloud.shape[0] != len(names) or cloud.shape[-1] != 3:
             raise ValueError(f"points must be ({len(names)}, P, 3); got {tuple(cloud.shape)}")

@@ -3,7 +3,10 @@
 # shipped stage-two checkpoints, into runs/<variant>-stage3, each then evaluated as the shipped ones
 # were. The datasets are made first when missing (the same commands and seeds as the shipped runs).
 # Usage: scripts/one-recipe.sh [VARIANT ...]   (default: erd absolute pairwise)
+# P2P_THREADS (default 2): torch threads of training and evaluation; 1 leaves a core to other work
+# (oversubscribed torch threads slow down many times over).
 set -euo pipefail
+threads=${P2P_THREADS:-2}
 variants=("${@:-erd absolute pairwise}")
 read -r -a variants <<<"${variants[*]}"
 make() {  # folder, then p2p generate's arguments (--resume: a finished one is kept as it is)
@@ -20,7 +23,7 @@ for variant in "${variants[@]}"; do
     out=runs/$variant-stage3
     [[ -f $out/weights.pt ]] || p2p train --data data/train --data data/drawer --val data/val \
         --variant "$variant" --init "learned_models/$variant" --freeze-encoder --moved-weight 4 \
-        --out "$out" --epochs 6 --lr-decay-epochs 6 --lr 2e-4 --threads 2 --seed 0
+        --out "$out" --epochs 6 --lr-decay-epochs 6 --lr 2e-4 --threads "$threads" --seed 0
     p2p eval-model --model "$out" --calibrate data/val --data data/test --data data/traj8 --card \
-        --threads 2
+        --threads "$threads"
 done
