@@ -120,8 +120,6 @@ def chat(
             payload = plain
             if schema is not None and response_format is not None:  # the shape, in words too
                 payload = with_hint(plain, schema.hint())
-            if k:
-                sleep(settings.backoff * 2 ** (k - 1))
             timeout = settings.timeout
             if deadline is not None:
                 timeout = min(timeout, deadline - time.monotonic())
@@ -180,4 +178,6 @@ def chat(
                 return content
             transcript.append(Message("error", f"try {k + 1}/{tries}: {detail}"))
             k += 1
+            if k < tries:  # the backoff before a retry (a refused form is asked again at once)
+                sleep(settings.backoff * 2 ** (k - 1))
     raise LlmCallError(failure)
