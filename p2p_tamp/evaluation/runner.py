@@ -88,8 +88,11 @@ class PlannerSettings:
     def fingerprint(self) -> dict[str, Any]:
         """The settings a resumed run must share (the llm endpoint by URL and model only)."""
         llm = None if self.llm is None else {"base_url": self.llm.base_url, "model": self.llm.model}
+        # the shipped checkpoints by the name the repository gives them: reports and run.json
+        # name no machine's paths, and an installed package's run resumes from a checkout
+        shipped = Path(self.model_dir).resolve() == MODELS.resolve()
         return {
-            "model_dir": self.model_dir,
+            "model_dir": "learned_models" if shipped else self.model_dir,
             "samples": self.samples,
             "iterations": self.iterations,
             "timeout": self.timeout,
