@@ -63,7 +63,12 @@ def test_plan_out_writes_plan_json_and_png(executed: Executed) -> None:
     payload = json.loads(executed.run.stdout)
     assert payload["out"] == str(executed.out)
     written = json.loads((executed.out / "plan.json").read_text())
-    assert written == {k: v for k, v in payload.items() if k != "out"}
+    # plan.json is what --json printed, and the page's data (`p2p view` redraws from it)
+    assert set(written["view"]["observed"]) == set(written["plan"]["names"])
+    assert {k: v for k, v in written.items() if k != "view"} == {
+        k: v for k, v in payload.items() if k != "out"
+    }
+    assert (executed.out / "plan.html").stat().st_size > 1_000_000
     png = (executed.out / "plan.png").read_bytes()
     assert png.startswith(b"\x89PNG\r\n\x1a\n") and len(png) > 1000
 
