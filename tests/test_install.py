@@ -4,6 +4,7 @@ the shipped domain, checkpoints and test catalogue from any working directory.""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -15,8 +16,10 @@ from tests.conftest import PROBLEMS, ROOT
 
 
 def run(*command: str | Path, cwd: Path, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+    # without PYTHONPATH: a checkout on it would be imported instead of the wheel
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     done = subprocess.run(
-        [str(c) for c in command], capture_output=True, text=True, cwd=cwd, timeout=timeout
+        [str(c) for c in command], capture_output=True, text=True, cwd=cwd, timeout=timeout, env=env
     )
     assert done.returncode == 0, f"{command}: {done.stderr[-2000:]}"
     return done
