@@ -21,6 +21,24 @@ def plugin_errors() -> tuple[str, ...]:
     return tuple(_PLUGIN_ERRORS)
 
 
+def named_instance(kind: type[T], label: str) -> Callable[[str, object], T]:
+    """The `adapt` of a registry of records that carry their own `name` (methods, suites): the
+    loaded object must be a `kind` (`label` names that type in the error) of the entry point's
+    name."""
+
+    def adapt(name: str, loaded: object) -> T:
+        if not isinstance(loaded, kind):
+            raise TypeError(f"{loaded!r} is not a {label}")
+        own = getattr(loaded, "name", None)
+        if own != name:
+            raise ValueError(
+                f"the entry point is {name!r} but the {kind.__name__.lower()} is {own!r}"
+            )
+        return loaded
+
+    return adapt
+
+
 class Registry(Generic[T]):
     """`what` names the kind of entry in errors ("optimiser", "method"); `group`, the entry-point
     group whose plugins are loaded on first use, each made into an entry by `adapt(name,

@@ -48,7 +48,7 @@ import numpy as np
 
 from p2p_tamp.data.problems import CATALOGUE_COUNTS, FAMILY_SIZES
 from p2p_tamp.planner.methods import method_names
-from p2p_tamp.registry import Registry
+from p2p_tamp.registry import Registry, named_instance
 from p2p_tamp.sim.generate import GENERALIZATION_SHIFTS
 
 #: Shipped test problems per (family, size); scenes k ≥ this are generated.
@@ -286,18 +286,11 @@ def _memory(options: SuiteOptions) -> list[Cell]:
     ]
 
 
-def _plugin(name: str, loaded: object) -> Suite:
-    """A suite from another package's entry point: a Suite, registered under its own name."""
-    if not isinstance(loaded, Suite):
-        raise TypeError(f"{loaded!r} is not a p2p_tamp.evaluation.suites.Suite")
-    if loaded.name != name:
-        raise ValueError(f"the entry point is {name!r} but the suite is {loaded.name!r}")
-    return loaded
-
-
 #: Entry-point group of suites from other packages (a Suite each).
 PLUGIN_GROUP: Final = "p2p_tamp.suites"
-SUITES: Final[Registry[Suite]] = Registry("suite", PLUGIN_GROUP, _plugin)
+SUITES: Final[Registry[Suite]] = Registry(
+    "suite", PLUGIN_GROUP, named_instance(Suite, "p2p_tamp.evaluation.suites.Suite")
+)
 for _suite in (
     Suite("packing", "constrained packing: success against objects, every method", _packing),
     Suite(

@@ -42,6 +42,7 @@ FOOTPRINT_STEP: Final = 5.0
 SURFACE_TOLERANCE: Final = 0.01
 _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
 _CONTACT: Final = SPATIAL_PREDICATES.index("contact")
+_INSIDE: Final = SPATIAL_PREDICATES.index("inside")
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,7 +130,7 @@ def evaluate(
         others[m] = False
         if step.target in names:
             others[names.index(step.target)] = False
-        carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m)
+        carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # inside(o, m)
         contact = rel.spatial[:, m, :, _CONTACT]  # contact(m, o) (K', M)
         near = others & ~carried
         violations["contact"][rows, s] = ((contact > thresholds.contact) & near).any(-1)
@@ -157,17 +158,17 @@ def evaluate(
             low = torch.cat([low0[:, :2] + xy, (low0[:, 2] + lift)[..., None]], -1)
             high = torch.cat([high0[:, :2] + xy, (high0[:, 2] + lift)[..., None]], -1)
             placed_lo, placed_hi = low[:, m], high[:, m]  # (K', 3)
-            centre = centre0 + xy  # (K', M, 2)
-            gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)  # (K', M)
-            overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
-                placed_lo[:, None, 2], low[..., 2]
-            )
-            carried = rel.spatial[:, :, m, 8] > thresholds.inside  # inside(o, m): moves with m
-            near = overlap_z & others & ~carried
-            hits = (gap < problem.clearance) & near
-            if geometric:
-                violations["collision"][rows, t] = hits.any(-1)
-            missed = ((problem.clearance - gap).clamp(min=0) * near).sum(-1) * geometric
+            missed = torch.zeros(len(rows))
+            if geometric:  # the footprints' gap (the learned checker reads the decoder instead)
+                centre = centre0 + xy  # (K', M, 2)
+                gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)
+                overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
+                    placed_lo[:, None, 2], low[..., 2]
+                )
+                carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # moves with m
+                near = overlap_z & others & ~carried
+                violations["collision"][rows, t] = ((gap < problem.clearance) & near).any(-1)
+                missed += ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
             r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
             r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE
             outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from p2p_tamp.registry import Registry
+from p2p_tamp.registry import Registry, named_instance
 
 
 @dataclass(frozen=True)
@@ -22,18 +22,11 @@ class Method:
     description: str
 
 
-def _plugin(name: str, loaded: object) -> Method:
-    """A method from another package's entry point: a Method, registered under its own name."""
-    if not isinstance(loaded, Method):
-        raise TypeError(f"{loaded!r} is not a p2p_tamp.planner.Method")
-    if loaded.name != name:
-        raise ValueError(f"the entry point is {name!r} but the method is {loaded.name!r}")
-    return loaded
-
-
 #: Entry-point group of methods from other packages (a Method each).
 PLUGIN_GROUP = "p2p_tamp.methods"
-METHODS: Registry[Method] = Registry("method", PLUGIN_GROUP, _plugin)
+METHODS: Registry[Method] = Registry(
+    "method", PLUGIN_GROUP, named_instance(Method, "p2p_tamp.planner.Method")
+)
 
 
 def register_method(method: Method) -> Method:
