@@ -21,6 +21,8 @@ def run(args: argparse.Namespace) -> int:
     from p2p_tamp.evaluation.view import ViewData, write_page
 
     source = Path(args.folder) / "plan.json"
+    if not source.is_file():
+        raise ValueError(f"{args.folder}: no plan.json in it (p2p plan --out FOLDER writes one)")
     try:
         stored = json.loads(source.read_text())
     except json.JSONDecodeError as error:

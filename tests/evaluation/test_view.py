@@ -87,6 +87,8 @@ def test_the_page_carries_the_observation_and_the_rollout(planned: Path) -> None
 
 
 def test_p2p_view_names_what_is_wrong(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["view", str(tmp_path)]) == 2
+    assert "no plan.json in it" in capsys.readouterr().err
     (tmp_path / "plan.json").write_text('{"status": "solved"}')
     assert main(["view", str(tmp_path)]) == 2
     assert "no 'view' in it" in capsys.readouterr().err
