@@ -67,14 +67,15 @@ def killer(times: int, stop: threading.Event, killed: list[int]) -> threading.Th
 
     def run() -> None:
         while len(killed) < times and not stop.is_set():
+            # a worker titled after the task has started it: killing it now is mid-trial, and
+            # killing at once (not after a pause) cannot miss a trial that ends quickly
             for pid in trial_workers()[:1]:
-                time.sleep(0.5)  # mid-trial
                 try:
                     os.kill(pid, signal.SIGKILL)
                     killed.append(pid)
                 except ProcessLookupError:
                     pass
-            time.sleep(0.1)
+            time.sleep(0.02)
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
@@ -123,8 +124,9 @@ def test_a_trial_whose_worker_keeps_dying_is_recorded_as_an_error(
 
     stop, killed = threading.Event(), []
     thread = killer(TRIES, stop, killed)
-    args = ["evaluate", "--suite", "packing", "--limit-methods", "points2plans", "--objects", "1",
-            "--trials", "1", "--samples", "64", "--ray", "auto", "--out", str(tmp_path), "--json"]  # fmt: skip
+    # 4 objects: each try lasts seconds, so every one of them is killed before it ends
+    args = ["evaluate", "--suite", "packing", "--limit-methods", "points2plans", "--objects", "4",
+            "--trials", "1", "--ray", "auto", "--out", str(tmp_path), "--json"]  # fmt: skip
     main(args)
     stop.set()
     thread.join()
