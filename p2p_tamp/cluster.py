@@ -17,14 +17,18 @@ runs the rest. Ctrl-C cancels the running tasks.
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final, TypeVar
+
+from p2p_tamp.files import atomic_write_bytes
 
 T = TypeVar("T")
 
@@ -139,9 +143,86 @@ def unpack(files: Bundle) -> Path:
     root = _UNPACKED.get(files.key)
     if root is None:
         root = Path(tempfile.mkdtemp(prefix=f"p2p-{files.key}-"))
+        atexit.register(shutil.rmtree, root, ignore_errors=True)
         for name, data in files.files.items():
             path = root / name
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(data)
         _UNPACKED[files.key] = root
     return root
+
+
+class _Mirror:
+    """A Ray actor: a folder's files (name → bytes) in the order they arrived, for workers that
+    each keep a copy of the folder (the plan cache, which local workers share on disk)."""
+
+    def __init__(self, files: dict[str, bytes]) -> None:
+        self._files = dict(files)
+        self._order = list(files)
+
+    def put(self, files: dict[str, bytes]) -> None:
+        for name, data in files.items():
+            if name not in self._files:
+                self._order.append(name)
+                self._files[name] = data
+
+    def since(self, start: int) -> tuple[dict[str, bytes], int]:
+        """The files that arrived after the first `start`, and how many there are now."""
+        return {n: self._files[n] for n in self._order[start:]}, len(self._order)
+
+
+def _folder_files(folder: Path, skip: set[str] | frozenset[str] = frozenset()) -> dict[str, bytes]:
+    """The finished files directly in `folder` (not the `.tmp` files of a write in progress)."""
+    if not folder.is_dir():
+        return {}
+    return {
+        p.name: p.read_bytes()
+        for p in sorted(folder.iterdir())
+        if p.is_file() and p.suffix != ".tmp" and p.name not in skip
+    }
+
+
+def mirror(folder: Path) -> Any:
+    """On the driver: an actor holding `folder`'s files (it takes no CPU from the trials)."""
+    actor = ray_module().remote(num_cpus=0)(_Mirror)
+    return actor.remote(_folder_files(folder))
+
+
+@dataclass
+class _Synced:
+    """What this worker process has of a mirror: how many of its files, and their names."""
+
+    count: int = 0
+    names: set[str] = field(default_factory=set)
+
+
+_SYNCED: dict[str, _Synced] = {}
+
+
+def pull(handle: Any, folder: Path) -> None:
+    """On a worker, before a task: write into `folder` the mirror's files it has not seen."""
+    synced = _SYNCED.setdefault(str(folder), _Synced())
+    files, synced.count = ray_module().get(handle.since.remote(synced.count))
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, data in files.items():
+        if not (folder / name).exists():
+            atomic_write_bytes(folder / name, data)
+    synced.names.update(files)
+
+
+def push(handle: Any, folder: Path) -> None:
+    """On a worker, after a task: send the mirror the files this task added to `folder`."""
+    synced = _SYNCED.setdefault(str(folder), _Synced())
+    new = _folder_files(folder, synced.names)
+    if new:
+        ray_module().get(handle.put.remote(new))
+        synced.names.update(new)
+
+
+def drain(handle: Any, folder: Path) -> None:
+    """On the driver, at the end: write into `folder` what the workers added to the mirror."""
+    files, _ = ray_module().get(handle.since.remote(0))
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, data in files.items():
+        if not (folder / name).exists():
+            atomic_write_bytes(folder / name, data)

@@ -95,11 +95,32 @@ def test_evaluate_on_ray_records_what_local_workers_record(
     assert [outcome(t) for t in theirs] == [outcome(t) for t in ours]
     assert all(t["node"] for t in theirs) and not any(t["node"] for t in ours)
     assert "- Ray cluster `auto`: trials per node " in (remote / "report.md").read_text()
+    # the workers' plan-cache entries come back to the run's folder, as the local workers' do
+    cached = [sorted(p.name for p in (o / "plan-cache").iterdir()) for o in (local, remote)]
+    assert cached[0] and cached[1] == cached[0]
     # one more trial per cell, on local workers: the Ray run resumes like any other
     more = [*CELLS, "--trials", "3", "--workers", "0", "--out", str(remote)]
     assert main(["evaluate", *more]) == 0
     capsys.readouterr()
     assert len(trials(remote)) == 6
+
+
+def test_workers_share_a_folder_through_its_mirror(cluster: None, tmp_path: Path) -> None:
+    from p2p_tamp import cluster as ray_cluster
+
+    driver, one, two = tmp_path / "driver", tmp_path / "one", tmp_path / "two"
+    driver.mkdir()
+    (driver / "a.json").write_text("1")
+    handle = ray_cluster.mirror(driver)
+    ray_cluster.pull(handle, one)
+    assert (one / "a.json").read_text() == "1"
+    (one / "b.json").write_text("2")
+    (one / "c.123.tmp").write_text("a write in progress")
+    ray_cluster.push(handle, one)
+    ray_cluster.pull(handle, two)
+    assert sorted(p.name for p in two.iterdir()) == ["a.json", "b.json"]
+    ray_cluster.drain(handle, driver)
+    assert (driver / "b.json").read_text() == "2"
 
 
 def test_a_worker_killed_mid_trial_is_retried_and_every_trial_recorded_once(

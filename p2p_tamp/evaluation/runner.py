@@ -640,9 +640,12 @@ def _ray_trial(
     files: Bundle,
     scene: str,
     domain: str | None,
+    plan_cache: Any,
 ) -> tuple[TrialRecord, str | None]:
     """A Ray task: `run_one` on the files unpacked here; the record as the driver's paths
-    name it, and the failed trial's page (its text) when one was written."""
+    name it, and the failed trial's page (its text) when one was written. plan_cache: the
+    driver's mirror of the plan cache (`cluster.mirror`), or None: this worker's copy of it is
+    brought up to date before the trial and what the trial planned is sent back after it."""
     from dataclasses import replace
 
     import torch
@@ -659,7 +662,11 @@ def _ray_trial(
         plan_cache=str(root / "plan-cache") if settings.plan_cache is not None else None,
         views=str(root / "views") if settings.views is not None else None,
     )
+    if plan_cache is not None:
+        cluster.pull(plan_cache, Path(str(here.plan_cache)))
     trial = run_one(replace(spec, scene=str(root / scene)), here)
+    if plan_cache is not None:
+        cluster.push(plan_cache, Path(str(here.plan_cache)))
     page = (root / trial.view).read_text() if trial.view else None
     return replace(trial, scene=spec.scene, node=cluster.node()), page
 
@@ -722,6 +729,9 @@ def _execute_on_ray(
         limit = len(pending) if stop_after is None else min(stop_after, len(pending))
         files, names = _bundle_for(pending[:limit], settings)
         shared = ray.put(files)
+        # the workers share the planner's outcomes as local workers do through the folder
+        cache = None if settings.plan_cache is None else Path(settings.plan_cache)
+        mirror = None if cache is None else cluster.mirror(cache)
         task = ray.remote(num_cpus=1, max_retries=cluster.TRIES - 1)(_ray_trial)
         queue = iter(pending[:limit])
         running: dict[Any, TrialSpec] = {}
@@ -730,7 +740,7 @@ def _execute_on_ray(
             spec = next(queue, None)
             if spec is not None:
                 scene, domain = names[spec.key]
-                running[task.remote(spec, settings, shared, scene, domain)] = spec
+                running[task.remote(spec, settings, shared, scene, domain, mirror)] = spec
 
         for _ in range(cluster.cluster_cpus()):
             hand_out()
@@ -745,6 +755,8 @@ def _execute_on_ray(
             record(trial)
             bar.update(done, _describe(trial))
             hand_out()
+        if mirror is not None and cache is not None:
+            cluster.drain(mirror, cache)  # a later run, local or on Ray, starts from them
 
 
 #: Seconds a terminated worker gets to exit before it is killed.

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Issue 32, part 3: the noise stage. From each variant's shipped checkpoint, every weight (the
+# encoder too: it is what sees the noisy clouds) trained 2 more epochs on 18,000 transitions whose
+# masks were as given by the noise model: a third exact, a third eroded or dilated by kernel 5,
+# a third by kernel 10 (`p2p generate --mask-kernel`), Adam lr 1e-4 cosine-annealed to 0, seed 0,
+# the moved object's relations weighted 4x. Into runs/<variant>-noise, then evaluated as the
+# shipped checkpoints were (thresholds calibrated on the exact-mask validation set), and on test
+# sets of noisy masks. The datasets are made first when missing.
+# Usage: scripts/noise-recipe.sh [VARIANT ...]   (default: delta absolute)
+# P2P_THREADS (default 2): torch threads of training and evaluation.
+set -euo pipefail
+threads=${P2P_THREADS:-2}
+variants=("${@:-delta absolute}")
+read -r -a variants <<<"${variants[*]}"
+make() {  # folder, then p2p generate's arguments (--resume: a finished one is kept as it is)
+    local out=$1; shift
+    p2p generate "$@" --workers 2 --shard-size 200 --out "$out" --resume
+}
+make data/noise-k0 --task mixed --transitions 6000 --seed 25
+make data/noise-k5 --task mixed --transitions 6000 --seed 20 --mask-kernel 5
+make data/noise-k10 --task mixed --transitions 6000 --seed 21 --mask-kernel 10
+make data/val --task mixed --transitions 2000 --seed 1
+make data/test --task mixed --transitions 2000 --seed 3
+make data/test-k5 --task mixed --transitions 2000 --seed 23 --mask-kernel 5
+make data/test-k10 --task mixed --transitions 2000 --seed 24 --mask-kernel 10
+make data/traj8 --task mixed --transitions 300 --seed 2 --horizon 8
+for variant in "${variants[@]}"; do
+    out=runs/$variant-noise
+    [[ -f $out/weights.pt ]] || p2p train --data data/noise-k0 --data data/noise-k5 \
+        --data data/noise-k10 --val data/val --variant "$variant" --init "learned_models/$variant" \
+        --moved-weight 4 --out "$out" --epochs 2 --lr-decay-epochs 2 --lr 1e-4 \
+        --threads "$threads" --seed 0
+    p2p eval-model --model "$out" --calibrate data/val --data data/test --data data/traj8 --card \
+        --threads "$threads"
+    # the noisy-mask test sets, for the shipped checkpoint and the new one
+    p2p eval-model --model "learned_models/$variant" --data data/test-k5 --data data/test-k10 \
+        --json --threads "$threads" >"$out/noisy-shipped.json"
+    p2p eval-model --model "$out" --data data/test-k5 --data data/test-k10 --json \
+        --threads "$threads" >"$out/noisy.json"
+done
