@@ -66,13 +66,19 @@ def render(client: int, camera: CameraSpec) -> RawImage:
         camera.far,
         physicsClientId=client,
     )
+    # Link indices cost TinyRenderer a fifth of a frame, and only a body with joints has links
+    # other than its base: without one, the plain mask is the same image (link −1 everywhere).
+    articulated = any(
+        p.getNumJoints(p.getBodyUniqueId(i, physicsClientId=client), physicsClientId=client)
+        for i in range(p.getNumBodies(physicsClientId=client))
+    )
     _, _, rgba, zbuf, segm = p.getCameraImage(
         camera.width,
         camera.height,
         view,
         proj,
         renderer=p.ER_TINY_RENDERER,
-        flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+        flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if articulated else 0,
         physicsClientId=client,
     )
     shape = (camera.height, camera.width)
