@@ -39,6 +39,7 @@ from p2p_tamp.cli.common import (
 )
 from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
+from p2p_tamp.planner.plan import PREFERENCES
 from p2p_tamp.proposers import proposer_names
 from p2p_tamp.shipped import MODELS, test_problems
 
@@ -121,6 +122,15 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="how placements' collisions are judged: geometric (the predicted footprints' gap "
         "against --clearance), learned (the paper's: the relation decoder's contact between the "
         "placed object and the others after the step, against the checkpoint's threshold), both",
+    )
+    ev.add_argument(
+        "--prefer",
+        choices=PREFERENCES,
+        default="first",
+        help="which skeleton is planned: first (the paper's: the first whose score passes "
+        "ε_s), room (of the --skeletons each proposer offers, the one whose placements leave "
+        "the most room to the other objects and the region's edges; slower: it optimises them "
+        "all)",
     )
     ev.add_argument(
         "--skeletons",
@@ -253,6 +263,7 @@ def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSe
         skeletons=skeleton_budget(args.suite, args.skeletons),
         clearance=args.clearance,
         constraints=args.constraints,
+        prefer=args.prefer,
         plan_cache=str(out / PLAN_CACHE) if cache else None,
         domain=args.domain,
         views=str(out / "views") if args.views == "failed" else None,

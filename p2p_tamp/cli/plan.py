@@ -21,6 +21,7 @@ from p2p_tamp.cli.common import (
 )
 from p2p_tamp.optimise.problem import CHECKERS
 from p2p_tamp.planner.methods import method_names
+from p2p_tamp.planner.plan import PREFERENCES
 from p2p_tamp.proposers import fallback_chain, proposer_names
 from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.planning import PLANNERS
@@ -95,6 +96,15 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="how placements' collisions are judged: geometric (the predicted footprints' gap "
         "against --clearance), learned (the paper's: the relation decoder's contact between the "
         "placed object and the others after the step, against the checkpoint's threshold), both",
+    )
+    pl.add_argument(
+        "--prefer",
+        choices=PREFERENCES,
+        default="first",
+        help="which skeleton is planned: first (the paper's: the first whose score passes "
+        "ε_s), room (of the --skeletons each proposer offers, the one whose placements leave "
+        "the most room to the other objects and the region's edges; slower: it optimises them "
+        "all)",
     )
     pl.add_argument("--depth", type=positive_int, default=12, help="most PDDL actions per plan")
     pl.add_argument("--skeletons", type=positive_int, default=4, help="per proposer, at most")
@@ -181,6 +191,7 @@ def run(args: argparse.Namespace) -> int:
         clean_masks=args.clean_masks,
         **({} if args.clearance is None else {"clearance": args.clearance}),
         constraints=args.constraints,
+        prefer=args.prefer,
     )
     planner = Planner(config, args.model_dir)
     initial = final = None

@@ -75,6 +75,7 @@ class PlannerSettings:
     skeletons: int = PLANNER_SKELETONS  # per proposer (PlannerConfig.skeletons)
     clearance: float | None = None  # PlannerConfig.clearance (m); None: the planner's
     constraints: str = "geometric"  # PlannerConfig.constraints
+    prefer: str = "first"  # PlannerConfig.prefer
     #: ProposerConfig.plan_cache: the workers share the planner's outcomes through it (the
     #: methods of a scene mostly detect the same state); not part of the fingerprint, since
     #: it changes timings only.
@@ -101,6 +102,7 @@ class PlannerSettings:
             # only when set, so that runs made before it existed still resume
             **({"clearance": self.clearance} if self.clearance is not None else {}),
             **({"constraints": self.constraints} if self.constraints != "geometric" else {}),
+            **({"prefer": self.prefer} if self.prefer != "first" else {}),
             **({"domain": self.domain} if self.domain is not None else {}),
         }
 
@@ -250,6 +252,7 @@ def planner_config(spec: TrialSpec, settings: PlannerSettings) -> PlannerConfig:
         clean_masks=cell.clean_masks,
         **({} if settings.clearance is None else {"clearance": settings.clearance}),
         constraints=settings.constraints,
+        prefer=settings.prefer,
     )
 
 
@@ -364,13 +367,9 @@ def judge_skeleton(
     attempts = plan.attempts
     if not attempts:
         return None, False
-    chosen = attempts[0]
-    if plan.status is PlanStatus.SOLVED:
-        for attempt in attempts:  # the planner keeps the first best-scoring acceptable one
-            if attempt.proposer == plan.proposer and attempt.score == plan.score:
-                chosen = attempt
-                break
-    text = chosen.skeleton
+    text = attempts[0].skeleton
+    if plan.status is PlanStatus.SOLVED and plan.skeleton is not None:
+        text = str(plan.skeleton)
     actions = [GroundAction.parse(a.strip()) for a in text.split("→") if a.strip()]
     task = load_planning_problem(scene, domain).task
     with TransitionModel(task) as transitions:

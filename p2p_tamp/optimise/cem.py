@@ -10,6 +10,7 @@ The first observation is encoded once (by detection) and broadcast to all K cand
 from __future__ import annotations
 
 import enum
+import math
 import time
 from dataclasses import dataclass
 from functools import partial
@@ -29,6 +30,8 @@ from p2p_tamp.vocabulary import MAX_PARAMETERS
 
 #: Shortfall (m) at which an infeasible candidate's closeness is one half.
 SHORTFALL_SCALE: Final = 0.01
+#: Room (m) beyond which more does not rank a passing candidate higher (`CemConfig.room`).
+ROOM_CAP: Final = 0.05
 #: Spread (m) of the first population's samples around the packing seed.
 SEED_STD: Final = 0.005
 
@@ -57,6 +60,9 @@ class CemConfig:
     #: Stop rolling out a candidate once it can no longer be an elite (`evaluate`'s elites);
     #: False rolls every candidate to the end: the same elites, more model work.
     stop_candidates: bool = True
+    #: True: of the feasible candidates that pass ε_s, the one whose placements leave the most
+    #: room (`Evaluation.margin`, counted up to ROOM_CAP) ranks first; the score ranks the rest.
+    room: bool = False
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -93,7 +99,9 @@ class OptimiseResult:
     """params (H, MAX_PARAMETERS) world frame of the best candidate; rejections: constraint →
     candidates that violated it at each step, summed over iterations (of those rolled out to
     that step: `evaluate` stops candidates that cannot become elites); history: best score per
-    iteration (feasible candidates only, 0 when none)."""
+    iteration (feasible candidates only, 0 when none); margin: the room (m) the best
+    candidate's placements leave (`Evaluation.margin`; inf where the optimiser does not
+    measure it)."""
 
     status: OptimiseStatus
     params: np.ndarray
@@ -105,6 +113,7 @@ class OptimiseResult:
     trajectory: tuple[PredictedStep, ...]
     unscored: tuple[Fact, ...]
     seconds: float
+    margin: float = math.inf
 
 
 def optimise(
@@ -141,7 +150,7 @@ def optimise(
         result = evaluate(model, strategy, problem, params, e if config.stop_candidates else None)
         for c, name in enumerate(CONSTRAINTS):
             rejections[c] += result.violations[name].sum(0)
-        key = ranking(result)
+        key = ranking(result, config.success if config.room else None)
         order = torch.argsort(key, descending=True)
         elites = params[order[:e]]
         top = int(order[0])
@@ -179,20 +188,26 @@ def optimise(
         _trajectory(problem, evaluation, row),
         tuple(unscored),
         time.perf_counter() - start,
+        float(evaluation.margin[row]),
     )
 
 
-def ranking(result: Evaluation) -> Tensor:
+def ranking(result: Evaluation, room_above: float | None = None) -> Tensor:
     """The CEM's sort key (K,), higher is better. Feasible candidates rank above infeasible ones
     by score; infeasible ones by how many steps they get through before the first violation,
     then by how far their placements miss the clearance and the surfaces (a measure CEM can
     follow; a count is flat): elites of a hard problem first fix the early placements, then
-    the later ones."""
+    the later ones. room_above: ε_s, when feasible candidates scoring it rank by their room
+    instead (`CemConfig.room`), above every other."""
     violated = torch.stack(list(result.violations.values())).any(0)  # (K, H)
     clean = torch.cumprod((~violated).long(), -1).sum(-1)  # leading steps without one
     closeness = 1.0 / (1.0 + result.shortfall / SHORTFALL_SCALE)  # (0, 1]
     rank = clean.float() - violated.shape[1] - 1 + 0.9 * closeness + 0.1 * result.score
-    return torch.where(result.feasible, result.score, rank)
+    key = torch.where(result.feasible, result.score, rank)
+    if room_above is not None:
+        passing = result.feasible & (result.score >= room_above)
+        key = torch.where(passing, room_above + result.margin.clamp(0.0, ROOM_CAP), key)
+    return key
 
 
 def _initial(

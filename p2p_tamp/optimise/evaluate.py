@@ -51,7 +51,9 @@ class Evaluation:
     shortfall (K,): metres by which the placements miss the clearance and the surfaces, summed
     (0 when no geometric constraint is violated), for ranking infeasible candidates; stopped
     (K,) bool: candidates not rolled out to the end (`evaluate`'s elites), whose later steps
-    count no violations and whose score is 0."""
+    count no violations and whose score is 0; margin (K,): the room (m) the placements leave,
+    the smallest over them of the footprint's gap to a near movable object's and its distance
+    to its region's edges (inf without a placement), for preferring the roomier of two plans."""
 
     score: Tensor
     violations: dict[str, Tensor]
@@ -59,6 +61,7 @@ class Evaluation:
     rollout: RolloutResult
     shortfall: Tensor
     stopped: Tensor
+    margin: Tensor
 
 
 def fact_score(relations: Relations, fact: Fact, indices: tuple[int, ...]) -> Tensor:
@@ -115,6 +118,7 @@ def evaluate(
     violations = {c: torch.zeros(k, h, dtype=torch.bool) for c in CONSTRAINTS}
     shortfall = torch.zeros(k)
     stopped = torch.zeros(k, dtype=torch.bool)
+    margin = torch.full((k,), torch.inf)
 
     geometric = problem.checker in ("geometric", "both")
     learned = problem.checker in ("learned", "both")
@@ -159,18 +163,22 @@ def evaluate(
             high = torch.cat([high0[:, :2] + xy, (high0[:, 2] + lift)[..., None]], -1)
             placed_lo, placed_hi = low[:, m], high[:, m]  # (K', 3)
             missed = torch.zeros(len(rows))
+            centre = centre0 + xy  # (K', M, 2)
+            gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)
+            overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
+                placed_lo[:, None, 2], low[..., 2]
+            )
+            carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # moves with m
+            near = overlap_z & others & ~carried
             if geometric:  # the footprints' gap (the learned checker reads the decoder instead)
-                centre = centre0 + xy  # (K', M, 2)
-                gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)
-                overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
-                    placed_lo[:, None, 2], low[..., 2]
-                )
-                carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # moves with m
-                near = overlap_z & others & ~carried
                 violations["collision"][rows, t] = ((gap < problem.clearance) & near).any(-1)
                 missed += ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
-            r_lo = torch.as_tensor(region.low, dtype=low.dtype) - SURFACE_TOLERANCE
-            r_hi = torch.as_tensor(region.high, dtype=low.dtype) + SURFACE_TOLERANCE
+            edge_lo = torch.as_tensor(region.low, dtype=low.dtype)
+            edge_hi = torch.as_tensor(region.high, dtype=low.dtype)
+            edge = torch.minimum(placed_lo[:, :2] - edge_lo, edge_hi - placed_hi[:, :2]).amin(-1)
+            room = torch.minimum(torch.where(near, gap, torch.inf).amin(-1), edge)
+            margin[rows] = torch.minimum(margin[rows], room)
+            r_lo, r_hi = edge_lo - SURFACE_TOLERANCE, edge_hi + SURFACE_TOLERANCE
             outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)
             violations["off-surface"][rows, t] = outside
             missed += (r_lo - placed_lo[:, :2]).clamp(min=0).sum(-1)
@@ -208,7 +216,7 @@ def evaluate(
         score = score * fact_score(final, fact, indices)
     score = torch.where(stopped, 0.0, score)
     feasible = ~torch.stack([v.any(-1) for v in violations.values()]).any(0)
-    return Evaluation(score, violations, feasible, result, shortfall, stopped)
+    return Evaluation(score, violations, feasible, result, shortfall, stopped, margin)
 
 
 def footprints(xy: Tensor) -> tuple[Tensor, Tensor, Tensor]:

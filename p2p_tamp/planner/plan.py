@@ -56,6 +56,14 @@ DEFAULT_MODEL_DIR: Final = MODELS
 CLEANING_KINDS: Final = {"movable": "object", "fixed": "surface"}
 
 
+#: Which skeleton is planned: "first", the first whose score passes ε_s (the paper's Algorithm
+#: 1); "room", of those the proposer offers within its budget (`skeletons`) and the timeout,
+#: the one whose placements leave the most room (`OptimiseResult.margin`: the table in front
+#: of a cupboard over a crowded shelf), at the cost of optimising them all; the CEM then also
+#: ranks the candidates that pass ε_s by their room (`CemConfig.room`).
+PREFERENCES: Final = ("first", "room")
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """method: a registered method; proposers: tried in this order; skeletons: how many each
@@ -69,7 +77,7 @@ class PlannerConfig:
     shelves) as surfaces, drawers not at all; clearance: the gap (m) the optimiser keeps between
     a placed object's predicted footprint and every other movable object's; constraints: how
     placements' collisions are judged (`optimise.problem.CHECKERS`: the footprints' gap, the
-    relation decoder's contact, or both)."""
+    relation decoder's contact, or both); prefer: which skeleton is planned (`PREFERENCES`)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -85,9 +93,12 @@ class PlannerConfig:
     clean_masks: bool = False
     clearance: float = CLEARANCE
     constraints: str = "geometric"
+    prefer: str = "first"
 
     def __post_init__(self) -> None:
         get_method(self.method)
+        if self.prefer not in PREFERENCES:
+            raise ValueError(f"prefer: unknown {self.prefer!r}; known: {', '.join(PREFERENCES)}")
         if self.constraints not in CHECKERS:
             raise ValueError(
                 f"constraints: unknown {self.constraints!r}; known: {', '.join(CHECKERS)}"
@@ -234,7 +245,7 @@ class Planner:
         context = OptimiserContext(
             self.checkpoint.model,
             self.method.rollout,
-            config.cem,
+            replace(config.cem, room=config.cem.room or config.prefer == "room"),
             torch.Generator().manual_seed(config.seed),
             np.random.default_rng(config.seed),
             truth,
@@ -310,6 +321,7 @@ class Planner:
                             result.rejections,
                             result.candidates,
                             result.seconds,
+                            result.margin,
                         )
                     )
                     # Below ε_s, only a skeleton whose symbolic effects reach the goal is kept
@@ -319,9 +331,9 @@ class Planner:
                         and proposal.reaches_goal
                         and result.score >= config.fallback_score
                     )
-                    if acceptable and (best is None or result.score > best[0].score):
+                    if acceptable and _better(result, None if best is None else best[0], config):
                         best = (result, proposal.skeleton, proposal.proposer, reach < len(seen))
-                    if result.status is OptimiseStatus.SOLVED:
+                    if result.status is OptimiseStatus.SOLVED and config.prefer == "first":
                         break
                     tick = time.perf_counter()
                 if best is not None or status is PlanStatus.TIMEOUT:
@@ -428,6 +440,17 @@ class Planner:
             detected_problem=detected_problem,
             proposer_log=log,
         )
+
+
+def _better(result: OptimiseResult, best: OptimiseResult | None, config: PlannerConfig) -> bool:
+    """Whether `result` replaces `best`: the higher score, or, preferring room, of two that pass
+    ε_s the one whose placements leave more (a tie keeps the earlier skeleton)."""
+    if best is None:
+        return True
+    solved = OptimiseStatus.SOLVED
+    if config.prefer == "room" and result.status is solved and best.status is solved:
+        return result.margin > best.margin
+    return result.score > best.score
 
 
 def _no_plan(proposer: Proposer, offered: int, budget: int) -> str:

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -20,7 +21,8 @@ from p2p_tamp.vocabulary import PlanStep as PlanStep  # the record the executor 
 @dataclass(frozen=True)
 class Attempt:
     """One skeleton the optimiser tried: its best score, and which constraint rejected how many
-    candidates at which step (summed over CEM iterations)."""
+    candidates at which step (summed over CEM iterations); margin: the room (m) its best
+    candidate's placements leave (`OptimiseResult.margin`)."""
 
     skeleton: str
     proposer: str
@@ -31,10 +33,13 @@ class Attempt:
     rejections: dict[str, tuple[int, ...]]
     candidates: int
     seconds: float
+    margin: float = math.inf
 
     def why(self) -> str:
         """One line: the best score and, per constraint, the candidates it rejected per step."""
         text = f"{self.status.value}, best score {self.score:.3f} over {self.candidates} candidates"
+        if math.isfinite(self.margin):
+            text += f", room {self.margin * 100:.1f} cm"
         for name, counts in self.rejections.items():
             steps = ", ".join(f"step {t + 1}: {n}" for t, n in enumerate(counts) if n)
             if steps:
@@ -151,5 +156,5 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_jsonable(v) for v in value]
     if isinstance(value, float):
-        return round(value, 6)
+        return round(value, 6) if math.isfinite(value) else None  # strict JSON has no inf
     return value

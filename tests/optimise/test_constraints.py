@@ -26,6 +26,7 @@ from p2p_tamp.detect.detector import Detection
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.decoders import Relations
 from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.optimise.cem import ROOM_CAP, ranking
 from p2p_tamp.optimise.evaluate import (
     CONSTRAINTS,
     SURFACE_TOLERANCE,
@@ -189,6 +190,29 @@ def test_a_larger_clearance_rejects_a_placement_the_default_keeps() -> None:
     assert verdicts(run(model, problem, beside))["collision"] == [False]
     wide = replace(problem, clearance=0.015)
     assert verdicts(run(model, wide, beside))["collision"] == [True]
+
+
+def test_the_margin_is_the_room_the_placements_leave() -> None:
+    """In free space box_1's nearest limit is the region's front edge (y −0.4: 7 cm); beside
+    box_2 it is box_2 (1 cm); no placement leaves unlimited room."""
+    model, problem = problem_for([place("box_1", "table")])
+    margin = run(model, problem, [[(-0.3, -0.3)], [(0.07, -0.2)]]).margin
+    assert margin.tolist() == pytest.approx([0.07, 0.01], abs=1e-4)
+    model, problem = problem_for([PrimitiveStep("pick_and_toss", "box_1", "bin_1", XY, ())])
+    assert run(model, problem, [[(-0.6, -0.4)]]).margin.tolist() == [float("inf")]
+
+
+def test_preferring_room_ranks_the_roomier_of_two_passing_candidates_first() -> None:
+    """With room_above = ε_s, candidates passing it rank by room (up to ROOM_CAP), above the
+    feasible ones below it; without, by score alone."""
+    model, problem = problem_for([place("box_1", "table")])
+    evaluation = run(model, problem, [[(-0.3, -0.3)], [(0.07, -0.2)], [(-0.2, -0.3)]])
+    scored = replace(evaluation, score=torch.tensor([0.95, 0.99, 0.5]))
+    assert ranking(scored).argsort(descending=True).tolist() == [1, 0, 2]
+    by_room = ranking(scored, room_above=0.9)
+    assert by_room.argsort(descending=True).tolist() == [0, 1, 2]
+    expected = [0.9 + min(0.07, ROOM_CAP), 0.9 + 0.01, 0.5]
+    assert by_room.tolist() == pytest.approx(expected, abs=1e-4)
 
 
 @pytest.mark.parametrize("checker", ["geometric", "learned", "both"])

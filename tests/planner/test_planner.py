@@ -114,6 +114,7 @@ def test_unknown_method_and_duplicate_registration() -> None:
         ({"proposers": ("pddl", "nope")}, "unknown proposer 'nope'; known: "),
         ({"skeletons": 0}, "skeletons: must be at least 1"),
         ({"timeout": 0.0}, "timeout: must be positive"),
+        ({"prefer": "best"}, "prefer: unknown 'best'; known: first, room"),
     ],
 )
 def test_planner_config_validation(kwargs: dict[str, object], message: str) -> None:
