@@ -147,7 +147,9 @@ def optimise(
             around = torch.as_tensor(seed[0]) + SEED_STD * noise[:n]
             has = torch.as_tensor(seed[1])[None, :, None]
             params[:n] = torch.where(has, torch.clamp(around, low, high) * used, params[:n])
-        result = evaluate(model, strategy, problem, params, e if config.stop_candidates else None)
+        result = evaluate(
+            model, strategy, problem, params, e if config.stop_candidates else None, config.room
+        )
         for c, name in enumerate(CONSTRAINTS):
             rejections[c] += result.violations[name].sum(0)
         key = ranking(result, config.success if config.room else None)

@@ -53,7 +53,8 @@ class Evaluation:
     (K,) bool: candidates not rolled out to the end (`evaluate`'s elites), whose later steps
     count no violations and whose score is 0; margin (K,): the room (m) the placements leave,
     the smallest over them of the footprint's gap to a near movable object's and its distance
-    to its region's edges (inf without a placement), for preferring the roomier of two plans."""
+    to its region's edges (inf without a placement, or where not measured: `evaluate`'s room),
+    for preferring the roomier of two plans."""
 
     score: Tensor
     violations: dict[str, Tensor]
@@ -97,10 +98,12 @@ def evaluate(
     problem: OptimisationProblem,
     params: Tensor,
     elites: int | None = None,
+    room: bool = False,
 ) -> Evaluation:
     """Roll out K candidates `params` (K, H, MAX_PARAMETERS), world frame, and check them.
     elites: stop candidates that can no longer rank among this many best (module docstring);
-    None rolls every candidate to the end."""
+    None rolls every candidate to the end. room: measure `Evaluation.margin` even when the
+    checker is the learned one alone (the geometric checker measures it anyway)."""
     detection = problem.detection
     names = detection.names
     k, h = params.shape[0], problem.horizon
@@ -122,6 +125,7 @@ def evaluate(
 
     geometric = problem.checker in ("geometric", "both")
     learned = problem.checker in ("learned", "both")
+    measured = geometric or room
 
     def contact_after(s: int, rows: Tensor, rel: Relations) -> None:
         """The learned checker for step s, from `rel` decoded after it: contact between the
@@ -163,21 +167,22 @@ def evaluate(
             high = torch.cat([high0[:, :2] + xy, (high0[:, 2] + lift)[..., None]], -1)
             placed_lo, placed_hi = low[:, m], high[:, m]  # (K', 3)
             missed = torch.zeros(len(rows))
-            centre = centre0 + xy  # (K', M, 2)
-            gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)
-            overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
-                placed_lo[:, None, 2], low[..., 2]
-            )
-            carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # moves with m
-            near = overlap_z & others & ~carried
-            if geometric:  # the footprints' gap (the learned checker reads the decoder instead)
-                violations["collision"][rows, t] = ((gap < problem.clearance) & near).any(-1)
-                missed += ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
             edge_lo = torch.as_tensor(region.low, dtype=low.dtype)
             edge_hi = torch.as_tensor(region.high, dtype=low.dtype)
-            edge = torch.minimum(placed_lo[:, :2] - edge_lo, edge_hi - placed_hi[:, :2]).amin(-1)
-            room = torch.minimum(torch.where(near, gap, torch.inf).amin(-1), edge)
-            margin[rows] = torch.minimum(margin[rows], room)
+            if measured:  # the footprints' gap (the learned checker reads the decoder instead)
+                centre = centre0 + xy  # (K', M, 2)
+                gap = separation(centre[:, m], axes0[m], half0[m], centre, axes0, half0)
+                overlap_z = torch.minimum(placed_hi[:, None, 2], high[..., 2]) > torch.maximum(
+                    placed_lo[:, None, 2], low[..., 2]
+                )
+                carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # moves with m
+                near = overlap_z & others & ~carried
+                if geometric:
+                    violations["collision"][rows, t] = ((gap < problem.clearance) & near).any(-1)
+                    missed += ((problem.clearance - gap).clamp(min=0) * near).sum(-1)
+                edge = torch.minimum(placed_lo[:, :2] - edge_lo, edge_hi - placed_hi[:, :2])
+                left = torch.minimum(torch.where(near, gap, torch.inf).amin(-1), edge.amin(-1))
+                margin[rows] = torch.minimum(margin[rows], left)
             r_lo, r_hi = edge_lo - SURFACE_TOLERANCE, edge_hi + SURFACE_TOLERANCE
             outside = (placed_lo[:, :2] < r_lo).any(-1) | (placed_hi[:, :2] > r_hi).any(-1)
             violations["off-surface"][rows, t] = outside

@@ -200,6 +200,15 @@ def test_the_margin_is_the_room_the_placements_leave() -> None:
     assert margin.tolist() == pytest.approx([0.07, 0.01], abs=1e-4)
     model, problem = problem_for([PrimitiveStep("pick_and_toss", "box_1", "bin_1", XY, ())])
     assert run(model, problem, [[(-0.6, -0.4)]]).margin.tolist() == [float("inf")]
+    # the learned checker alone measures it only when asked (CemConfig.room)
+    model, problem = problem_for([place("box_1", "table")])
+    learned = replace(problem, checker="learned")
+    params = torch.zeros(1, 1, MAX_PARAMETERS)
+    params[0, 0, :2] = torch.tensor([0.07, -0.2])
+    assert evaluate(model, "commanded", learned, params).margin.tolist() == [float("inf")]
+    assert evaluate(model, "commanded", learned, params, room=True).margin.tolist() == (
+        pytest.approx([0.01], abs=1e-4)
+    )
 
 
 def test_preferring_room_ranks_the_roomier_of_two_passing_candidates_first() -> None:
