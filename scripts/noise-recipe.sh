@@ -8,8 +8,16 @@
 # sets of noisy masks. The datasets are made first when missing.
 # Usage: scripts/noise-recipe.sh [VARIANT ...]   (default: delta absolute)
 # P2P_THREADS (default 2): torch threads of training and evaluation.
+# P2P_FREEZE=1: the second way of learned_models/README.md instead: the encoder kept, the rest
+# trained 6 epochs at lr 2e-4 (its features computed once), into runs/<variant>-noise-frozen.
 set -euo pipefail
 threads=${P2P_THREADS:-2}
+how=(--epochs 2 --lr-decay-epochs 2 --lr 1e-4)
+suffix=noise
+if [[ ${P2P_FREEZE:-0} == 1 ]]; then
+    how=(--freeze-encoder --epochs 6 --lr-decay-epochs 6 --lr 2e-4)
+    suffix=noise-frozen
+fi
 variants=("${@:-delta absolute}")
 read -r -a variants <<<"${variants[*]}"
 make() {  # folder, then p2p generate's arguments (--resume: a finished one is kept as it is)
@@ -25,11 +33,10 @@ make data/test-k5 --task mixed --transitions 2000 --seed 23 --mask-kernel 5
 make data/test-k10 --task mixed --transitions 2000 --seed 24 --mask-kernel 10
 make data/traj8 --task mixed --transitions 300 --seed 2 --horizon 8
 for variant in "${variants[@]}"; do
-    out=runs/$variant-noise
+    out=runs/$variant-$suffix
     [[ -f $out/weights.pt ]] || p2p train --data data/noise-k0 --data data/noise-k5 \
         --data data/noise-k10 --val data/val --variant "$variant" --init "learned_models/$variant" \
-        --moved-weight 4 --out "$out" --epochs 2 --lr-decay-epochs 2 --lr 1e-4 \
-        --threads "$threads" --seed 0
+        --moved-weight 4 --out "$out" "${how[@]}" --threads "$threads" --seed 0
     p2p eval-model --model "$out" --calibrate data/val --data data/test --data data/traj8 --card \
         --threads "$threads"
     # the noisy-mask test sets, for the shipped checkpoint and the new one
