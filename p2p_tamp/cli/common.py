@@ -49,6 +49,30 @@ def non_negative_int(text: str) -> int:
     return value
 
 
+def add_judging_arguments(parser: argparse.ArgumentParser) -> None:
+    """--constraints and --prefer, as `p2p plan` and `p2p evaluate` share them."""
+    from p2p_tamp.optimise.problem import CHECKERS
+    from p2p_tamp.planner.plan import PREFERENCES
+
+    parser.add_argument(
+        "--constraints",
+        choices=CHECKERS,
+        default="geometric",
+        help="how placements' collisions are judged: geometric (the predicted footprints' gap "
+        "against --clearance), learned (the paper's: the relation decoder's contact between the "
+        "placed object and the others after the step, against the checkpoint's threshold), both",
+    )
+    parser.add_argument(
+        "--prefer",
+        choices=PREFERENCES,
+        default="first",
+        help="which skeleton is planned: first (the paper's: the first whose score passes "
+        "ε_s), room (of the --skeletons each proposer offers, the one whose placements leave "
+        "the most room to the other objects and the region's edges; slower: it optimises them "
+        "all)",
+    )
+
+
 def add_llm_arguments(parser: argparse.ArgumentParser) -> None:
     """The llm proposer's endpoint flags (environment variables fill what is not given)."""
     group = parser.add_argument_group("llm proposer (any OpenAI-compatible chat endpoint)")

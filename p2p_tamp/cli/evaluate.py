@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, Final
 
 from p2p_tamp.cli.common import (
     EXIT_OK,
+    add_judging_arguments,
     add_llm_arguments,
     emit,
     llm_settings,
@@ -39,7 +40,6 @@ from p2p_tamp.cli.common import (
 )
 from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
-from p2p_tamp.planner.plan import PREFERENCES
 from p2p_tamp.proposers import proposer_names
 from p2p_tamp.shipped import MODELS, test_problems
 
@@ -115,23 +115,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="gap (m) the optimiser keeps between predicted footprints (default: the planner's, "
         "4 mm)",
     )
-    ev.add_argument(
-        "--constraints",
-        choices=("geometric", "learned", "both"),
-        default="geometric",
-        help="how placements' collisions are judged: geometric (the predicted footprints' gap "
-        "against --clearance), learned (the paper's: the relation decoder's contact between the "
-        "placed object and the others after the step, against the checkpoint's threshold), both",
-    )
-    ev.add_argument(
-        "--prefer",
-        choices=PREFERENCES,
-        default="first",
-        help="which skeleton is planned: first (the paper's: the first whose score passes "
-        "ε_s), room (of the --skeletons each proposer offers, the one whose placements leave "
-        "the most room to the other objects and the region's edges; slower: it optimises them "
-        "all)",
-    )
+    add_judging_arguments(ev)
     ev.add_argument(
         "--skeletons",
         type=positive_int,

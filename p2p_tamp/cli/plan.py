@@ -12,6 +12,7 @@ from pathlib import Path
 from p2p_tamp.cli.common import (
     EXIT_NO_PLAN,
     EXIT_OK,
+    add_judging_arguments,
     add_llm_arguments,
     emit,
     llm_settings,
@@ -19,9 +20,7 @@ from p2p_tamp.cli.common import (
     positive,
     positive_int,
 )
-from p2p_tamp.optimise.problem import CHECKERS
 from p2p_tamp.planner.methods import method_names
-from p2p_tamp.planner.plan import PREFERENCES
 from p2p_tamp.proposers import fallback_chain, proposer_names
 from p2p_tamp.shipped import MODELS
 from p2p_tamp.symbolic.planning import PLANNERS
@@ -89,23 +88,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="gap (m) the optimiser keeps between a placed object's predicted footprint and "
         "the others' (default: PlannerConfig's, 4 mm)",
     )
-    pl.add_argument(
-        "--constraints",
-        choices=CHECKERS,
-        default="geometric",
-        help="how placements' collisions are judged: geometric (the predicted footprints' gap "
-        "against --clearance), learned (the paper's: the relation decoder's contact between the "
-        "placed object and the others after the step, against the checkpoint's threshold), both",
-    )
-    pl.add_argument(
-        "--prefer",
-        choices=PREFERENCES,
-        default="first",
-        help="which skeleton is planned: first (the paper's: the first whose score passes "
-        "ε_s), room (of the --skeletons each proposer offers, the one whose placements leave "
-        "the most room to the other objects and the region's edges; slower: it optimises them "
-        "all)",
-    )
+    add_judging_arguments(pl)
     pl.add_argument("--depth", type=positive_int, default=12, help="most PDDL actions per plan")
     pl.add_argument("--skeletons", type=positive_int, default=4, help="per proposer, at most")
     pl.add_argument("--seed", type=int, default=0)
