@@ -68,8 +68,9 @@ def killer(times: int, stop: threading.Event, killed: list[int]) -> threading.Th
     def run() -> None:
         while len(killed) < times and not stop.is_set():
             # a worker titled after the task has started it: killing it now is mid-trial, and
-            # killing at once (not after a pause) cannot miss a trial that ends quickly
-            for pid in trial_workers()[:1]:
+            # killing at once (not after a pause) cannot miss a trial that ends quickly;
+            # a worker just killed may still be listed: kill each one once, count each once
+            for pid in [p for p in trial_workers() if p not in killed][:1]:
                 try:
                     os.kill(pid, signal.SIGKILL)
                     killed.append(pid)
