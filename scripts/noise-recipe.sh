@@ -10,6 +10,8 @@
 # P2P_THREADS (default 2): torch threads of training and evaluation.
 # P2P_FREEZE=1: the second way of learned_models/README.md instead: the encoder kept, the rest
 # trained 6 epochs at lr 2e-4 (its features computed once), into runs/<variant>-noise-frozen.
+# P2P_EXACT=train: the exact-mask third replaced by the 24,000 training transitions (the third
+# way; made with the shipped command when missing), into runs/<variant>-noise[-frozen]-train.
 set -euo pipefail
 threads=${P2P_THREADS:-2}
 how=(--epochs 2 --lr-decay-epochs 2 --lr 1e-4)
@@ -24,7 +26,10 @@ make() {  # folder, then p2p generate's arguments (--resume: a finished one is k
     local out=$1; shift
     p2p generate "$@" --workers 2 --shard-size 200 --out "$out" --resume
 }
+exact=${P2P_EXACT:-noise-k0}
+[[ $exact == noise-k0 ]] || suffix=$suffix-$exact
 make data/noise-k0 --task mixed --transitions 6000 --seed 25
+[[ $exact != train ]] || make data/train --task mixed --transitions 24000 --seed 0
 make data/noise-k5 --task mixed --transitions 6000 --seed 20 --mask-kernel 5
 make data/noise-k10 --task mixed --transitions 6000 --seed 21 --mask-kernel 10
 make data/val --task mixed --transitions 2000 --seed 1
@@ -34,7 +39,7 @@ make data/test-k10 --task mixed --transitions 2000 --seed 24 --mask-kernel 10
 make data/traj8 --task mixed --transitions 300 --seed 2 --horizon 8
 for variant in "${variants[@]}"; do
     out=runs/$variant-$suffix
-    [[ -f $out/weights.pt ]] || p2p train --data data/noise-k0 --data data/noise-k5 \
+    [[ -f $out/weights.pt ]] || p2p train --data "data/$exact" --data data/noise-k5 \
         --data data/noise-k10 --val data/val --variant "$variant" --init "learned_models/$variant" \
         --moved-weight 4 --out "$out" "${how[@]}" --threads "$threads" --seed 0
     p2p eval-model --model "$out" --calibrate data/val --data data/test --data data/traj8 --card \
