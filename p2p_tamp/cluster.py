@@ -203,10 +203,7 @@ def pull(handle: Any, folder: Path) -> None:
     """On a worker, before a task: write into `folder` the mirror's files it has not seen."""
     synced = _SYNCED.setdefault(str(folder), _Synced())
     files, synced.count = ray_module().get(handle.since.remote(synced.count))
-    folder.mkdir(parents=True, exist_ok=True)
-    for name, data in files.items():
-        if not (folder / name).exists():
-            atomic_write_bytes(folder / name, data)
+    _write_missing(folder, files)
     synced.names.update(files)
 
 
@@ -222,6 +219,10 @@ def push(handle: Any, folder: Path) -> None:
 def drain(handle: Any, folder: Path) -> None:
     """On the driver, at the end: write into `folder` what the workers added to the mirror."""
     files, _ = ray_module().get(handle.since.remote(0))
+    _write_missing(folder, files)
+
+
+def _write_missing(folder: Path, files: Mapping[str, bytes]) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for name, data in files.items():
         if not (folder / name).exists():
