@@ -662,10 +662,10 @@ def _ray_trial(
         views=str(root / "views") if settings.views is not None else None,
     )
     if plan_cache is not None:
-        cluster.pull(plan_cache, Path(str(here.plan_cache)))
+        cluster.pull(plan_cache, root / "plan-cache")
     trial = run_one(replace(spec, scene=str(root / scene)), here)
     if plan_cache is not None:
-        cluster.push(plan_cache, Path(str(here.plan_cache)))
+        cluster.push(plan_cache, root / "plan-cache")
     page = (root / trial.view).read_text() if trial.view else None
     return replace(trial, scene=spec.scene, node=cluster.node()), page
 
@@ -745,16 +745,17 @@ def _execute_on_ray(
             hand_out()
         bar = ProgressBar(limit, "trials", stream)
         for done, (spec, value, error) in enumerate(cluster.completed(running), 1):
-            trial, page = value if value is not None else (None, None)
-            if trial is None:
-                trial = TrialRecord.failed(spec, commit, error, 0.0)
+            if value is None:
+                trial, page = TrialRecord.failed(spec, commit, error, 0.0), None
+            else:
+                trial, page = value
             if page is not None:
                 (out / trial.view).parent.mkdir(parents=True, exist_ok=True)
                 atomic_write_bytes(out / trial.view, page.encode())
             record(trial)
             bar.update(done, _describe(trial))
             hand_out()
-        if mirror is not None and cache is not None:
+        if cache is not None:
             cluster.drain(mirror, cache)  # a later run, local or on Ray, starts from them
 
 
