@@ -60,13 +60,15 @@ PLANNING: tuple[str, ...] = (
     "p2p_tamp.planner.plan",
     "p2p_tamp.language.goals",
 )
-#: what `generate`, `train` and `eval-model` load when they run
+#: what `generate`, `train`, `train-extent` and `eval-model` load when they run
 PIPELINE: tuple[str, ...] = (
     "p2p_tamp.cli.generate",
     "p2p_tamp.cli.train",
+    "p2p_tamp.cli.train_extent",
     "p2p_tamp.cli.eval_model",
     "p2p_tamp.data.generate",
     "p2p_tamp.training.trainer",
+    "p2p_tamp.training.extent",
     "p2p_tamp.evaluation.model_eval",
 )
 #: variables that would configure the llm proposer; cleared so the tests see none

@@ -20,7 +20,7 @@ def _run(folder: Path, *commands: list[str]) -> list[Run]:
 def test_generate_train_eval(tmp_path: Path) -> None:
     data, traj, model = tmp_path / "data", tmp_path / "traj", tmp_path / "model"
     tuned, frozen = tmp_path / "tuned", tmp_path / "frozen"
-    made, traj_made, trained, again, evaluated, tune, tuned_eval, freeze, frozen_eval, alone, other = _run(
+    made, traj_made, trained, again, evaluated, tune, tuned_eval, freeze, frozen_eval, alone, other, extent, no_boxes = _run(
         tmp_path / "runs",
         ["generate", "--transitions", "16", "--shard-size", "8", "--seed", "4", "--out", str(data), "--json"],
         ["generate", "--transitions", "4", "--horizon", "2", "--seed", "5", "--out", str(traj), "--json"],
@@ -35,6 +35,9 @@ def test_generate_train_eval(tmp_path: Path) -> None:
         ["eval-model", "--model", str(frozen), "--data", str(data), "--card"],
         ["train", "--data", str(data), "--freeze-encoder", "--out", str(tmp_path / "x")],
         ["train", "--data", str(data), "--init", str(model), "--variant", "erd", "--out", str(tmp_path / "erd")],
+        # The extent decoder, trained on the frozen encoder, stored beside the checkpoint.
+        ["train-extent", "--model", str(model), "--data", str(data), "--val", str(data), "--epochs", "2", "--json"],
+        ["train-extent", "--model", str(model), "--data", str(traj)],
     )  # fmt: skip
     assert made.returncode == 0, made.stderr
     assert json.loads(made.stdout)["written"] == 16
@@ -85,6 +88,15 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert "encoding the clouds took" in card
     assert alone.returncode == 2 and "give it with --init" in alone.stderr
     assert other.returncode == 2 and "holds variant 'delta', requested 'erd'" in other.stderr
+
+    assert extent.returncode == 0, extent.stderr
+    figures = json.loads(extent.stdout)
+    assert len(figures["loss"]) == 2 and figures["samples"] > 16
+    assert set(figures["median_corner_error_cm"]) == {str(data)}
+    assert (model / "extent.pt").exists() and (model / "extent.json").exists()
+    assert (
+        no_boxes.returncode == 2 and "single-step transitions with exact boxes" in no_boxes.stderr
+    )
 
 
 def test_bad_dropout_is_named_before_data_is_read(tmp_path: Path) -> None:

@@ -28,6 +28,10 @@ COMMANDS: Final[dict[str, tuple[str, str]]] = {
     "render-scene": ("render_scene", "picture: camera image beside the segmented clouds"),
     "generate": ("generate", "generate a single-step transition (or trajectory) dataset"),
     "train": ("train", "train a relational dynamics model on generated transitions"),
+    "train-extent": (
+        "train_extent",
+        "train a checkpoint's extent decoder (boxes from noisy clouds), its encoder frozen",
+    ),
     "eval-model": ("eval_model", "single-step and horizon accuracy of a checkpoint"),
     "plot-horizons": (
         "plot_horizons",

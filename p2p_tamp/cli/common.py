@@ -50,8 +50,8 @@ def non_negative_int(text: str) -> int:
 
 
 def add_judging_arguments(parser: argparse.ArgumentParser) -> None:
-    """--constraints and --prefer, as `p2p plan` and `p2p evaluate` share them."""
-    from p2p_tamp.optimise.problem import CHECKERS
+    """--constraints, --prefer and --extents, as `p2p plan` and `p2p evaluate` share them."""
+    from p2p_tamp.optimise.problem import CHECKERS, EXTENTS
     from p2p_tamp.planner.plan import PREFERENCES
 
     parser.add_argument(
@@ -70,6 +70,14 @@ def add_judging_arguments(parser: argparse.ArgumentParser) -> None:
         "ε_s), room (of the --skeletons each proposer offers, the one whose placements leave "
         "the most room to the other objects and the region's edges; slower: it optimises them "
         "all)",
+    )
+    parser.add_argument(
+        "--extents",
+        choices=EXTENTS,
+        default="cloud",
+        help="where the optimiser takes objects' extents (footprints, surface fits) from: cloud "
+        "(each cloud's own box), learned (the checkpoint's extent decoder, p2p train-extent: "
+        "the object's box read from its encoded cloud, for masks as a segmenter gives them)",
     )
 
 

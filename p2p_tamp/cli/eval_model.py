@@ -29,6 +29,14 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--calibrate", help="held-out transitions: fit per-predicate thresholds first, store them"
     )
     ev.add_argument(
+        "--scale-scores",
+        action="append",
+        default=[],
+        metavar="DATA",
+        help="held-out transitions (repeatable, fitted together): fit the Platt scaling of the "
+        "probabilities the planner's goal score multiplies, store it in config.json",
+    )
+    ev.add_argument(
         "--card", action="store_true", help="write MODEL_CARD.md + eval.json beside the weights"
     )
     ev.add_argument(
@@ -54,6 +62,12 @@ def run(args: argparse.Namespace) -> int:
 
         calibrated = calibrate_thresholds(loaded.model, load_transitions(args.calibrate))
         store_thresholds(args.model, calibrated)
+        loaded = load_checkpoint(args.model)
+    if args.scale_scores:
+        from p2p_tamp.training.calibration import calibrate_scaling, store_scaling
+
+        sets = [load_transitions(d) for d in args.scale_scores]
+        store_scaling(args.model, calibrate_scaling(loaded.model, sets))
         loaded = load_checkpoint(args.model)
     thresholds = loaded.config.thresholds or None
     report: dict[str, Any] = {"status": "ok", "model": args.model, "variant": loaded.model.variant}

@@ -248,6 +248,7 @@ def planner_settings(args: argparse.Namespace, out: Path, llm: Any) -> PlannerSe
         clearance=args.clearance,
         constraints=args.constraints,
         prefer=args.prefer,
+        extents=args.extents,
         plan_cache=str(out / PLAN_CACHE) if cache else None,
         domain=args.domain,
         views=str(out / "views") if args.views == "failed" else None,

@@ -175,6 +175,7 @@ def run(args: argparse.Namespace) -> int:
         **({} if args.clearance is None else {"clearance": args.clearance}),
         constraints=args.constraints,
         prefer=args.prefer,
+        extents=args.extents,
     )
     planner = Planner(config, args.model_dir)
     initial = final = None

@@ -135,6 +135,7 @@ class _State:
     unary: np.ndarray  # (M, 3) float32
     spatial: np.ndarray  # (M, M, 9) float32
     feasibility: np.ndarray  # (M, M, 2) float32
+    boxes: np.ndarray  # (M, 2, 3) float32 exact AABB corners (lower, upper), world frame
 
 
 def _observe(world: World, rng: np.random.Generator, config: GenerateConfig) -> _State | None:
@@ -145,6 +146,7 @@ def _observe(world: World, rng: np.random.Generator, config: GenerateConfig) -> 
     if not bool(np.all(clouds.valid)):
         return None
     rel = world.ground_truth()
+    lower, upper = world.aabbs()
     f32 = np.float32
     return _State(
         pad_slots(clouds.points.astype(f32), (0,)),
@@ -152,6 +154,7 @@ def _observe(world: World, rng: np.random.Generator, config: GenerateConfig) -> 
         pad_slots(rel.unary.astype(f32), (0,)),
         pad_slots(rel.spatial.astype(f32), (0, 1)),
         pad_slots(rel.feasibility.astype(f32), (0, 1)),
+        pad_slots(np.stack([lower, upper], 1).astype(f32), (0,)),
     )
 
 
@@ -253,14 +256,14 @@ def generate_shard(
 
     if config.horizon == 0:
         arrays = {"mask": mask, "names": names}
-        for field in ("points", "positions", "unary", "spatial", "feasibility"):
+        for field in ("points", "positions", "unary", "spatial", "feasibility", "boxes"):
             arrays[f"{field}_t"] = per_state(field, slice(0, 1))[:, 0]
             arrays[f"{field}_t1"] = per_state(field, slice(1, 2))[:, 0]
         for field in ("primitive", "moved", "surface", "params", "stable"):
             arrays[field] = per_action(field)[:, 0]
     else:
         arrays = {"mask": mask, "names": names}
-        for field in ("points", "positions", "unary", "spatial", "feasibility"):
+        for field in ("points", "positions", "unary", "spatial", "feasibility", "boxes"):
             arrays[field] = per_state(field, slice(None))
         for field in ("primitive", "moved", "surface", "params", "stable"):
             arrays[field] = per_action(field)

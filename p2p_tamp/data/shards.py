@@ -61,6 +61,12 @@ TRAJECTORY_KEYS = (
     "names",  # (N, M)
 )
 KEYS = {"transitions": TRANSITION_KEYS, "trajectories": TRAJECTORY_KEYS}
+# Arrays that datasets made since 2026-12-24 hold and older ones lack; read where every shard has
+# them. The exact AABBs (lower, upper corners; padding 0), world frame, metres:
+OPTIONAL_KEYS = {
+    "transitions": ("boxes_t", "boxes_t1"),  # (N, M, 2, 3) float32
+    "trajectories": ("boxes",),  # (N, H+1, M, 2, 3)
+}
 
 
 class ShardError(ValueError):
@@ -216,4 +222,6 @@ def read_dataset(
             warnings.warn(f"skipping {error}", stacklevel=2)
     if not parts:
         raise ShardError(f"{directory}: no readable shards")
-    return manifest, {k: np.concatenate([p[k] for p in parts]) for k in KEYS[manifest.kind]}
+    optional = [k for k in OPTIONAL_KEYS[manifest.kind] if all(k in p for p in parts)]
+    keys = (*KEYS[manifest.kind], *optional)
+    return manifest, {k: np.concatenate([p[k] for p in parts]) for k in keys}

@@ -5,10 +5,11 @@ Constraints, per candidate and step t (the step's action a_t):
   threshold in z_t, i.e. some other object blocks it (blocking_behind ∨ blocking_inside);
 * ``collision``: after a_t the placed object's predicted footprint comes within the clearance of
   another movable object's footprint (and their z ranges overlap), objects inside it excepted;
-* ``off-surface``: after a_t the placed object's cloud box leaves its target's free region.
-A footprint is the cloud's minimum-area xy rectangle (orientation searched in 5° steps: a box
-standing diagonally takes the room it takes, not that of its axis-aligned box), moved by the rollout's predicted xy displacement; orientations do not change (pick-
-and-place keeps them). A placed object's z is set on the target's top (as the hybrid rollout and
+* ``off-surface``: after a_t the placed object's box leaves its target's free region.
+A footprint is the object's xy rectangle (`OptimisationProblem.extents`: the cloud's
+minimum-area rectangle, orientation searched in 5° steps, or the extent decoder's box), moved by
+the rollout's predicted xy displacement; orientations do not change (pick-and-place keeps
+them). A placed object's z is set on the target's top (as the hybrid rollout and
 the robot do), for every rollout strategy alike. The score is ∏ of the goal facts' probabilities at z_H+1.
 
 The constraints are checked as the rollout goes. Given the CEM's number of elites E, a candidate
@@ -36,8 +37,6 @@ from p2p_tamp.translate import action_rows
 from p2p_tamp.vocabulary import SPATIAL_PREDICATES
 
 CONSTRAINTS: Final = ("blocked", "collision", "contact", "off-surface")
-#: Angle step (degrees) of the footprint rectangles' orientation search.
-FOOTPRINT_STEP: Final = 5.0
 #: How far a placed footprint may stick out of its region (m).
 SURFACE_TOLERANCE: Final = 0.01
 _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
@@ -108,15 +107,14 @@ def evaluate(
     names = detection.names
     k, h = params.shape[0], problem.horizon
     scene = detection.scene.expand(k)
+    extents = problem.extents
     steps = [(s.primitive, s.obj, s.target) for s in problem.steps]
-    actions = action_rows(names, steps, params)
+    actions = action_rows(names, steps, model_params(problem, params))
     present = detection.scene.mask[0]
     movable = torch.as_tensor(problem.movable) & present
     thresholds = problem.thresholds
-    points = detection.scene.points[0]
-    low0 = torch.where(present[:, None], points.amin(1), torch.inf)  # (M, 3)
-    high0 = torch.where(present[:, None], points.amax(1), -torch.inf)
-    centre0, axes0, half0 = footprints(points[..., :2])
+    low0, high0 = extents.low, extents.high  # (M, 3)
+    centre0, axes0, half0 = extents.centre, extents.axes, extents.half
     z_shift = torch.zeros(len(names))  # placed objects rest on their target's top
     violations = {c: torch.zeros(k, h, dtype=torch.bool) for c in CONSTRAINTS}
     shortfall = torch.zeros(k)
@@ -201,10 +199,16 @@ def evaluate(
 
     # A shut drawer's translated cloud shows no inside when pulled open (the rollout's note).
     articulated = torch.as_tensor(problem.shut_drawers) & present
+    # A placed cloud rests on its target's top (the hybrid rollout), which is its cloud's
+    # highest point unless the extents put a fixed part's top lower (a dilated shelf's, from
+    # the map): its cloud is cut there. Fixed parts are never re-encoded.
+    clouds = detection.scene.points.clone()
+    top = torch.where(movable, torch.inf, extents.high[:, 2])
+    clouds[..., 2] = torch.minimum(clouds[..., 2], top[None, :, None])
     result = rollout(
         strategy,
         model,
-        scene.points,
+        clouds.expand(k, *clouds.shape[1:]),
         scene.mask,
         actions,
         scene.slots,
@@ -213,34 +217,32 @@ def evaluate(
         check,
     )
     final = result.relations[-1]
+    scored_relations = final if problem.scaling is None else problem.scaling.apply(final)
     if learned:  # the last step, from the final relations (rows stopped early stay rejected)
         contact_after(h - 1, torch.arange(k), final)
     scored, _ = scored_goal(problem)
     score = torch.ones(k)
     for fact, indices in scored:
-        score = score * fact_score(final, fact, indices)
+        score = score * fact_score(scored_relations, fact, indices)
     score = torch.where(stopped, 0.0, score)
     feasible = ~torch.stack([v.any(-1) for v in violations.values()]).any(0)
     return Evaluation(score, violations, feasible, result, shortfall, stopped, margin)
 
 
-def footprints(xy: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-    """Minimum-area rectangles around clouds `xy` (M, P, 2): centres (M, 2), axes (M, 2, 2)
-    (columns, unit) and half-extents (M, 2). The rectangle's orientation is searched every
-    FOOTPRINT_STEP degrees over a quarter turn (a partial cloud's principal axes are not its
-    object's: two visible faces of a box form an L)."""
-    mean = xy.mean(1, keepdim=True)
-    centred = xy - mean  # (M, P, 2)
-    angles = torch.deg2rad(torch.arange(0.0, 90.0, FOOTPRINT_STEP, dtype=xy.dtype))  # (A,)
-    cos, sin = torch.cos(angles), torch.sin(angles)
-    axes = torch.stack([torch.stack([cos, sin], -1), torch.stack([-sin, cos], -1)], -1)  # (A, 2, 2)
-    along = torch.einsum("mpi,aij->mapj", centred, axes)  # (M, A, P, 2)
-    lo, hi = along.amin(2), along.amax(2)  # (M, A, 2)
-    best = (hi - lo).prod(-1).argmin(-1)  # (M,)
-    rows = torch.arange(len(xy))
-    lo, hi, chosen = lo[rows, best], hi[rows, best], axes[best]  # (M, 2), (M, 2), (M, 2, 2)
-    centre = mean[:, 0] + (chosen @ ((lo + hi) / 2)[..., None])[..., 0]
-    return centre, chosen, (hi - lo) / 2
+def model_params(problem: OptimisationProblem, params: Tensor) -> Tensor:
+    """The robot's parameters (K, H, MAX_PARAMETERS), world frame, as the model reads them. A
+    placement's (x, y) is where the robot puts the object's centre, and the model reads it
+    against the cloud's box centre (`model.rd_model.target_offset`, trained on exact masks,
+    where the two agree). Where the extents place the object's centre elsewhere in its cloud
+    (the extent decoder's box of a dilated cloud), the placement is moved by the difference,
+    so that the model is told the displacement the robot will make."""
+    points = problem.detection.scene.points[0]
+    offset = (points.amin(1) + points.amax(1))[:, :2] / 2 - problem.extents.anchor  # (M, 2)
+    shifted = params.clone()
+    for t, step in enumerate(problem.steps):
+        if step.primitive in _TRANSLATIONS:
+            shifted[:, t, :2] += offset[problem.detection.names.index(step.obj)]
+    return shifted
 
 
 def separation(

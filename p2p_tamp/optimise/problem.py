@@ -15,8 +15,12 @@ from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
+import torch
+from torch import Tensor
 
 from p2p_tamp.detect.detector import Detection
+from p2p_tamp.model.extent import ExtentDecoder
+from p2p_tamp.model.scaling import ScoreScaling
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.symbolic.facts import FactThresholds
 from p2p_tamp.symbolic.records import Fact
@@ -59,6 +63,13 @@ class StepSpec:
 #: smaller than the objects by a few millimetres, and execution tolerates 5 mm of
 #: interpenetration.
 CLEARANCE: Final = 0.004
+#: Where the optimiser's object extents come from: "cloud", each cloud's own box and
+#: minimum-area rectangle; "learned", the checkpoint's extent decoder (`model.extent`: the
+#: object's box read from its encoded cloud, for masks as a segmenter gives them), movable
+#: objects only, axis-aligned.
+EXTENTS: Final = ("cloud", "learned")
+#: Angle step (degrees) of the footprint rectangles' orientation search.
+FOOTPRINT_STEP: Final = 5.0
 #: How placements' collisions are judged: "geometric", the predicted footprints' gap against
 #: the clearance; "learned", the paper's checker (Eq. 2): the relation decoder's contact between
 #: the placed object and every other movable object, decoded after the step from the rollout,
@@ -67,18 +78,94 @@ CHECKERS: Final = ("geometric", "learned", "both")
 
 
 @dataclass(frozen=True, eq=False)
+class Extents:
+    """Every object's extent as the optimiser judges it, at the observation, world frame, m:
+    low, high (M, 3) box corners (absent objects +inf / −inf); centre (M, 2), axes (M, 2, 2)
+    (columns, unit) and half (M, 2): its xy footprint rectangle; anchor (M, 2): the point a
+    placement's (x, y) puts there (the robot moves an object's centre to it), estimated as the
+    box's centre. A rollout moves them by the predicted displacements."""
+
+    low: Tensor
+    high: Tensor
+    centre: Tensor
+    axes: Tensor
+    half: Tensor
+    anchor: Tensor
+
+
+def footprints(xy: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Minimum-area rectangles around clouds `xy` (M, P, 2): centres (M, 2), axes (M, 2, 2)
+    (columns, unit) and half-extents (M, 2). The rectangle's orientation is searched every
+    FOOTPRINT_STEP degrees over a quarter turn (a partial cloud's principal axes are not its
+    object's: two visible faces of a box form an L)."""
+    mean = xy.mean(1, keepdim=True)
+    centred = xy - mean  # (M, P, 2)
+    angles = torch.deg2rad(torch.arange(0.0, 90.0, FOOTPRINT_STEP, dtype=xy.dtype))  # (A,)
+    cos, sin = torch.cos(angles), torch.sin(angles)
+    axes = torch.stack([torch.stack([cos, sin], -1), torch.stack([-sin, cos], -1)], -1)  # (A, 2, 2)
+    along = torch.einsum("mpi,aij->mapj", centred, axes)  # (M, A, P, 2)
+    lo, hi = along.amin(2), along.amax(2)  # (M, A, 2)
+    best = (hi - lo).prod(-1).argmin(-1)  # (M,)
+    rows = torch.arange(len(xy))
+    lo, hi, chosen = lo[rows, best], hi[rows, best], axes[best]  # (M, 2), (M, 2), (M, 2, 2)
+    centre = mean[:, 0] + (chosen @ ((lo + hi) / 2)[..., None])[..., 0]
+    return centre, chosen, (hi - lo) / 2
+
+
+def cloud_extents(points: Tensor, present: Tensor) -> Extents:
+    """The clouds' (M, P, 3) own boxes and minimum-area footprint rectangles."""
+    low = torch.where(present[:, None], points.amin(1), torch.inf)
+    high = torch.where(present[:, None], points.amax(1), -torch.inf)
+    anchor = (points.amin(1) + points.amax(1))[:, :2] / 2
+    return Extents(low, high, *footprints(points[..., :2]), anchor)
+
+
+def box_extents(low: Tensor, high: Tensor) -> Extents:
+    """Extents from boxes (M, 3) alone: axis-aligned footprint rectangles."""
+    axes = torch.eye(2, dtype=low.dtype).expand(len(low), 2, 2)
+    middle = ((low + high) / 2)[:, :2]
+    return Extents(low, high, middle, axes, ((high - low) / 2)[:, :2], middle)
+
+
+def learned_extents(
+    decoder: ExtentDecoder,
+    detection: Detection,
+    movable: np.ndarray,
+    tops: Mapping[str, float],
+) -> Extents:
+    """The extent decoder's boxes of the present movable objects, read from the detection's
+    encoded clouds; the other objects keep their clouds' boxes, with the top the map gives
+    (`tops`: name → z, m) where it knows the surface (a dilated shelf's cloud reaches up to
+    the objects on it and the wall behind). Every footprint axis-aligned."""
+    points, present = detection.scene.points[0], detection.scene.mask[0]
+    cloud = cloud_extents(points, present)
+    with torch.inference_mode():
+        low, high = decoder(detection.features[0], points)
+    use = (present & torch.as_tensor(movable))[:, None]
+    high = torch.where(use, high, cloud.high)
+    for i, name in enumerate(detection.names):
+        if name in tops and not bool(use[i]):
+            high[i, 2] = tops[name]
+    return box_extents(torch.where(use, low, cloud.low), high)
+
+
+@dataclass(frozen=True, eq=False)
 class OptimisationProblem:
     """A skeleton's steps over a detection, the goal facts to score and the thresholds;
     clearance: the gap (m) a placement must keep from every other movable object; checker:
-    how a placement's collisions are judged (`CHECKERS`)."""
+    how a placement's collisions are judged (`CHECKERS`); extents: the objects' extents that
+    the geometric checks, the bounds and the packing seed use (`EXTENTS`); scaling: the
+    checkpoint's Platt scaling of the probabilities the goal score multiplies, if it has one."""
 
     detection: Detection
     steps: tuple[StepSpec, ...]
     goal: tuple[Fact, ...]
     thresholds: FactThresholds
     movable: np.ndarray  # (M,) bool
+    extents: Extents
     clearance: float = CLEARANCE
     checker: str = "geometric"
+    scaling: ScoreScaling | None = None
 
     @property
     def horizon(self) -> int:
@@ -95,13 +182,6 @@ class OptimisationProblem:
         """(M,) bool: the drawers the first observation's decoded drawer_open calls shut."""
         shut: np.ndarray = self.detection.relations.relation("drawer_open") <= 0.5
         return self.drawers & shut
-
-
-def cloud_boxes(points: np.ndarray, present: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(M, 3) lower and upper corners of each present cloud (absent: +inf / −inf)."""
-    low = np.where(present[:, None], points.min(1), np.inf)
-    high = np.where(present[:, None], points.max(1), -np.inf)
-    return low, high
 
 
 def free_region(
@@ -136,15 +216,19 @@ def build_problem(
     mapped_footprints: Mapping[str, tuple[np.ndarray, np.ndarray]],
     clearance: float = CLEARANCE,
     checker: str = "geometric",
+    extents: Extents | None = None,
+    scaling: ScoreScaling | None = None,
 ) -> OptimisationProblem:
     """StepSpecs for `steps`. fixed_centres: xy(z) of unobserved targets (the bin);
     mapped_footprints: xy lower and upper corners of surfaces the map knows (the shelves), which
     replace their clouds' footprints: a partial view shows only the part of a shelf that the
-    shelf above and the cupboard's walls leave in sight."""
+    shelf above and the cupboard's walls leave in sight; extents: the objects' (default: the
+    clouds', `cloud_extents`)."""
     names = detection.names
-    points = detection.scene.points[0].numpy()
     present = detection.scene.mask[0].numpy()
-    low, high = cloud_boxes(points, present)
+    if extents is None:
+        extents = cloud_extents(detection.scene.points[0], detection.scene.mask[0])
+    low, high = extents.low.numpy().astype(np.float64), extents.high.numpy().astype(np.float64)
     for i, name in enumerate(names):
         if present[i] and name in mapped_footprints:
             low[i, :2], high[i, :2] = mapped_footprints[name]
@@ -182,5 +266,13 @@ def build_problem(
     if checker not in CHECKERS:
         raise ValueError(f"constraints: unknown {checker!r}; known: {', '.join(CHECKERS)}")
     return OptimisationProblem(
-        detection, tuple(specs), tuple(goal), thresholds, movable, clearance, checker
+        detection,
+        tuple(specs),
+        tuple(goal),
+        thresholds,
+        movable,
+        extents,
+        clearance,
+        checker,
+        scaling,
     )

@@ -3,7 +3,7 @@ objects a skeleton places together on one surface.
 
 Uniform samples almost never draw a tight arrangement (two small objects side by side in one row
 of a narrow shelf, then the large ones behind): the joint feasible set is a sliver of the
-search space. The seed packs the clouds' footprints (`evaluate.footprints`, moved as the rollout
+search space. The seed packs the objects' footprints (`OptimisationProblem.extents`, moved as the rollout
 moves them) largest first, back-most then left-most on a grid of the target's free region, with
 the objects that stay on the surface as obstacles. It uses only the observation; CEM then draws
 part of its first population around it, and the model still checks and scores every candidate.
@@ -16,7 +16,7 @@ from typing import Final
 import numpy as np
 import torch
 
-from p2p_tamp.optimise.evaluate import footprints, separation
+from p2p_tamp.optimise.evaluate import separation
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.vocabulary import MAX_PARAMETERS
 
@@ -33,9 +33,10 @@ def packing_seed(problem: OptimisationProblem) -> tuple[np.ndarray, np.ndarray] 
     names = detection.names
     points = detection.scene.points[0]
     present = detection.scene.mask[0].numpy()
-    centre, axes, half = footprints(points[..., :2])
-    box_lo, box_hi = points.amin(1)[:, :2], points.amax(1)[:, :2]
-    cloud_centre = (box_lo + box_hi) / 2  # what a place step's (x, y) sets
+    extents = problem.extents
+    centre, axes, half = extents.centre, extents.axes, extents.half
+    box_lo, box_hi = extents.low[:, :2], extents.high[:, :2]
+    anchor = extents.anchor  # what a place step's (x, y) sets
     by_target: dict[str, dict[int, int]] = {}
     for t, step in enumerate(problem.steps):
         if step.primitive == "pick_and_place" and step.region is not None and step.dims == 2:
@@ -62,7 +63,7 @@ def packing_seed(problem: OptimisationProblem) -> tuple[np.ndarray, np.ndarray] 
         for i in sorted(placing, key=lambda j: -float(half[j].prod())):
             t = placing[i]
             step = problem.steps[t]
-            shift = grid - cloud_centre[i]  # (G, 2)
+            shift = grid - anchor[i]  # (G, 2)
             ok = ((box_lo[i] + shift) >= r_lo + MARGIN).all(-1)
             ok &= ((box_hi[i] + shift) <= r_hi - MARGIN).all(-1)
             ok &= (grid >= torch.as_tensor(step.low[:2])).all(-1)

@@ -22,9 +22,18 @@ import torch
 from p2p_tamp.detect.detector import Detection
 from p2p_tamp.detect.state import detect_scene, symbolic_state
 from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
+from p2p_tamp.model.extent import ExtentDecoder, load_extent_decoder
+from p2p_tamp.model.scaling import ScoreScaling
 from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus
 from p2p_tamp.optimise.evaluate import scored_goal
-from p2p_tamp.optimise.problem import CHECKERS, CLEARANCE, OptimisationProblem, build_problem
+from p2p_tamp.optimise.problem import (
+    CHECKERS,
+    CLEARANCE,
+    EXTENTS,
+    OptimisationProblem,
+    build_problem,
+    learned_extents,
+)
 from p2p_tamp.optimise.registry import OptimiserContext, TrueState, get_optimiser
 from p2p_tamp.perception.cleaning import MaskCleaning
 from p2p_tamp.perception.clouds import SceneClouds
@@ -77,7 +86,9 @@ class PlannerConfig:
     shelves) as surfaces, drawers not at all; clearance: the gap (m) the optimiser keeps between
     a placed object's predicted footprint and every other movable object's; constraints: how
     placements' collisions are judged (`optimise.problem.CHECKERS`: the footprints' gap, the
-    relation decoder's contact, or both); prefer: which skeleton is planned (`PREFERENCES`)."""
+    relation decoder's contact, or both); prefer: which skeleton is planned (`PREFERENCES`);
+    extents: where the optimiser takes objects' extents from (`optimise.problem.EXTENTS`: the
+    clouds, or the checkpoint's extent decoder)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -94,9 +105,12 @@ class PlannerConfig:
     clearance: float = CLEARANCE
     constraints: str = "geometric"
     prefer: str = "first"
+    extents: str = "cloud"
 
     def __post_init__(self) -> None:
         get_method(self.method)
+        if self.extents not in EXTENTS:
+            raise ValueError(f"extents: unknown {self.extents!r}; known: {', '.join(EXTENTS)}")
         if self.prefer not in PREFERENCES:
             raise ValueError(f"prefer: unknown {self.prefer!r}; known: {', '.join(PREFERENCES)}")
         if self.constraints not in CHECKERS:
@@ -128,6 +142,14 @@ class Planner:
         self.thresholds = FactThresholds.from_mapping(
             self.checkpoint.config.thresholds, f"{directory}/config.json thresholds"
         )
+        self.scaling = ScoreScaling.from_extra(
+            self.checkpoint.config.extra, f"{directory}/config.json"
+        )
+        self.extent_decoder: ExtentDecoder | None = None
+        if config.extents == "learned":
+            self.extent_decoder = load_extent_decoder(
+                directory, self.checkpoint.model.config.feature_dim
+            )
 
     def clouds(self, problem: PlanningProblem, observation: Observation, seed: int) -> SceneClouds:
         """Perception on `observation`, with the configured mask noise and cleaning: per-object
@@ -204,6 +226,10 @@ class Planner:
     ) -> OptimisationProblem:
         """What the optimiser solves for `steps` over `detection`, scored against `goal`."""
         movable, _ = problem.types_of(detection.names)
+        extents = None
+        if self.extent_decoder is not None:
+            tops = {b.name: b.top for b in scene_map.supports()}
+            extents = learned_extents(self.extent_decoder, detection, movable, tops)
         return build_problem(
             detection,
             steps,
@@ -214,6 +240,8 @@ class Planner:
             scene_map.shelf_footprints(),
             self.config.clearance,
             self.config.constraints,
+            extents,
+            self.scaling,
         )
 
     def plan(

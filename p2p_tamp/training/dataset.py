@@ -7,8 +7,9 @@ from pathlib import Path
 from p2p_tamp.data.shards import ShardError, read_dataset
 from p2p_tamp.training.batch import TransitionBatch
 
-#: Shard arrays that are bookkeeping, not model inputs or labels.
-_NOT_TRAINED_ON = ("stable", "names")
+#: Shard arrays that are bookkeeping, or labels of the extent decoder alone
+#: (p2p_tamp.training.extent), not the RD model's inputs or labels.
+_NOT_TRAINED_ON = ("stable", "names", "boxes_t", "boxes_t1")
 
 
 def load_transitions(directory: Path | str, skip_corrupt: bool = False) -> TransitionBatch:

@@ -8,7 +8,7 @@ import pytest
 
 from p2p_tamp.data.generate import GenerateConfig, generate, generate_shard
 from p2p_tamp.data.shards import MANIFEST, read_dataset
-from p2p_tamp.training.batch import TransitionBatch
+from p2p_tamp.training.dataset import load_transitions
 from p2p_tamp.vocabulary import PRIMITIVES
 
 pytestmark = pytest.mark.sim
@@ -20,10 +20,7 @@ def test_small_run_end_to_end(tmp_path: Path) -> None:
     assert manifest.complete and manifest.written == 24
     assert [s.count for s in manifest.shards] == [10, 10, 4]
     _, arrays = read_dataset(tmp_path)
-    batch = TransitionBatch.from_numpy(
-        {k: v for k, v in arrays.items() if k not in ("stable", "names")}
-    )
-    assert len(batch) == 24
+    assert len(load_transitions(tmp_path)) == 24
     # every recorded action moves a real object, and pick-and-place moves it toward the command
     place = arrays["primitive"] == PRIMITIVES.index("pick_and_place")
     assert place.any()
@@ -37,6 +34,15 @@ def test_small_run_end_to_end(tmp_path: Path) -> None:
     real = arrays["mask"]
     spread = np.linalg.norm(arrays["points_t"].mean(axis=2) - arrays["positions_t"], axis=-1)[real]
     assert np.median(spread) < 0.15
+    # the exact boxes hold their objects' clouds (exact masks: a few mm of depth noise), and
+    # a movable object's centre is its recorded position to within a centimetre or so
+    low, high = arrays["boxes_t"][..., 0, :][real], arrays["boxes_t"][..., 1, :][real]
+    points = arrays["points_t"][real]
+    assert np.all(points >= low[:, None] - 0.01) and np.all(points <= high[:, None] + 0.01)
+    movable = arrays["unary_t"][..., 0][real] > 0.5
+    offset = np.abs((low + high) / 2 - arrays["positions_t"][real])[movable]
+    assert movable.any() and np.all(offset < 0.015)
+    assert np.all(arrays["boxes_t1"][~real] == 0)
 
 
 def test_shards_are_deterministic_per_seed_and_index() -> None:
@@ -73,6 +79,7 @@ def test_trajectories_have_a_step_axis() -> None:
     arrays, stats = generate_shard(GenerateConfig(task="mixed", horizon=3, seed=1), 0, 2)
     assert arrays["points"].shape == (2, 4, 8, 128, 3)
     assert arrays["primitive"].shape == (2, 3)
+    assert arrays["boxes"].shape == (2, 4, 8, 2, 3)
     assert stats["kept"] == 6
 
 

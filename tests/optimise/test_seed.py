@@ -13,8 +13,8 @@ import pytest
 import torch
 
 from p2p_tamp.optimise.cem import CemConfig, optimise
-from p2p_tamp.optimise.evaluate import footprints, separation
-from p2p_tamp.optimise.problem import CLEARANCE
+from p2p_tamp.optimise.evaluate import separation
+from p2p_tamp.optimise.problem import CLEARANCE, footprints
 from p2p_tamp.optimise.seed import packing_seed
 from tests.optimise.test_constraints import (
     BOXES,

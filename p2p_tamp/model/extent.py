@@ -1,0 +1,110 @@
+"""Extent decoder D_b: an object's axis-aligned box from its encoded cloud.
+
+Not in the paper. A segmentation mask eroded or dilated by a few pixels changes a cloud's raw
+extent by centimetres (a dilated mask takes in the table and the wall behind the object), and
+the optimiser's footprints, clearances and surface fits are taken from extents. D_b reads the
+encoder's features P^i of the cloud and the cloud's own box and predicts the object's exact
+world AABB, trained on clouds with masks as a segmenter gives them (exact, eroded, dilated) and
+the simulator's AABBs. It is trained after the rest of the model, with the encoder frozen, and
+stored beside the checkpoint (`EXTENT_FILE`), so a checkpoint without one is unchanged.
+
+Frames: world, metres. The box is predicted relative to the cloud's bounding-box centre, so it
+moves with the cloud when a rollout translates the cloud.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import torch
+from torch import Tensor, nn
+
+from p2p_tamp.model.checkpoint import CheckpointError, load_tensors
+from p2p_tamp.model.decoders import mlp
+
+EXTENT_FILE: Final = "extent.pt"
+EXTENT_CONFIG: Final = "extent.json"
+#: Inputs besides the features: the cloud's half-extents and its mean's offset from its box centre.
+GEOMETRY_DIM: Final = 6
+#: Length scale (m) of the geometry inputs and the outputs, so that both are of order one.
+SCALE: Final = 0.1
+#: The smallest half-extent (m) predicted.
+MIN_HALF: Final = 0.001
+
+
+@dataclass(frozen=True)
+class ExtentConfig:
+    """feature_dim: the encoder's P^i size (must match the checkpoint); hidden: layer widths."""
+
+    feature_dim: int
+    hidden: tuple[int, ...] = (128, 128)
+
+
+def cloud_geometry(points: Tensor) -> tuple[Tensor, Tensor]:
+    """Clouds (..., P, 3) -> their box centres (..., 3) and the head's geometry inputs (..., 6):
+    half-extents and the mean's offset from the box centre (a dilated cloud's background points
+    pull the box one way, its mean less)."""
+    low, high = points.amin(-2), points.amax(-2)
+    centre = (low + high) / 2
+    return centre, torch.cat([(high - low) / 2, points.mean(-2) - centre], -1)
+
+
+class ExtentDecoder(nn.Module):
+    """D_b: features (..., feature_dim) and clouds (..., P, 3) -> AABB corners low, high (..., 3).
+    It predicts corrections to the cloud's own box (centre and half-extents) and starts as that
+    box: its last layer is zero before training."""
+
+    def __init__(self, config: ExtentConfig) -> None:
+        super().__init__()
+        self.config = config
+        self.norm = nn.LayerNorm(config.feature_dim)
+        self.net = mlp([config.feature_dim + GEOMETRY_DIM, *config.hidden, 6])
+        last = self.net[-1]
+        assert isinstance(last, nn.Linear)
+        nn.init.zeros_(last.weight)
+        nn.init.zeros_(last.bias)
+
+    def forward(self, features: Tensor, points: Tensor) -> tuple[Tensor, Tensor]:
+        centre, geometry = cloud_geometry(points)
+        out = self.net(torch.cat([self.norm(features), geometry / SCALE], -1)) * SCALE
+        middle = centre + out[..., :3]
+        half = (geometry[..., :3] + out[..., 3:]).clamp(min=MIN_HALF)
+        return middle - half, middle + half
+
+
+def save_extent_decoder(
+    decoder: ExtentDecoder, directory: str | Path, training: Mapping[str, Any]
+) -> None:
+    """Write EXTENT_FILE (float32 weights) and EXTENT_CONFIG (its config and `training`: how it
+    was trained, its validation figures) into a checkpoint folder."""
+    directory = Path(directory)
+    state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
+    torch.save(state, directory / EXTENT_FILE)
+    data = {**asdict(decoder.config), "training": dict(training)}
+    (directory / EXTENT_CONFIG).write_text(json.dumps(data, indent=2) + "\n")
+
+
+def load_extent_decoder(directory: str | Path, feature_dim: int) -> ExtentDecoder:
+    """The checkpoint folder's extent decoder in eval mode; CheckpointError when it has none or
+    it was trained on another encoder size."""
+    directory = Path(directory)
+    path = directory / EXTENT_CONFIG
+    if not path.exists():
+        raise CheckpointError(
+            f"{directory} has no extent decoder ({EXTENT_CONFIG}); train one with "
+            f"p2p train-extent --model {directory}"
+        )
+    data = json.loads(path.read_text())
+    config = ExtentConfig(int(data["feature_dim"]), tuple(data["hidden"]))
+    if config.feature_dim != feature_dim:
+        raise CheckpointError(
+            f"{path}: trained on features of size {config.feature_dim}, the checkpoint's encoder "
+            f"gives {feature_dim}"
+        )
+    decoder = ExtentDecoder(config)
+    decoder.load_state_dict(load_tensors(directory / EXTENT_FILE))
+    return decoder.eval()

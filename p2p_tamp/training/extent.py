@@ -1,0 +1,153 @@
+"""Training the extent decoder D_b (p2p_tamp.model.extent) on a frozen checkpoint's encoder.
+
+Every movable object's cloud at t and at t+1 of the given transition datasets is one sample:
+the encoder's features P^i (computed once, the encoder frozen), the cloud, and the simulator's
+exact AABB (`boxes_t`, `boxes_t1`; datasets made before 2026-12-24 lack them). The loss is the
+smooth-L1 distance of the six corner coordinates (m).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from p2p_tamp.data.shards import ShardError, read_dataset
+from p2p_tamp.model.extent import ExtentConfig, ExtentDecoder
+from p2p_tamp.model.rd_model import RDModel
+from p2p_tamp.progress import ProgressBar
+from p2p_tamp.vocabulary import UNARY_PREDICATES
+
+_MOVABLE = UNARY_PREDICATES.index("movable")
+
+
+@dataclass(frozen=True)
+class ExtentSamples:
+    """O movable objects' clouds: features (O, feature_dim), points (O, P, 3), true AABB
+    corners low, high (O, 3); world frame, metres."""
+
+    features: Tensor
+    points: Tensor
+    low: Tensor
+    high: Tensor
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+
+@dataclass(frozen=True)
+class ExtentTrainConfig:
+    epochs: int = 40
+    batch_size: int = 256
+    lr: float = 1e-3
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.epochs < 1 or self.batch_size < 1 or not self.lr > 0:
+            raise ValueError(
+                f"epochs and batch_size must be ≥ 1 and lr > 0, got {self.epochs}, "
+                f"{self.batch_size}, {self.lr}"
+            )
+
+
+def extent_samples(
+    model: RDModel, directories: Sequence[str | Path], stream: TextIO | None = None
+) -> ExtentSamples:
+    """Every movable object's cloud at t and t+1 in `directories`, encoded by `model`."""
+    points, low, high = [], [], []
+    for directory in directories:
+        manifest, arrays = read_dataset(directory)
+        if manifest.kind != "transitions" or "boxes_t" not in arrays:
+            raise ShardError(
+                f"{directory}: the extent decoder needs single-step transitions with exact boxes "
+                "(boxes_t; p2p generate has written them since 2026-12-24)"
+            )
+        for when in ("t", "t1"):
+            rows = arrays["mask"] & (arrays[f"unary_{when}"][..., _MOVABLE] > 0.5)
+            points.append(arrays[f"points_{when}"][rows])
+            boxes = arrays[f"boxes_{when}"][rows]
+            low.append(boxes[:, 0])
+            high.append(boxes[:, 1])
+    clouds = torch.from_numpy(np.concatenate(points))
+    features = torch.zeros(len(clouds), model.config.feature_dim)
+    chunk = 512
+    progress = ProgressBar(math.ceil(len(clouds) / chunk), "encoding clouds", stream)
+    with torch.inference_mode():
+        for i in range(0, len(clouds), chunk):
+            features[i : i + chunk] = model.encode_clouds(clouds[i : i + chunk])
+            progress.update(i // chunk + 1)
+    as_tensor = [torch.from_numpy(np.concatenate(v)) for v in (low, high)]
+    return ExtentSamples(features, clouds, *as_tensor)
+
+
+def corner_errors(decoder: ExtentDecoder | None, samples: ExtentSamples) -> Tensor:
+    """(O,) mean absolute corner error (m) of the decoder's boxes, or of the clouds' own boxes
+    when `decoder` is None."""
+    with torch.inference_mode():
+        if decoder is None:
+            low, high = samples.points.amin(1), samples.points.amax(1)
+        else:
+            low, high = decoder(samples.features, samples.points)
+    return torch.cat([low - samples.low, high - samples.high], -1).abs().mean(-1)
+
+
+def _loss(decoder: ExtentDecoder, samples: ExtentSamples, rows: Tensor) -> Tensor:
+    low, high = decoder(samples.features[rows], samples.points[rows])
+    predicted = torch.cat([low, high], -1)
+    true = torch.cat([samples.low[rows], samples.high[rows]], -1)
+    return torch.nn.functional.smooth_l1_loss(predicted, true, beta=0.01)
+
+
+def train_extent(
+    feature_dim: int,
+    train: ExtentSamples,
+    val: dict[str, ExtentSamples],
+    config: ExtentTrainConfig,
+    stream: TextIO | None = None,
+) -> tuple[ExtentDecoder, dict[str, Any]]:
+    """Adam with a cosine-annealed learning rate; returns the decoder and a report: per
+    validation set, the median corner error (cm) of the clouds' boxes and of the decoder's."""
+    generator = torch.Generator().manual_seed(config.seed)
+    torch.manual_seed(config.seed)
+    decoder = ExtentDecoder(ExtentConfig(feature_dim))
+    optimiser = torch.optim.Adam(decoder.parameters(), lr=config.lr)
+    steps = math.ceil(len(train) / config.batch_size)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, config.epochs * steps)
+    progress = ProgressBar(config.epochs, "training the extent decoder", stream)
+    start = time.perf_counter()
+    history = []
+    for epoch in range(config.epochs):
+        decoder.train()
+        order = torch.randperm(len(train), generator=generator)
+        total = 0.0
+        for i in range(steps):
+            loss = _loss(decoder, train, order[i * config.batch_size : (i + 1) * config.batch_size])
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            schedule.step()
+            total += loss.item()
+        decoder.eval()
+        history.append(round(total / steps, 6))
+        progress.update(epoch + 1, f"loss {history[-1]:.5f}")
+    report: dict[str, Any] = {
+        "samples": len(train),
+        "seconds": round(time.perf_counter() - start, 1),
+        "loss": history,
+        "median_corner_error_cm": {
+            name: {
+                "cloud": round(float(corner_errors(None, s).median()) * 100, 3),
+                "decoder": round(float(corner_errors(decoder, s).median()) * 100, 3),
+                "objects": len(s),
+            }
+            for name, s in val.items()
+        },
+    }
+    return decoder, report
