@@ -22,6 +22,9 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     te.add_argument("--epochs", type=positive_int, default=40)
     te.add_argument("--lr", type=float, default=1e-3)
+    te.add_argument(
+        "--hidden", type=positive_int, nargs="+", default=[128, 128], help="layer widths"
+    )
     te.add_argument("--seed", type=int, default=0)
     te.add_argument(
         "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: torch's default)"
@@ -41,7 +44,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.threads:
         torch.set_num_threads(args.threads)
-    config = ExtentTrainConfig(epochs=args.epochs, lr=args.lr, seed=args.seed)
+    config = ExtentTrainConfig(
+        epochs=args.epochs, lr=args.lr, seed=args.seed, hidden=tuple(args.hidden)
+    )
     model = load_checkpoint(args.model).model
     stream = None if args.json else sys.stderr
     train = extent_samples(model, args.data, stream)
@@ -58,9 +63,11 @@ def run(args: argparse.Namespace) -> int:
         f"{report['seconds']} s)"
     ]
     for name, errors in report["median_corner_error_cm"].items():
+        tail = report["p90_corner_error_cm"][name]
         lines.append(
-            f"{name}: median corner error {errors['cloud']:.2f} cm from the cloud's box, "
-            f"{errors['decoder']:.2f} cm from the decoder ({errors['objects']} clouds)"
+            f"{name}: corner error median / 90th percentile {errors['cloud']:.2f} / "
+            f"{tail['cloud']:.2f} cm from the cloud's box, {errors['decoder']:.2f} / "
+            f"{tail['decoder']:.2f} cm from the decoder ({errors['objects']} clouds)"
         )
     emit(args, {"status": "ok", "out": str(out), **report}, "\n".join(lines))
     return EXIT_OK

@@ -28,8 +28,12 @@ from p2p_tamp.model.decoders import mlp
 
 EXTENT_FILE: Final = "extent.pt"
 EXTENT_CONFIG: Final = "extent.json"
-#: Inputs besides the features: the cloud's half-extents and its mean's offset from its box centre.
-GEOMETRY_DIM: Final = 6
+#: Quantiles of the cloud's points along each axis that the decoder reads: its tails show where
+#: a dilated mask's stray points are, its body where the object is.
+QUANTILES: Final = (0.1, 0.25, 0.75, 0.9)
+#: Inputs besides the features: the cloud's half-extents, its mean's offset from its box centre
+#: and the QUANTILES' offsets, per axis.
+GEOMETRY_DIM: Final = 3 * (2 + len(QUANTILES))
 #: Length scale (m) of the geometry inputs and the outputs, so that both are of order one.
 SCALE: Final = 0.1
 #: The smallest half-extent (m) predicted.
@@ -45,12 +49,16 @@ class ExtentConfig:
 
 
 def cloud_geometry(points: Tensor) -> tuple[Tensor, Tensor]:
-    """Clouds (..., P, 3) -> their box centres (..., 3) and the head's geometry inputs (..., 6):
-    half-extents and the mean's offset from the box centre (a dilated cloud's background points
-    pull the box one way, its mean less)."""
+    """Clouds (..., P, 3) -> their box centres (..., 3) and the decoder's geometry inputs
+    (..., GEOMETRY_DIM): half-extents, then the offsets from the box centre of the mean and of
+    the QUANTILES (a dilated cloud's background points pull its box one way, its mean less and
+    its middle quantiles hardly at all)."""
     low, high = points.amin(-2), points.amax(-2)
     centre = (low + high) / 2
-    return centre, torch.cat([(high - low) / 2, points.mean(-2) - centre], -1)
+    q = torch.tensor(QUANTILES, dtype=points.dtype, device=points.device)
+    quantiles = torch.quantile(points, q, dim=-2)  # (Q, ..., 3)
+    offsets = (quantiles - centre).movedim(0, -2).flatten(-2)  # (..., Q·3)
+    return centre, torch.cat([(high - low) / 2, points.mean(-2) - centre, offsets], -1)
 
 
 class ExtentDecoder(nn.Module):

@@ -127,6 +127,11 @@ def box_extents(low: Tensor, high: Tensor) -> Extents:
     return Extents(low, high, middle, axes, ((high - low) / 2)[:, :2], middle)
 
 
+#: How far (m) the extent decoder's box side may lie from its cloud's and leave the cloud's
+#: standing, and how far outside the box a cloud's point may lie and still shape the footprint.
+TRIM: Final = 0.005
+
+
 def learned_extents(
     decoder: ExtentDecoder,
     detection: Detection,
@@ -134,19 +139,49 @@ def learned_extents(
     tops: Mapping[str, float],
 ) -> Extents:
     """The extent decoder's boxes of the present movable objects, read from the detection's
-    encoded clouds; the other objects keep their clouds' boxes, with the top the map gives
+    encoded clouds, each side where it differs from the cloud's box by more than TRIM; the
+    other objects keep their clouds' boxes, with the top the map gives
     (`tops`: name → z, m) where it knows the surface (a dilated shelf's cloud reaches up to
-    the objects on it and the wall behind). Every footprint axis-aligned."""
+    the objects on it and the wall behind).
+
+    A movable object's footprint rectangle keeps its cloud's orientation (a box standing
+    diagonally takes less room than its axis-aligned box): the minimum-area rectangle of the
+    cloud's points within TRIM of the decoded box (a dilated mask's stray points left out),
+    centred on the box and grown where its axis-aligned extent falls short of the box's (an
+    eroded mask, the side a partial view does not show)."""
     points, present = detection.scene.points[0], detection.scene.mask[0]
     cloud = cloud_extents(points, present)
     with torch.inference_mode():
         low, high = decoder(detection.features[0], points)
-    use = (present & torch.as_tensor(movable))[:, None]
-    high = torch.where(use, high, cloud.high)
+    # Where the two agree within TRIM the cloud's side stands: an exact cloud is right to the
+    # millimetre, which tight packings need, and the decoder is not.
+    low = torch.where((low - cloud.low).abs() <= TRIM, cloud.low, low)
+    high = torch.where((high - cloud.high).abs() <= TRIM, cloud.high, high)
+    use = present & torch.as_tensor(movable)
+    xy = points[..., :2]
+    kept = ((xy >= low[:, None, :2] - TRIM) & (xy <= high[:, None, :2] + TRIM)).all(-1)
+    kept |= ~kept.any(-1, keepdim=True)  # a box that misses its cloud: the whole cloud
+    # Left-out points move to the kept ones' mean, inside their hull: the rectangle is theirs.
+    mean = (xy * kept[..., None]).sum(1) / kept.sum(1, keepdim=True)
+    centre, axes, half = footprints(torch.where(kept[..., None], xy, mean[:, None]))
+    reach = (axes.abs() @ half[..., None])[..., 0]  # (M, 2) the rectangle's axis-aligned half
+    short = ((high - low)[:, :2] / 2 - reach).clamp(min=0)
+    half = half + (axes.abs().transpose(1, 2) @ short[..., None])[..., 0]
+    centre = (low + high)[:, :2] / 2
+    box = box_extents(low, high)
+    pick = use[:, None]
+    high = torch.where(pick, high, cloud.high)
     for i, name in enumerate(detection.names):
         if name in tops and not bool(use[i]):
             high[i, 2] = tops[name]
-    return box_extents(torch.where(use, low, cloud.low), high)
+    return Extents(
+        torch.where(pick, low, cloud.low),
+        high,
+        torch.where(pick, centre, cloud.centre),
+        torch.where(pick[..., None], axes, cloud.axes),
+        torch.where(pick, half, cloud.half),
+        torch.where(pick, box.anchor, cloud.anchor),
+    )
 
 
 @dataclass(frozen=True, eq=False)

@@ -48,6 +48,7 @@ class ExtentTrainConfig:
     batch_size: int = 256
     lr: float = 1e-3
     seed: int = 0
+    hidden: tuple[int, ...] = (128, 128)
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1 or not self.lr > 0:
@@ -113,10 +114,11 @@ def train_extent(
     stream: TextIO | None = None,
 ) -> tuple[ExtentDecoder, dict[str, Any]]:
     """Adam with a cosine-annealed learning rate; returns the decoder and a report: per
-    validation set, the median corner error (cm) of the clouds' boxes and of the decoder's."""
+    validation set, the median and 90th-percentile corner error (cm) of the clouds' boxes and
+    of the decoder's."""
     generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
-    decoder = ExtentDecoder(ExtentConfig(feature_dim))
+    decoder = ExtentDecoder(ExtentConfig(feature_dim, config.hidden))
     optimiser = torch.optim.Adam(decoder.parameters(), lr=config.lr)
     steps = math.ceil(len(train) / config.batch_size)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, config.epochs * steps)
@@ -146,6 +148,13 @@ def train_extent(
                 "cloud": round(float(corner_errors(None, s).median()) * 100, 3),
                 "decoder": round(float(corner_errors(decoder, s).median()) * 100, 3),
                 "objects": len(s),
+            }
+            for name, s in val.items()
+        },
+        "p90_corner_error_cm": {
+            name: {
+                "cloud": round(float(corner_errors(None, s).quantile(0.9)) * 100, 3),
+                "decoder": round(float(corner_errors(decoder, s).quantile(0.9)) * 100, 3),
             }
             for name, s in val.items()
         },
