@@ -153,6 +153,11 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
             f"{models / 'delta' / 'weights.pt'} is not a plain tensor file",
         ),
         "unknown-goal-object": (["plan", str(ghost), "--domain", str(KITCHEN)], "ghost_1"),
+        # absolute's checkpoint has no extent decoder
+        "no-extent-decoder": (
+            ["plan", problem, "--method", "points2plans-delta", "--extents", "learned"],
+            "has no extent decoder (extent.json); train one with p2p train-extent --model",
+        ),
         "closed-loop-without-execute": (
             ["plan", problem, "--closed-loop"],
             "--closed-loop needs --execute",
@@ -225,6 +230,7 @@ _CASES = (
     "no-domain",
     "corrupt-checkpoint",
     "unknown-goal-object",
+    "no-extent-decoder",
     "closed-loop-without-execute",
     "detect-missing-problem",
     "llm-without-endpoint",

@@ -13,6 +13,7 @@ import torch
 from p2p_tamp.data.generate import GenerateConfig, generate_shard
 from p2p_tamp.evaluation.model_eval import evaluate_single_step
 from p2p_tamp.model.checkpoint import load_checkpoint
+from p2p_tamp.model.extent import load_extent_decoder
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
 
@@ -33,7 +34,7 @@ pytestmark = [pytest.mark.sim, pytest.mark.slow]
 def held_out() -> TransitionBatch:
     arrays, _ = generate_shard(GenerateConfig(task="mixed", seed=HELD_OUT_SEED), 0, 48)
     return TransitionBatch.from_numpy(
-        {k: v for k, v in arrays.items() if k not in ("stable", "names")}
+        {k: v for k, v in arrays.items() if k not in ("stable", "names", "boxes_t", "boxes_t1")}
     )
 
 
@@ -64,3 +65,17 @@ def test_shipped_model_beats_floors_and_untrained(
     moved = trained["pose_error_cm"]["moved_object"]["median"]
     assert moved <= MOVED_ERROR_CM_CEILING
     assert moved < 0.25 * untrained["pose_error_cm"]["moved_object"]["median"]
+
+
+def test_the_shipped_extent_decoder_reads_noisy_clouds_better_than_their_boxes() -> None:
+    """On fresh kernel-5 clouds (on 600 held-out transitions the median corner error was 1.91 cm
+    from the clouds' boxes and 0.30 cm from the decoder)."""
+    from p2p_tamp.training.extent import corner_errors, encode_samples
+
+    model = load_checkpoint(ROOT / "delta").model
+    decoder = load_extent_decoder(ROOT / "delta", model.config.feature_dim)
+    config = GenerateConfig(task="mixed", seed=HELD_OUT_SEED, mask_kernel=5)
+    samples = encode_samples(model, [generate_shard(config, 0, 24)[0]])
+    cloud, learned = corner_errors(None, samples), corner_errors(decoder, samples)
+    assert float(learned.median()) < 0.6 * float(cloud.median())
+    assert float(learned.median()) < 0.01

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -62,7 +62,7 @@ def extent_samples(
     model: RDModel, directories: Sequence[str | Path], stream: TextIO | None = None
 ) -> ExtentSamples:
     """Every movable object's cloud at t and t+1 in `directories`, encoded by `model`."""
-    points, low, high = [], [], []
+    sets = []
     for directory in directories:
         manifest, arrays = read_dataset(directory)
         if manifest.kind != "transitions" or "boxes_t" not in arrays:
@@ -70,6 +70,17 @@ def extent_samples(
                 f"{directory}: the extent decoder needs single-step transitions with exact boxes "
                 "(boxes_t; p2p generate has written them since 2026-12-24)"
             )
+        sets.append(arrays)
+    return encode_samples(model, sets, stream)
+
+
+def encode_samples(
+    model: RDModel, sets: Sequence[Mapping[str, np.ndarray]], stream: TextIO | None = None
+) -> ExtentSamples:
+    """Every movable object's cloud at t and t+1 in transition arrays (the shards' keys, with
+    `boxes_t` and `boxes_t1`), encoded by `model`."""
+    points, low, high = [], [], []
+    for arrays in sets:
         for when in ("t", "t1"):
             rows = arrays["mask"] & (arrays[f"unary_{when}"][..., _MOVABLE] > 0.5)
             points.append(arrays[f"points_{when}"][rows])
