@@ -12,6 +12,9 @@
 # trained 6 epochs at lr 2e-4 (its features computed once), into runs/<variant>-noise-frozen.
 # P2P_EXACT=train: the exact-mask third replaced by the 24,000 training transitions (the third
 # way; made with the shipped command when missing), into runs/<variant>-noise[-frozen]-train.
+# P2P_SECOND_STAGE=1: the fourth way: after the first, the encoder kept, the rest trained 6
+# epochs at lr 2e-4 on the 24,000 training transitions and the 12,000 noisy ones, into
+# runs/<variant>-noise-2stage (then `scripts/extent-recipe.sh runs/<variant>-noise-2stage`).
 set -euo pipefail
 threads=${P2P_THREADS:-2}
 how=(--epochs 2 --lr-decay-epochs 2 --lr 1e-4)
@@ -37,11 +40,20 @@ make data/test --task mixed --transitions 2000 --seed 3
 make data/test-k5 --task mixed --transitions 2000 --seed 23 --mask-kernel 5
 make data/test-k10 --task mixed --transitions 2000 --seed 24 --mask-kernel 10
 make data/traj8 --task mixed --transitions 300 --seed 2 --horizon 8
+[[ ${P2P_SECOND_STAGE:-0} != 1 ]] || make data/train --task mixed --transitions 24000 --seed 0
 for variant in "${variants[@]}"; do
     out=runs/$variant-$suffix
     [[ -f $out/weights.pt ]] || p2p train --data "data/$exact" --data data/noise-k5 \
         --data data/noise-k10 --val data/val --variant "$variant" --init "learned_models/$variant" \
         --moved-weight 4 --out "$out" "${how[@]}" --threads "$threads" --seed 0
+    if [[ ${P2P_SECOND_STAGE:-0} == 1 ]]; then
+        first=$out
+        out=runs/$variant-noise-2stage
+        [[ -f $out/weights.pt ]] || p2p train --data data/train --data data/noise-k5 \
+            --data data/noise-k10 --val data/val --variant "$variant" --init "$first" \
+            --freeze-encoder --moved-weight 4 --out "$out" --epochs 6 --lr-decay-epochs 6 \
+            --lr 2e-4 --threads "$threads" --seed 0
+    fi
     p2p eval-model --model "$out" --calibrate data/val --data data/test --data data/traj8 --card \
         --threads "$threads"
     # the noisy-mask test sets, for the shipped checkpoint and the new one

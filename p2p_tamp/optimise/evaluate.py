@@ -7,7 +7,7 @@ Constraints, per candidate and step t (the step's action a_t):
   another movable object's footprint (and their z ranges overlap), objects inside it excepted;
 * ``off-surface``: after a_t the placed object's box leaves its target's free region.
 A footprint is the object's xy rectangle (`OptimisationProblem.extents`: the cloud's
-minimum-area rectangle, orientation searched in 5° steps, or the extent decoder's box), moved by
+minimum-area rectangle, orientation searched in 5° steps, or `learned_extents`), moved by
 the rollout's predicted xy displacement; orientations do not change (pick-and-place keeps
 them). A placed object's z is set on the target's top (as the hybrid rollout and
 the robot do), for every rollout strategy alike. The score is ∏ of the goal facts' probabilities at z_H+1.

@@ -64,9 +64,9 @@ class StepSpec:
 #: interpenetration.
 CLEARANCE: Final = 0.004
 #: Where the optimiser's object extents come from: "cloud", each cloud's own box and
-#: minimum-area rectangle; "learned", the checkpoint's extent decoder (`model.extent`: the
-#: object's box read from its encoded cloud, for masks as a segmenter gives them), movable
-#: objects only, axis-aligned.
+#: minimum-area rectangle; "learned", the movable objects' from the checkpoint's extent decoder
+#: (`model.extent`: the object's box read from its encoded cloud, for masks as a segmenter
+#: gives them) and the surfaces' tops from the map (`learned_extents`).
 EXTENTS: Final = ("cloud", "learned")
 #: Angle step (degrees) of the footprint rectangles' orientation search.
 FOOTPRINT_STEP: Final = 5.0
@@ -163,12 +163,11 @@ def learned_extents(
     kept |= ~kept.any(-1, keepdim=True)  # a box that misses its cloud: the whole cloud
     # Left-out points move to the kept ones' mean, inside their hull: the rectangle is theirs.
     mean = (xy * kept[..., None]).sum(1) / kept.sum(1, keepdim=True)
-    centre, axes, half = footprints(torch.where(kept[..., None], xy, mean[:, None]))
+    _, axes, half = footprints(torch.where(kept[..., None], xy, mean[:, None]))
     reach = (axes.abs() @ half[..., None])[..., 0]  # (M, 2) the rectangle's axis-aligned half
     short = ((high - low)[:, :2] / 2 - reach).clamp(min=0)
     half = half + (axes.abs().transpose(1, 2) @ short[..., None])[..., 0]
-    centre = (low + high)[:, :2] / 2
-    box = box_extents(low, high)
+    centre = (low + high)[:, :2] / 2  # the rectangle's, and the anchor
     pick = use[:, None]
     high = torch.where(pick, high, cloud.high)
     for i, name in enumerate(detection.names):
@@ -180,7 +179,7 @@ def learned_extents(
         torch.where(pick, centre, cloud.centre),
         torch.where(pick[..., None], axes, cloud.axes),
         torch.where(pick, half, cloud.half),
-        torch.where(pick, box.anchor, cloud.anchor),
+        torch.where(pick, centre, cloud.anchor),
     )
 
 
