@@ -3,8 +3,8 @@
 Not in the paper. A segmentation mask eroded or dilated by a few pixels changes a cloud's raw
 extent by centimetres (a dilated mask takes in the table and the wall behind the object), and
 the optimiser's footprints, clearances and surface fits are taken from extents. D_b reads the
-encoder's features P^i of the cloud and the cloud's own box and predicts the object's exact
-world AABB, trained on clouds with masks as a segmenter gives them (exact, eroded, dilated) and
+encoder's features P^i of the cloud and the cloud's own box, mean and quantiles, and predicts
+the object's exact world AABB, trained on clouds with masks as a segmenter gives them (exact, eroded, dilated) and
 the simulator's AABBs. It is trained after the rest of the model, with the encoder frozen, and
 stored beside the checkpoint (`EXTENT_FILE`), so a checkpoint without one is unchanged.
 
