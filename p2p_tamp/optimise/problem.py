@@ -114,10 +114,10 @@ def footprints(xy: Tensor) -> tuple[Tensor, Tensor, Tensor]:
 
 def cloud_extents(points: Tensor, present: Tensor) -> Extents:
     """The clouds' (M, P, 3) own boxes and minimum-area footprint rectangles."""
-    low = torch.where(present[:, None], points.amin(1), torch.inf)
-    high = torch.where(present[:, None], points.amax(1), -torch.inf)
-    anchor = (points.amin(1) + points.amax(1))[:, :2] / 2
-    return Extents(low, high, *footprints(points[..., :2]), anchor)
+    lo, hi = points.amin(1), points.amax(1)
+    low = torch.where(present[:, None], lo, torch.inf)
+    high = torch.where(present[:, None], hi, -torch.inf)
+    return Extents(low, high, *footprints(points[..., :2]), (lo + hi)[:, :2] / 2)
 
 
 def box_extents(low: Tensor, high: Tensor) -> Extents:
