@@ -44,6 +44,9 @@ PRIMITIVE_PARAMETERS: Final[dict[str, tuple[str, ...]]] = {
 }
 #: Width of the padded continuous-parameter vector stored with every action.
 MAX_PARAMETERS: Final = max(len(p) for p in PRIMITIVE_PARAMETERS.values())
+#: A placement "interpenetrates" when two bodies overlap by more than this (m) right after its
+#: teleport: what execution judges (`sim.execution`) and the interpenetration decoder learns.
+PENETRATION_TOLERANCE: Final = 0.005
 
 
 def primitive_index(name: str) -> int:

@@ -20,7 +20,8 @@ def _run(folder: Path, *commands: list[str]) -> list[Run]:
 def test_generate_train_eval(tmp_path: Path) -> None:
     data, traj, model = tmp_path / "data", tmp_path / "traj", tmp_path / "model"
     tuned, frozen = tmp_path / "tuned", tmp_path / "frozen"
-    made, traj_made, trained, again, evaluated, tune, tuned_eval, freeze, frozen_eval, alone, other, extent, no_boxes = _run(
+    probes = tmp_path / "probes"
+    made, traj_made, trained, again, evaluated, tune, tuned_eval, freeze, frozen_eval, alone, other, extent, no_boxes, probed, penetration, no_probes = _run(
         tmp_path / "runs",
         ["generate", "--transitions", "16", "--shard-size", "8", "--seed", "4", "--out", str(data), "--json"],
         ["generate", "--transitions", "4", "--horizon", "2", "--seed", "5", "--out", str(traj), "--json"],
@@ -38,6 +39,10 @@ def test_generate_train_eval(tmp_path: Path) -> None:
         # The extent decoder, trained on the frozen encoder, stored beside the checkpoint.
         ["train-extent", "--model", str(model), "--data", str(data), "--val", str(data), "--epochs", "2", "--json"],
         ["train-extent", "--model", str(model), "--data", str(traj)],
+        # The interpenetration decoder, on placement probes rolled out by the frozen model.
+        ["generate", "--task", "packing", "--transitions", "24", "--probes", "6", "--seed", "6", "--out", str(probes), "--json"],
+        ["train-interpenetration", "--model", str(model), "--data", str(probes), "--val", str(probes), "--epochs", "2", "--json"],
+        ["train-interpenetration", "--model", str(model), "--data", str(data)],
     )  # fmt: skip
     assert made.returncode == 0, made.stderr
     assert json.loads(made.stdout)["written"] == 16
@@ -97,6 +102,17 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert (
         no_boxes.returncode == 2 and "single-step transitions with exact boxes" in no_boxes.stderr
     )
+
+    assert probed.returncode == 0, probed.stderr
+    assert json.loads(probed.stdout)["kind"] == "placements"
+    assert penetration.returncode == 0, penetration.stderr
+    figures = json.loads(penetration.stdout)
+    assert figures["probes"] == 24 and len(figures["loss"]) == 2
+    assert 0.05 <= figures["threshold"] <= 0.95
+    assert set(figures["held_out"][str(probes)]) == {"pairs", "positives", "decoder", "cloud_boxes"}
+    stored = json.loads((model / "interpenetration.json").read_text())
+    assert stored["threshold"] == figures["threshold"] and (model / "interpenetration.pt").exists()
+    assert no_probes.returncode == 2 and "learns from placement probes" in no_probes.stderr
 
 
 def test_bad_dropout_is_named_before_data_is_read(tmp_path: Path) -> None:

@@ -158,6 +158,11 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
             ["plan", problem, "--method", "points2plans-delta", "--extents", "learned"],
             "has no extent decoder (extent.json); train one with p2p train-extent --model",
         ),
+        "no-interpenetration-decoder": (
+            ["plan", problem, "--method", "points2plans-delta", "--constraints", "learned"],
+            "has no interpenetration decoder (interpenetration.json), which --constraints "
+            "learned reads; train one with p2p train-interpenetration --model",
+        ),
         "closed-loop-without-execute": (
             ["plan", problem, "--closed-loop"],
             "--closed-loop needs --execute",

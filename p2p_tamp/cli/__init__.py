@@ -26,11 +26,18 @@ COMMANDS: Final[dict[str, tuple[str, str]]] = {
     "solve-symbolic": ("solve_symbolic", "plan with a symbolic planner and validate"),
     "make-problems": ("make_problems", "make scene-backed benchmark problems (PDDL + scene)"),
     "render-scene": ("render_scene", "picture: camera image beside the segmented clouds"),
-    "generate": ("generate", "generate a single-step transition (or trajectory) dataset"),
+    "generate": (
+        "generate",
+        "generate a single-step transition (or trajectory, or placement probe) dataset",
+    ),
     "train": ("train", "train a relational dynamics model on generated transitions"),
     "train-extent": (
         "train_extent",
         "train a checkpoint's extent decoder (boxes from noisy clouds), its encoder frozen",
+    ),
+    "train-interpenetration": (
+        "train_interpenetration",
+        "train a checkpoint's interpenetration decoder (the learned checker), the model frozen",
     ),
     "eval-model": ("eval_model", "single-step and horizon accuracy of a checkpoint"),
     "plot-horizons": (

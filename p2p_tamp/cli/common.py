@@ -59,8 +59,9 @@ def add_judging_arguments(parser: argparse.ArgumentParser) -> None:
         choices=CHECKERS,
         default="geometric",
         help="how placements' collisions are judged: geometric (the predicted footprints' gap "
-        "against --clearance), learned (the paper's: the relation decoder's contact between the "
-        "placed object and the others after the step, against the checkpoint's threshold), both",
+        "against --clearance), learned (the paper's: the checkpoint's interpenetration decoder, "
+        "p2p train-interpenetration, between the placed object and the others after the step, "
+        "against its calibrated threshold), both",
     )
     parser.add_argument(
         "--prefer",

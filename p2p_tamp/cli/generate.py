@@ -31,6 +31,15 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     gen.add_argument("--depth-noise", type=float, default=0.0, help="depth noise std (m)")
     gen.add_argument(
+        "--probes",
+        type=int,
+        default=0,
+        metavar="P",
+        help="a placements dataset: P pick-and-place probes per observed state, each labelled "
+        "with how deep the objects interpenetrate right after it (for p2p "
+        "train-interpenetration); --transitions counts the probes",
+    )
+    gen.add_argument(
         "--weight",
         action="append",
         default=[],
@@ -52,6 +61,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from p2p_tamp.data.generate import GenerateConfig, generate
+    from p2p_tamp.vocabulary import PENETRATION_TOLERANCE
 
     config = GenerateConfig(
         task=args.task,
@@ -62,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         horizon=args.horizon,
         mask_kernel=args.mask_kernel,
         depth_noise_std=args.depth_noise,
+        probes=args.probes,
         primitive_weights=tuple(_weight(text) for text in args.weight),
     )
     manifest = generate(
@@ -73,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     )
     dropped = {
         k: sum(s.stats.get(k, 0) for s in manifest.shards)
-        for k in ("attempted", "slipped", "hidden", "unstable")
+        for k in ("attempted", "slipped", "hidden", "unstable", "interpenetrating")
     }
     payload = {
         "status": "ok" if manifest.complete else "incomplete",
@@ -88,6 +99,13 @@ def run(args: argparse.Namespace) -> int:
         f"({dropped['attempted']} primitives executed; dropped {dropped['slipped']} that slipped, "
         f"{dropped['hidden']} with a hidden segment; {dropped['unstable']} kept were unstable)"
     )
+    if config.probes:
+        human = (
+            f"{args.out}: {manifest.written} placements in {len(manifest.shards)} shards "
+            f"({dropped['interpenetrating']} interpenetrate by more than "
+            f"{PENETRATION_TOLERANCE * 1000:.0f} mm; {dropped['hidden']} states dropped with a "
+            "hidden segment)"
+        )
     emit(args, payload, human)
     return EXIT_OK
 

@@ -40,11 +40,12 @@ def run(args: argparse.Namespace) -> int:
 
     from p2p_tamp.model.checkpoint import load_checkpoint
     from p2p_tamp.model.extent import save_extent_decoder
-    from p2p_tamp.training.extent import ExtentTrainConfig, extent_samples, train_extent
+    from p2p_tamp.training.extent import extent_samples, train_extent
+    from p2p_tamp.training.heads import HeadTrainConfig
 
     if args.threads:
         torch.set_num_threads(args.threads)
-    config = ExtentTrainConfig(
+    config = HeadTrainConfig(
         epochs=args.epochs, lr=args.lr, seed=args.seed, hidden=tuple(args.hidden)
     )
     model = load_checkpoint(args.model).model

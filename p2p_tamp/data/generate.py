@@ -15,14 +15,14 @@ from __future__ import annotations
 import math
 import multiprocessing
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Final, TextIO
 
 import numpy as np
 
-from p2p_tamp.data.policy import PRIMITIVE_WEIGHTS, random_action
+from p2p_tamp.data.policy import PRIMITIVE_WEIGHTS, probe_placement, random_action
 from p2p_tamp.data.shards import (
     SCHEMA_VERSION,
     Manifest,
@@ -37,10 +37,11 @@ from p2p_tamp.data.shards import (
 from p2p_tamp.files import atomic_write_bytes
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
+from p2p_tamp.sim.execution import PrimitiveResult
 from p2p_tamp.sim.generate import TASKS, random_scene
 from p2p_tamp.sim.world import World
 from p2p_tamp.translate import encode_action, pad_slots
-from p2p_tamp.vocabulary import MAX_OBJECTS, PlanStep
+from p2p_tamp.vocabulary import MAX_OBJECTS, PENETRATION_TOLERANCE, PlanStep
 
 #: Drop a step when the moved object's xy ends farther than this from the command (m).
 MAX_SLIP: Final = 0.03
@@ -74,6 +75,10 @@ class GenerateConfig:
     #: Overrides of the random policy's primitive weights (data.policy.PRIMITIVE_WEIGHTS), e.g.
     #: (("open", 0.4), ("close", 0.4)) for a dataset rich in drawer motions.
     primitive_weights: tuple[tuple[str, float], ...] = ()
+    #: ≥ 1: a placements dataset instead (`data.shards.PLACEMENT_KEYS`): this many
+    #: pick-and-place probes (`data.policy.probe_placement`) per observed state; `transitions`
+    #: counts the probes.
+    probes: int = 0
 
     def __post_init__(self) -> None:
         if self.task not in TASK_CHOICES:
@@ -83,6 +88,10 @@ class GenerateConfig:
                 raise ValueError(f"{key}: must be at least 1, got {getattr(self, key)}")
         if not 0 <= self.horizon <= 16:
             raise ValueError(f"horizon: must be in 0..16, got {self.horizon}")
+        if not 0 <= self.probes <= 64:
+            raise ValueError(f"probes: must be in 0..64, got {self.probes}")
+        if self.probes and self.horizon:
+            raise ValueError("probes: a placements dataset has no horizon; leave horizon at 0")
         if self.mask_kernel not in (0, 5, 10):
             raise ValueError(f"mask_kernel: must be 0, 5 or 10, got {self.mask_kernel}")
         if self.depth_noise_std < 0:
@@ -105,6 +114,8 @@ class GenerateConfig:
 
     @property
     def kind(self) -> str:
+        if self.probes:
+            return "placements"
         return "trajectories" if self.horizon else "transitions"
 
     def settings(self) -> dict[str, object]:
@@ -114,6 +125,8 @@ class GenerateConfig:
         settings = {k: values[k] for k in keys}
         if self.primitive_weights:  # absent by default, so older manifests still resume
             settings["primitive_weights"] = self.weights
+        if self.probes:
+            settings["probes"] = self.probes
         return settings
 
     def shard_counts(self) -> list[int]:
@@ -167,11 +180,13 @@ class _Step:
     surface: int
     params: np.ndarray  # (MAX_PARAMETERS,) float32
     stable: bool
+    overlap: np.ndarray  # (M, M) float32 overlap (m) between segments right after the teleport
 
 
-def _encode(names: tuple[str, ...], action: PlanStep, stable: bool) -> _Step:
+def _encode(names: tuple[str, ...], action: PlanStep, result: PrimitiveResult) -> _Step:
     row = encode_action(names, action.primitive, action.object, action.target, action.params)
-    return _Step(row.primitive, row.moved, row.surface, row.params, stable)
+    overlap = pad_slots(result.overlaps, (0, 1))
+    return _Step(row.primitive, row.moved, row.surface, row.params, result.stable, overlap)
 
 
 @dataclass(frozen=True)
@@ -183,16 +198,12 @@ class _Chain:
     actions: tuple[_Step, ...]
 
 
-def _chains(
-    config: GenerateConfig, rng: np.random.Generator, count: int, stats: dict[str, int]
-) -> Iterator[_Chain]:
-    """Yield `count` chains of max(horizon, 1) consecutive kept steps."""
-    length = max(config.horizon, 1)
-    weights = config.weights
-    produced = 0
+def _worlds(config: GenerateConfig, rng: np.random.Generator) -> Generator[World, None, None]:
+    """One world, reset to a fresh random scene of `config.task` at every next(); closed when
+    the generator is."""
     world: World | None = None
     try:
-        while produced < count:
+        while True:
             task = config.task if config.task != "mixed" else TASKS[int(rng.integers(len(TASKS)))]
             lo, hi = OBJECT_COUNTS[task]
             scene = random_scene(task, int(rng.integers(lo, hi + 1)), rng)
@@ -200,6 +211,23 @@ def _chains(
                 world = World(scene, validate=False)  # random_scene validated it
             else:
                 world.reset(scene, validate=False)
+            yield world
+    finally:
+        if world is not None:
+            world.close()
+
+
+def _chains(
+    config: GenerateConfig, rng: np.random.Generator, count: int, stats: dict[str, int]
+) -> Iterator[_Chain]:
+    """Yield `count` chains of max(horizon, 1) consecutive kept steps."""
+    length = max(config.horizon, 1)
+    weights = config.weights
+    produced = 0
+    worlds = _worlds(config, rng)
+    try:
+        while produced < count:
+            world = next(worlds)
             names = world.object_names
             states: list[_State] = []
             actions: list[_Step] = []
@@ -220,7 +248,7 @@ def _chains(
                     stats["hidden"] += 1
                     break
                 states.append(state)
-                actions.append(_encode(names, action, result.stable))
+                actions.append(_encode(names, action, result))
                 stats["unstable"] += int(not result.stable)
                 state = after
                 if len(actions) == length:
@@ -230,8 +258,42 @@ def _chains(
                     if produced >= count:
                         break
     finally:
-        if world is not None:
-            world.close()
+        worlds.close()
+
+
+def _placements(
+    config: GenerateConfig, rng: np.random.Generator, count: int, stats: dict[str, int]
+) -> Iterator[tuple[tuple[str, ...], _State, _Step]]:
+    """Yield `count` probes: `config.probes` placements judged per observed state
+    (`World.probe`), then a random action executed to reach the next state of the scene."""
+    produced = 0
+    worlds = _worlds(config, rng)
+    try:
+        while produced < count:
+            world = next(worlds)
+            names = world.object_names
+            for _ in range(STEPS_PER_SCENE):
+                state = _observe(world, rng, config)
+                if state is None:
+                    stats["hidden"] += 1
+                    break
+                for _ in range(min(config.probes, count - produced)):
+                    action = probe_placement(world, rng)
+                    overlaps = world.probe(action)
+                    row = encode_action(
+                        names, action.primitive, action.object, action.target, action.params
+                    )
+                    stats["attempted"] += 1
+                    stats["interpenetrating"] += int(overlaps.max() > PENETRATION_TOLERANCE)
+                    overlap = pad_slots(overlaps, (0, 1))
+                    step = _Step(row.primitive, row.moved, row.surface, row.params, True, overlap)
+                    yield names, state, step
+                    produced += 1
+                if produced >= count:
+                    break
+                world.apply_action(random_action(world, rng, config.weights))
+    finally:
+        worlds.close()
 
 
 def _names_row(names: tuple[str, ...]) -> np.ndarray:
@@ -244,6 +306,11 @@ def generate_shard(
     """One shard's arrays (`count` records, deterministic in (seed, index)) and its drop counts."""
     rng = np.random.default_rng(shard_seed(config.seed, index))
     stats = {"attempted": 0, "slipped": 0, "hidden": 0, "unstable": 0}
+    if config.probes:
+        stats["interpenetrating"] = 0
+        arrays = _placement_arrays(list(_placements(config, rng, count, stats)))
+        stats["kept"] = count
+        return arrays, stats
     chains = list(_chains(config, rng, count, stats))
     mask = np.stack([np.arange(MAX_OBJECTS) < len(c.names) for c in chains])
     names = np.stack([_names_row(c.names) for c in chains])
@@ -259,18 +326,35 @@ def generate_shard(
         for field in ("points", "positions", "unary", "spatial", "feasibility", "boxes"):
             arrays[f"{field}_t"] = per_state(field, slice(0, 1))[:, 0]
             arrays[f"{field}_t1"] = per_state(field, slice(1, 2))[:, 0]
-        for field in ("primitive", "moved", "surface", "params", "stable"):
+        for field in ("primitive", "moved", "surface", "params", "stable", "overlap"):
             arrays[field] = per_action(field)[:, 0]
     else:
         arrays = {"mask": mask, "names": names}
         for field in ("points", "positions", "unary", "spatial", "feasibility", "boxes"):
             arrays[field] = per_state(field, slice(None))
-        for field in ("primitive", "moved", "surface", "params", "stable"):
+        for field in ("primitive", "moved", "surface", "params", "stable", "overlap"):
             arrays[field] = per_action(field)
     for key in ("primitive", "moved", "surface"):
         arrays[key] = arrays[key].astype(np.int64)
     stats["kept"] = count * max(config.horizon, 1)
     return arrays, stats
+
+
+def _placement_arrays(
+    probes: list[tuple[tuple[str, ...], _State, _Step]],
+) -> dict[str, np.ndarray]:
+    """A placements shard's arrays (`data.shards.PLACEMENT_KEYS`) from its probes."""
+    arrays = {
+        "mask": np.stack([np.arange(MAX_OBJECTS) < len(names) for names, _, _ in probes]),
+        "names": np.stack([_names_row(names) for names, _, _ in probes]),
+    }
+    for field in ("points", "positions", "unary", "spatial", "boxes"):
+        arrays[field] = np.stack([getattr(state, field) for _, state, _ in probes])
+    for field in ("primitive", "moved", "surface", "params", "overlap"):
+        arrays[field] = np.stack([getattr(step, field) for _, _, step in probes])
+    for key in ("primitive", "moved", "surface"):
+        arrays[key] = arrays[key].astype(np.int64)
+    return arrays
 
 
 def _work(job: tuple[GenerateConfig, Path, int, int]) -> ShardInfo:

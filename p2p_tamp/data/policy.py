@@ -117,3 +117,40 @@ def _sample_on(
     lo, hi = lo + half, hi - half
     hi = np.maximum(hi, lo)
     return (float(rng.uniform(lo[0], hi[0])), float(rng.uniform(lo[1], hi[1])))
+
+
+#: Probes (`probe_placement`): the share placed beside another object on the target, and how far
+#: beyond touching (m, per axis) such a placement may fall.
+NEAR_SHARE: Final = 0.8
+NEAR_REACH: Final = 0.02
+
+
+def probe_placement(world: World, rng: np.random.Generator) -> PlanStep:
+    """A pick_and_place to probe for interpenetration (`World.probe`): a random movable object
+    onto the table or a shelf (or an open drawer), with NEAR_SHARE of the placements drawn
+    within NEAR_REACH of touching another object on that target, the rest uniform over it as
+    `random_action` draws them. Near placements are where a CEM's candidates are judged."""
+    scene = world.scene
+    movable = world.movable_names
+    obj = movable[int(rng.integers(len(movable)))]
+    containers = {o.name for o in scene.objects if o.cls in CONTAINER_CLASSES}
+    targets = [t for t in _place_targets(world, scene, obj) if t[0] not in containers]
+    target = _draw(rng, targets)
+    lower, upper = world.aabbs((*movable, target))
+    centres, half = (lower + upper)[:, :2] / 2, (upper - lower)[:, :2] / 2
+    lo, hi = lower[-1, :2], upper[-1, :2]
+    i = movable.index(obj)
+    beside = [
+        j
+        for j in range(len(movable))
+        if j != i
+        and np.all((centres[j] >= lo) & (centres[j] <= hi))
+        and abs(lower[j, 2] - upper[-1, 2]) < NEAR_REACH  # resting on the target's top
+    ]
+    if beside and rng.random() < NEAR_SHARE:
+        j = beside[int(rng.integers(len(beside)))]
+        reach = half[i] + half[j] + NEAR_REACH
+        x, y = centres[j] + rng.uniform(-reach, reach)
+        return PlanStep("pick_and_place", obj, target, (float(x), float(y)))
+    x, y = _sample_on(world, scene, target, obj, rng)
+    return PlanStep("pick_and_place", obj, target, (x, y))

@@ -60,12 +60,36 @@ TRAJECTORY_KEYS = (
     "stable",  # (N, H)
     "names",  # (N, M)
 )
-KEYS = {"transitions": TRANSITION_KEYS, "trajectories": TRAJECTORY_KEYS}
+# "placements" (pick-and-place probes, `p2p generate --probes`): N observed states, one
+# placement each, and how deep every two objects interpenetrate right after its teleport (the
+# physics is not stepped, the world is put back):
+PLACEMENT_KEYS = (
+    "points",  # (N, M, 128, 3)
+    "positions",  # (N, M, 3)
+    "mask",  # (N, M)
+    "unary",  # (N, M, 3)
+    "spatial",  # (N, M, M, 9)
+    "boxes",  # (N, M, 2, 3) exact AABBs before the placement
+    "primitive",  # (N,) always pick_and_place
+    "moved",  # (N,)
+    "surface",  # (N,)
+    "params",  # (N, MAX_PARAMETERS)
+    "overlap",  # (N, M, M) float32 metres, ≥ 0
+    "names",  # (N, M)
+)
+KEYS = {
+    "transitions": TRANSITION_KEYS,
+    "trajectories": TRAJECTORY_KEYS,
+    "placements": PLACEMENT_KEYS,
+}
 # Arrays that datasets made since 2026-12-24 hold and older ones lack; read where every shard has
-# them. The exact AABBs (lower, upper corners; padding 0), world frame, metres:
+# them. The exact AABBs (lower, upper corners; padding 0), world frame, metres; and "overlap",
+# how deep (m, ≥ 0) two objects interpenetrate right after the action's teleport, before the
+# physics settles (since 2026-12-25):
 OPTIONAL_KEYS = {
-    "transitions": ("boxes_t", "boxes_t1"),  # (N, M, 2, 3) float32
-    "trajectories": ("boxes",),  # (N, H+1, M, 2, 3)
+    "transitions": ("boxes_t", "boxes_t1", "overlap"),  # (N, M, 2, 3) float32; (N, M, M)
+    "trajectories": ("boxes", "overlap"),  # (N, H+1, M, 2, 3); (N, H, M, M)
+    "placements": (),
 }
 
 
@@ -89,7 +113,7 @@ class Manifest:
     """What a dataset directory holds: schema, generation settings, and the shards written so far."""
 
     schema_version: int
-    kind: str  # "transitions" or "trajectories"
+    kind: str  # "transitions", "trajectories" or "placements"
     task: str
     seed: int
     transitions: int  # requested total

@@ -5,6 +5,10 @@ Constraints, per candidate and step t (the step's action a_t):
   threshold in z_t, i.e. some other object blocks it (blocking_behind ∨ blocking_inside);
 * ``collision``: after a_t the placed object's predicted footprint comes within the clearance of
   another movable object's footprint (and their z ranges overlap), objects inside it excepted;
+* ``interpenetration`` (the learned checker, `OptimisationProblem.checker`): after a_t the
+  checkpoint's interpenetration decoder (`model.interpenetration`), reading the rollout's
+  latents and the moved clouds' boxes, puts the placed object into another movable object
+  with a probability above its calibrated threshold, objects inside it excepted;
 * ``off-surface``: after a_t the placed object's box leaves its target's free region.
 A footprint is the object's xy rectangle (`OptimisationProblem.extents`: the cloud's
 minimum-area rectangle, orientation searched in 5° steps, or `learned_extents`), moved by
@@ -36,11 +40,10 @@ from p2p_tamp.symbolic.records import Fact
 from p2p_tamp.translate import action_rows
 from p2p_tamp.vocabulary import SPATIAL_PREDICATES
 
-CONSTRAINTS: Final = ("blocked", "collision", "contact", "off-surface")
+CONSTRAINTS: Final = ("blocked", "collision", "interpenetration", "off-surface")
 #: How far a placed footprint may stick out of its region (m).
 SURFACE_TOLERANCE: Final = 0.01
 _TRANSLATIONS: Final = ("pick_and_place", "pick_and_toss")
-_CONTACT: Final = SPATIAL_PREDICATES.index("contact")
 _INSIDE: Final = SPATIAL_PREDICATES.index("inside")
 
 
@@ -125,39 +128,56 @@ def evaluate(
     learned = problem.checker in ("learned", "both")
     measured = geometric or room
 
-    def contact_after(s: int, rows: Tensor, rel: Relations) -> None:
-        """The learned checker for step s, from `rel` decoded after it: contact between the
-        placed object and another movable one (not its target, nothing inside it)."""
-        step = problem.steps[s]
-        if step.primitive not in _TRANSLATIONS or step.region is None:
-            return
+    decoder = problem.interpenetration
+    if learned and decoder is None:
+        raise ValueError(
+            "the learned checker needs the checkpoint's interpenetration decoder "
+            "(OptimisationProblem.interpenetration)"
+        )
+    cloud_low, cloud_high = detection.scene.points[0].amin(1), detection.scene.points[0].amax(1)
+
+    def interpenetration(t: int, rows: Tensor, rel: Relations, moved: Tensor, z: Tensor) -> None:
+        """The learned checker for placement step t: the decoder on the latents z (K', M, D)
+        and the clouds' boxes after it, against every other movable object (not the target,
+        nothing inside the placed one)."""
+        assert decoder is not None
+        step = problem.steps[t]
         m = names.index(step.obj)
         others = movable.clone()
         others[m] = False
         if step.target in names:
             others[names.index(step.target)] = False
         carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # inside(o, m)
-        contact = rel.spatial[:, m, :, _CONTACT]  # contact(m, o) (K', M)
         near = others & ~carried
-        violations["contact"][rows, s] = ((contact > thresholds.contact) & near).any(-1)
-        shortfall[rows] += ((contact - thresholds.contact).clamp(min=0) * near).sum(-1)
+        p = decoder.probability(z, m, cloud_low + moved, cloud_high + moved)  # (K', M)
+        threshold = decoder.config.threshold
+        violations["interpenetration"][rows, t] = ((p > threshold) & near).any(-1)
+        shortfall[rows] += ((p - threshold).clamp(min=0) * near).sum(-1)
 
-    def check(t: int, rows: Tensor, rel: Relations, moved: Tensor) -> Tensor:
-        """Step t's constraints for candidates `rows`, from the relations before it and the
-        displacements (K', M, 3) after it; the rows to roll on. The relations before step t
-        are those after step t − 1: the learned checker judges the step before."""
+    def check(
+        t: int, rows: Tensor, rel: Relations, moved: Tensor, z: Tensor | None = None
+    ) -> Tensor:
+        """Step t's constraints for candidates `rows`, from the relations before it, the
+        displacements (K', M, 3) and the latents after it; the rows to roll on."""
         step = problem.steps[t]
         m = names.index(step.obj)
-        if learned and t > 0:
-            contact_after(t - 1, rows, rel)
+        placement = step.primitive in _TRANSLATIONS and step.region is not None
+        if learned and placement:
+            if z is None:
+                raise ValueError(
+                    f"rollout strategy {strategy!r} gives its check no latents, which the "
+                    "learned checker reads"
+                )
+            interpenetration(t, rows, rel, moved, z)
         others = movable.clone()
         others[m] = False
         blocking = (rel.feasibility[:, :, m, 0] > thresholds.blocking_behind) | (
             rel.feasibility[:, :, m, 1] > thresholds.blocking_inside
         )
         violations["blocked"][rows, t] = (blocking & others).any(-1)
-        if step.primitive in _TRANSLATIONS and step.region is not None:
+        if placement:
             region = step.region
+            assert region is not None
             z_shift[m] = region.top - low0[m, 2]
             xy = moved[..., :2]  # (K', M, 2) since t = 1
             lift = z_shift.expand(len(rows), -1)  # (K', M)
@@ -218,8 +238,6 @@ def evaluate(
     )
     final = result.relations[-1]
     scored_relations = final if problem.scaling is None else problem.scaling.apply(final)
-    if learned:  # the last step, from the final relations (rows stopped early stay rejected)
-        contact_after(h - 1, torch.arange(k), final)
     scored, _ = scored_goal(problem)
     score = torch.ones(k)
     for fact, indices in scored:

@@ -20,6 +20,7 @@ from torch import Tensor
 
 from p2p_tamp.detect.detector import Detection
 from p2p_tamp.model.extent import ExtentDecoder
+from p2p_tamp.model.interpenetration import InterpenetrationDecoder
 from p2p_tamp.model.scaling import ScoreScaling
 from p2p_tamp.symbolic.bindings import PrimitiveStep
 from p2p_tamp.symbolic.facts import FactThresholds
@@ -71,9 +72,10 @@ EXTENTS: Final = ("cloud", "learned")
 #: Angle step (degrees) of the footprint rectangles' orientation search.
 FOOTPRINT_STEP: Final = 5.0
 #: How placements' collisions are judged: "geometric", the predicted footprints' gap against
-#: the clearance; "learned", the paper's checker (Eq. 2): the relation decoder's contact between
-#: the placed object and every other movable object, decoded after the step from the rollout,
-#: against the checkpoint's calibrated threshold; "both", either rejects.
+#: the clearance; "learned", the paper's checker (Eq. 2): the checkpoint's interpenetration
+#: decoder (`model.interpenetration`) between the placed object and every other movable
+#: object, read from the rollout's latents after the step, against its calibrated threshold;
+#: "both", either rejects.
 CHECKERS: Final = ("geometric", "learned", "both")
 
 
@@ -189,7 +191,9 @@ class OptimisationProblem:
     clearance: the gap (m) a placement must keep from every other movable object; checker:
     how a placement's collisions are judged (`CHECKERS`); extents: the objects' extents that
     the geometric checks, the bounds and the packing seed use (`EXTENTS`); scaling: the
-    checkpoint's Platt scaling of the probabilities the goal score multiplies, if it has one."""
+    checkpoint's Platt scaling of the probabilities the goal score multiplies, if it has one;
+    interpenetration: the checkpoint's interpenetration decoder, which the learned checker
+    needs."""
 
     detection: Detection
     steps: tuple[StepSpec, ...]
@@ -200,6 +204,7 @@ class OptimisationProblem:
     clearance: float = CLEARANCE
     checker: str = "geometric"
     scaling: ScoreScaling | None = None
+    interpenetration: InterpenetrationDecoder | None = None
 
     @property
     def horizon(self) -> int:
@@ -252,6 +257,7 @@ def build_problem(
     checker: str = "geometric",
     extents: Extents | None = None,
     scaling: ScoreScaling | None = None,
+    interpenetration: InterpenetrationDecoder | None = None,
 ) -> OptimisationProblem:
     """StepSpecs for `steps`. fixed_centres: xy(z) of unobserved targets (the bin);
     mapped_footprints: xy lower and upper corners of surfaces the map knows (the shelves), which
@@ -299,6 +305,10 @@ def build_problem(
     assert all(s.low.shape == (MAX_PARAMETERS,) for s in specs)
     if checker not in CHECKERS:
         raise ValueError(f"constraints: unknown {checker!r}; known: {', '.join(CHECKERS)}")
+    if checker != "geometric" and interpenetration is None:
+        raise ValueError(
+            f"constraints: {checker!r} needs the checkpoint's interpenetration decoder"
+        )
     return OptimisationProblem(
         detection,
         tuple(specs),
@@ -309,4 +319,5 @@ def build_problem(
         clearance,
         checker,
         scaling,
+        interpenetration,
     )

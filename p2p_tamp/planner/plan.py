@@ -23,6 +23,10 @@ from p2p_tamp.detect.detector import Detection
 from p2p_tamp.detect.state import detect_scene, symbolic_state
 from p2p_tamp.model.checkpoint import LoadedCheckpoint, load_checkpoint
 from p2p_tamp.model.extent import ExtentDecoder, load_extent_decoder
+from p2p_tamp.model.interpenetration import (
+    InterpenetrationDecoder,
+    load_interpenetration_decoder,
+)
 from p2p_tamp.model.scaling import ScoreScaling
 from p2p_tamp.optimise.cem import CemConfig, OptimiseResult, OptimiseStatus
 from p2p_tamp.optimise.evaluate import scored_goal
@@ -86,7 +90,7 @@ class PlannerConfig:
     shelves) as surfaces, drawers not at all; clearance: the gap (m) the optimiser keeps between
     a placed object's predicted footprint and every other movable object's; constraints: how
     placements' collisions are judged (`optimise.problem.CHECKERS`: the footprints' gap, the
-    relation decoder's contact, or both); prefer: which skeleton is planned (`PREFERENCES`);
+    checkpoint's interpenetration decoder, or both); prefer: which skeleton is planned (`PREFERENCES`);
     extents: where the optimiser takes objects' extents from (`optimise.problem.EXTENTS`: the
     clouds, or the checkpoint's extent decoder)."""
 
@@ -149,6 +153,11 @@ class Planner:
         if config.extents == "learned":
             self.extent_decoder = load_extent_decoder(
                 directory, self.checkpoint.model.config.feature_dim
+            )
+        self.interpenetration: InterpenetrationDecoder | None = None
+        if config.constraints != "geometric":
+            self.interpenetration = load_interpenetration_decoder(
+                directory, self.checkpoint.model.config.latent_dim
             )
 
     def clouds(self, problem: PlanningProblem, observation: Observation, seed: int) -> SceneClouds:
@@ -242,6 +251,7 @@ class Planner:
             self.config.constraints,
             extents,
             self.scaling,
+            self.interpenetration,
         )
 
     def plan(

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Final
+from typing import Final, Protocol
 
 import torch
 from torch import Tensor
@@ -45,10 +45,23 @@ class RolloutResult:
     points_final: Tensor | None  # hybrid only: the moved clouds o_H+1
 
 
-#: Called after every step t (0-based) with the rows still rolled out (K',) (indices into the K
-#: candidates), the relations decoded before the step and the displacements (K', M, 3) since
-#: t = 1 after it; returns (K',) bool: the rows to roll on (the others stop).
-StepCheck = Callable[[int, Tensor, Relations, Tensor], Tensor]
+class StepCheck(Protocol):
+    """Called after every step t (0-based) with the rows still rolled out (K',) (indices into
+    the K candidates), the relations decoded before the step, the displacements (K', M, 3)
+    since t = 1 after it, and the latents z (K', M, D) after it (None from a strategy that
+    has none to give; the learned constraint checker needs them); returns (K',) bool: the rows
+    to roll on (the others stop)."""
+
+    def __call__(
+        self,
+        t: int,
+        rows: Tensor,
+        relations: Relations,
+        displacement: Tensor,
+        z: Tensor | None = None,
+        /,
+    ) -> Tensor: ...
+
 
 #: (model, points, mask, actions, slots, features, articulated, shared, check): articulated (M,)
 #: bool; shared, when the K candidates start from one observation, points[0] (the hybrid
@@ -146,15 +159,20 @@ class _Trace:
         self.states = [(self.rows, relations, displacement)]
 
     def step(
-        self, check: StepCheck | None, t: int, relations: Relations, displacement: Tensor
+        self,
+        check: StepCheck | None,
+        t: int,
+        relations: Relations,
+        displacement: Tensor,
+        z: Tensor | None = None,
     ) -> Tensor | None:
-        """Record the state after step t and run `check`: the (K',) rows to keep when it stops
-        some, else None."""
+        """Record the state after step t (its latents z, where the strategy has them) and run
+        `check`: the (K',) rows to keep when it stops some, else None."""
         before, self.current = self.current, relations
         self.states.append((self.rows, relations, displacement))
         if check is None:
             return None
-        keep = check(t, self.rows, before, displacement)
+        keep = check(t, self.rows, before, displacement, z)
         if bool(keep.all()):
             return None
         self.rows, self.current = self.rows[keep], _relation_rows(relations, keep)
@@ -218,7 +236,7 @@ def hybrid_rollout(
             latent = torch.where(moving[..., None], out.z_next, z)
             encoded = torch.where((articulated & mask)[..., None], latent, encoded)
         z = encoded
-        keep = trace.step(check, t, model.decode(z), _centres(points) - start)
+        keep = trace.step(check, t, model.decode(z), _centres(points) - start, z)
         if keep is not None:
             points, mask, slots, features, z, start = (
                 v[keep] for v in (points, mask, slots, features, z, start)
@@ -252,7 +270,7 @@ def latent_rollout(
         z = out.z_next * mask.unsqueeze(-1).to(out.z_next.dtype)
         displacement = displacement.clone()
         displacement[..., :2] += out.dp
-        keep = trace.step(check, t, model.decode(z), displacement)
+        keep = trace.step(check, t, model.decode(z), displacement, z)
         if keep is not None:
             points, mask, slots, z, displacement = (
                 v[keep] for v in (points, mask, slots, z, displacement)
@@ -289,7 +307,7 @@ def commanded_rollout(
         displacement[rows, moved, :2] = torch.where(
             translate.unsqueeze(-1), target, displacement[rows, moved, :2]
         )
-        keep = trace.step(check, t, trace.current, displacement)
+        keep = trace.step(check, t, trace.current, displacement, z)
         if keep is not None:
             start, displacement, z = start[keep], displacement[keep], z[keep]
     return trace.result(z, None)

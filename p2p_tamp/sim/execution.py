@@ -7,7 +7,7 @@ bodies, so it is the world's method, and this module imports nothing of the worl
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Final
 
 import numpy as np
@@ -26,7 +26,6 @@ PLACE_CLEARANCE: Final = 0.002
 FALL_DROP: Final = 0.02
 FALL_TILT_DEG: Final = 20.0
 DISTURB_DISTANCE: Final = 0.01
-PENETRATION_TOLERANCE: Final = 0.005
 
 
 @dataclass(frozen=True)
@@ -37,7 +36,9 @@ class PrimitiveResult:
     commanded / achieved: (x, y, z) of the manipulated object after the teleport and after
     settling; penetration: deepest overlap (m) between bodies right after the teleport;
     fell: objects that dropped or tipped while settling; disturbed: objects other than ``moved``
-    that moved while settling; stable: nothing fell and no overlap beyond the tolerance.
+    that moved while settling; stable: nothing fell and no overlap beyond the tolerance;
+    overlaps: (S, S) overlap (m, ≥ 0) between every two segments right after the teleport, in
+    the order of ``World.object_names`` (what a learned interpenetration predicate is taught).
     """
 
     action: PlanStep
@@ -48,6 +49,7 @@ class PrimitiveResult:
     fell: tuple[str, ...]
     disturbed: tuple[str, ...]
     stable: bool
+    overlaps: np.ndarray = field(compare=False, repr=False)
 
 
 def tilt_deg(q0: np.ndarray, q1: np.ndarray) -> float:

@@ -18,10 +18,10 @@ from p2p_tamp.planner.records import PlanStep
 from p2p_tamp.planner.robot import Executed, LookAt
 from p2p_tamp.sim.camera import look_at_camera
 from p2p_tamp.sim.environment import DRAWER, environment_parts
-from p2p_tamp.sim.execution import PENETRATION_TOLERANCE
 from p2p_tamp.sim.scene import CameraSpec, Scene
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.records import Fact
+from p2p_tamp.vocabulary import PENETRATION_TOLERANCE
 
 
 def scene_map(scene: Scene) -> SceneMap:

@@ -38,7 +38,6 @@ from p2p_tamp.sim.execution import (
     DISTURB_DISTANCE,
     FALL_DROP,
     FALL_TILT_DEG,
-    PENETRATION_TOLERANCE,
     PLACE_CLEARANCE,
     SETTLE_STEPS,
     PrimitiveResult,
@@ -48,7 +47,7 @@ from p2p_tamp.sim.geometry import CONTAINER_CLASSES, body_distance, hull_aabbs
 from p2p_tamp.sim.predicates import CONTACT_DISTANCE, TrueRelations, compute_relations, pddl_facts
 from p2p_tamp.sim.scene import CameraSpec, Scene, validate_scene
 from p2p_tamp.symbolic.records import Fact
-from p2p_tamp.vocabulary import PRIMITIVE_PARAMETERS, PRIMITIVES, PlanStep
+from p2p_tamp.vocabulary import PENETRATION_TOLERANCE, PRIMITIVE_PARAMETERS, PRIMITIVES, PlanStep
 
 __all__ = ["Observation", "PrimitiveResult", "World"]
 
@@ -395,33 +394,16 @@ class World:
             raise ValueError(f"{primitive} takes {expected} parameters, got {len(action.params)}")
         params = tuple(float(v) for v in action.params)
         action = PlanStep(primitive, obj, action.target, params)
-        rel = self._fact_relations()
-        names = rel.names
-        inside = rel.relation("inside")
-        on = rel.relation("above") & rel.relation("contact")
-        movable = rel.relation("movable")
-        part = self._part(obj)
         start_quat = {pt.name: pt.quat.copy() for pt in self._movable_parts()}
         if primitive in ("pick_and_place", "pick_and_toss"):
-            if not part.movable:
-                raise ValueError(f"{primitive}: {obj!r} is not movable")
-            support = self._part(target)
-            if support is part:
-                raise ValueError(f"{primitive}: cannot place {obj!r} on itself")
-            lower, upper = self.aabbs((obj, target))
-            # The body origin need not be the centre of its world AABB (a tilted mesh).
-            bottom_to_origin = part.position[2] - lower[0, 2]
-            if support.movable and support.cls not in CONTAINER_CLASSES:
-                top = upper[1, 2]  # stacking on an object: its top face
-            else:
-                top = lower[1, 2] + support.support
-            goal = np.array([params[0], params[1], top + bottom_to_origin + PLACE_CLEARANCE])
-            delta = goal - part.position
-            carried = [names[i] for i in np.flatnonzero(inside[:, names.index(obj)])]
-            moved = (obj, *carried)
-            for name in moved:
-                self._shift(name, delta)
+            moved, goal = self._teleport(primitive, obj, target, params)
         else:
+            rel = self._fact_relations()
+            names = rel.names
+            inside = rel.relation("inside")
+            on = rel.relation("above") & rel.relation("contact")
+            movable = rel.relation("movable")
+            part = self._part(obj)
             if part.cls != "drawer":
                 raise ValueError(f"{primitive}: {obj!r} is not a drawer")
             sign = 1.0 if primitive == "open" else -1.0
@@ -436,7 +418,7 @@ class World:
             for name in moved:
                 self._shift(name, shift)
             goal = part.position.copy()
-        penetration = self._penetration(moved)
+        penetration, overlaps = self._penetration(moved)
         commanded = goal.copy()
         after_teleport = {pt.name: pt.position.copy() for pt in self._movable_parts()}
         fell, disturbed = self._settle_and_compare(after_teleport, start_quat, moved)
@@ -450,7 +432,50 @@ class World:
             tuple(fell),
             tuple(disturbed),
             not fell and penetration <= PENETRATION_TOLERANCE,
+            overlaps,
         )
+
+    def probe(self, action: PlanStep) -> np.ndarray:
+        """The (S, S) segment overlaps (m, ≥ 0, `PrimitiveResult.overlaps`) right after
+        pick_and_place ``action``'s teleport, without settling; the world is put back as it was.
+        What a learned interpenetration predicate is taught, at placements a CEM would try."""
+        if action.primitive != "pick_and_place" or action.target is None:
+            raise ValueError(f"probe: only pick_and_place is probed, got {action.primitive}")
+        before = {pt.name: (pt.position.copy(), pt.quat.copy()) for pt in self._movable_parts()}
+        moved, _ = self._teleport(action.primitive, action.object, action.target, action.params)
+        try:
+            return self._penetration(moved)[1]
+        finally:
+            for name in moved:
+                set_pose(self._client, self._part(name), *before[name])
+
+    def _teleport(
+        self, primitive: str, obj: str, target: str, params: tuple[float, ...]
+    ) -> tuple[tuple[str, ...], np.ndarray]:
+        """Put ``obj``'s centre at params' (x, y) on ``target``'s support, and what is inside it
+        with it; the objects moved and obj's new position."""
+        part = self._part(obj)
+        if not part.movable:
+            raise ValueError(f"{primitive}: {obj!r} is not movable")
+        support = self._part(target)
+        if support is part:
+            raise ValueError(f"{primitive}: cannot place {obj!r} on itself")
+        rel = self._fact_relations()
+        lower, upper = self.aabbs((obj, target))
+        # The body origin need not be the centre of its world AABB (a tilted mesh).
+        bottom_to_origin = part.position[2] - lower[0, 2]
+        if support.movable and support.cls not in CONTAINER_CLASSES:
+            top = upper[1, 2]  # stacking on an object: its top face
+        else:
+            top = lower[1, 2] + support.support
+        goal = np.array([params[0], params[1], top + bottom_to_origin + PLACE_CLEARANCE])
+        delta = goal - part.position
+        inside = rel.relation("inside")
+        carried = [rel.names[i] for i in np.flatnonzero(inside[:, rel.names.index(obj)])]
+        moved = (obj, *carried)
+        for name in moved:
+            self._shift(name, delta)
+        return moved, goal
 
     def _settle_and_compare(
         self,
@@ -502,10 +527,11 @@ class World:
         for part in self._movable_parts():
             read_pose(self._client, part)
 
-    def _penetration(self, names: tuple[str, ...]) -> float:
-        """Deepest overlap (m, ≥ 0) between the bodies ``names`` and any other body."""
-        if not names:
-            return 0.0
-        everything = tuple(range(len(self._parts)))
-        dist = self._distances(everything)
-        return float(max(0.0, -dist[[self._index[n] for n in names]].min()))
+    def _penetration(self, names: tuple[str, ...]) -> tuple[float, np.ndarray]:
+        """Deepest overlap (m, ≥ 0) between the bodies ``names`` and any other body, and the
+        (S, S) overlaps (m, ≥ 0) between the segments."""
+        dist = self._distances(tuple(range(len(self._parts))))
+        overlap = np.maximum(0.0, -dist)  # +inf (not evaluated: far apart) gives 0
+        segments = np.ix_(self._segments, self._segments)
+        deepest = overlap[[self._index[n] for n in names]].max() if names else 0.0
+        return float(deepest), overlap[segments].astype(np.float32)

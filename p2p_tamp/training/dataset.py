@@ -7,9 +7,9 @@ from pathlib import Path
 from p2p_tamp.data.shards import ShardError, read_dataset
 from p2p_tamp.training.batch import TransitionBatch
 
-#: Shard arrays that are bookkeeping, or labels of the extent decoder alone
-#: (p2p_tamp.training.extent), not the RD model's inputs or labels.
-_NOT_TRAINED_ON = ("stable", "names", "boxes_t", "boxes_t1")
+#: Shard arrays that are bookkeeping, or labels of the extent and interpenetration decoders
+#: alone (p2p_tamp.training.extent, .interpenetration), not the RD model's inputs or labels.
+_NOT_TRAINED_ON = ("stable", "names", "boxes_t", "boxes_t1", "overlap")
 
 
 def load_transitions(directory: Path | str, skip_corrupt: bool = False) -> TransitionBatch:

@@ -23,6 +23,7 @@ from p2p_tamp.data.shards import ShardError, read_dataset
 from p2p_tamp.model.extent import ExtentConfig, ExtentDecoder
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.progress import ProgressBar
+from p2p_tamp.training.heads import HeadTrainConfig, fit
 from p2p_tamp.vocabulary import UNARY_PREDICATES
 
 _MOVABLE = UNARY_PREDICATES.index("movable")
@@ -40,22 +41,6 @@ class ExtentSamples:
 
     def __len__(self) -> int:
         return len(self.points)
-
-
-@dataclass(frozen=True)
-class ExtentTrainConfig:
-    epochs: int = 40
-    batch_size: int = 256
-    lr: float = 1e-3
-    seed: int = 0
-    hidden: tuple[int, ...] = (128, 128)
-
-    def __post_init__(self) -> None:
-        if self.epochs < 1 or self.batch_size < 1 or not self.lr > 0:
-            raise ValueError(
-                f"epochs and batch_size must be ≥ 1 and lr > 0, got {self.epochs}, "
-                f"{self.batch_size}, {self.lr}"
-            )
 
 
 def extent_samples(
@@ -121,35 +106,23 @@ def train_extent(
     feature_dim: int,
     train: ExtentSamples,
     val: dict[str, ExtentSamples],
-    config: ExtentTrainConfig,
+    config: HeadTrainConfig,
     stream: TextIO | None = None,
 ) -> tuple[ExtentDecoder, dict[str, Any]]:
     """Adam with a cosine-annealed learning rate; returns the decoder and a report: per
     validation set, the median and 90th-percentile corner error (cm) of the clouds' boxes and
     of the decoder's."""
-    generator = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
     decoder = ExtentDecoder(ExtentConfig(feature_dim, config.hidden))
-    optimiser = torch.optim.Adam(decoder.parameters(), lr=config.lr)
-    steps = math.ceil(len(train) / config.batch_size)
-    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, config.epochs * steps)
-    progress = ProgressBar(config.epochs, "training the extent decoder", stream)
     start = time.perf_counter()
-    history = []
-    for epoch in range(config.epochs):
-        decoder.train()
-        order = torch.randperm(len(train), generator=generator)
-        total = 0.0
-        for i in range(steps):
-            loss = _loss(decoder, train, order[i * config.batch_size : (i + 1) * config.batch_size])
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-            schedule.step()
-            total += loss.item()
-        decoder.eval()
-        history.append(round(total / steps, 6))
-        progress.update(epoch + 1, f"loss {history[-1]:.5f}")
+    history = fit(
+        decoder,
+        lambda rows: _loss(decoder, train, rows),
+        len(train),
+        config,
+        "extent decoder",
+        stream,
+    )
     report: dict[str, Any] = {
         "samples": len(train),
         "seconds": round(time.perf_counter() - start, 1),

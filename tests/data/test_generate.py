@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from p2p_tamp.data.generate import GenerateConfig, generate, generate_shard
-from p2p_tamp.data.shards import MANIFEST, read_dataset
+from p2p_tamp.data.shards import MANIFEST, PLACEMENT_KEYS, read_dataset
 from p2p_tamp.training.dataset import load_transitions
-from p2p_tamp.vocabulary import PRIMITIVES
+from p2p_tamp.vocabulary import PENETRATION_TOLERANCE, PRIMITIVES
 
 pytestmark = pytest.mark.sim
 
@@ -43,6 +43,15 @@ def test_small_run_end_to_end(tmp_path: Path) -> None:
     offset = np.abs((low + high) / 2 - arrays["positions_t"][real])[movable]
     assert movable.any() and np.all(offset < 0.015)
     assert np.all(arrays["boxes_t1"][~real] == 0)
+    # overlaps right after the teleport: symmetric, none with itself or a padding slot, and a
+    # pick-and-place that overlaps another object by more than the tolerance is not stable
+    overlap = arrays["overlap"]
+    assert overlap.shape == (24, 8, 8) and np.all(overlap >= 0)
+    assert np.array_equal(overlap, overlap.transpose(0, 2, 1))
+    assert np.all(overlap[:, np.arange(8), np.arange(8)] == 0)
+    assert np.all(overlap[~real] == 0)
+    deepest = overlap[rows, moved].max(-1)
+    assert not arrays["stable"][rows][deepest > PENETRATION_TOLERANCE].any()
 
 
 def test_shards_are_deterministic_per_seed_and_index() -> None:
@@ -80,7 +89,25 @@ def test_trajectories_have_a_step_axis() -> None:
     assert arrays["points"].shape == (2, 4, 8, 128, 3)
     assert arrays["primitive"].shape == (2, 3)
     assert arrays["boxes"].shape == (2, 4, 8, 2, 3)
+    assert arrays["overlap"].shape == (2, 3, 8, 8)
     assert stats["kept"] == 6
+
+
+def test_placement_probes_share_their_state_and_find_overlaps() -> None:
+    """Probes of one observed state see the same clouds (the world is put back after each);
+    every probe is a pick-and-place; and most are drawn beside another object, so some of them
+    interpenetrate it."""
+    config = GenerateConfig(task="packing", probes=4, seed=2)
+    arrays, stats = generate_shard(config, 0, 24)
+    assert config.kind == "placements" and set(arrays) == set(PLACEMENT_KEYS)
+    assert np.all(arrays["primitive"] == PRIMITIVES.index("pick_and_place"))
+    assert all(np.array_equal(arrays["points"][i], arrays["points"][i + 1]) for i in (0, 1, 2))
+    assert not np.array_equal(arrays["points"][0], arrays["points"][4])  # a step was taken
+    placed = arrays["overlap"][np.arange(24), arrays["moved"]]  # (N, M)
+    assert stats["interpenetrating"] == int((placed.max(-1) > PENETRATION_TOLERANCE).sum())
+    assert 0 < stats["interpenetrating"] < 24
+    with pytest.raises(ValueError, match="probes: a placements dataset has no horizon"):
+        GenerateConfig(probes=4, horizon=2)
 
 
 @pytest.mark.parametrize(

@@ -126,7 +126,7 @@ def test_cem_reports_infeasible_when_the_region_is_too_small(setup: Setup) -> No
     assert result.rejections == {
         "blocked": (0,),
         "collision": (0,),
-        "contact": (0,),
+        "interpenetration": (0,),
         "off-surface": (result.candidates,),
     }
 

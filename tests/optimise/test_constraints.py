@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from torch import Tensor
 from p2p_tamp.detect.detector import Detection
 from p2p_tamp.model.config import ModelConfig
 from p2p_tamp.model.decoders import Relations
+from p2p_tamp.model.interpenetration import InterpenetrationConfig, InterpenetrationDecoder
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.cem import ROOM_CAP, ranking
 from p2p_tamp.optimise.evaluate import (
@@ -42,6 +44,7 @@ from p2p_tamp.optimise.problem import (
     build_problem,
     free_region,
 )
+from p2p_tamp.rollout.strategies import STRATEGIES, RolloutResult, commanded_rollout
 from p2p_tamp.symbolic.bindings import ParameterSpec, PrimitiveStep
 from p2p_tamp.symbolic.facts import FactThresholds, RelationArrays
 from p2p_tamp.symbolic.records import Fact
@@ -175,7 +178,7 @@ def test_placements_on_the_table() -> None:
     assert result == {
         "blocked": [False] * 6,
         "collision": [False, True, False, False, False, False],
-        "contact": [False] * 6,  # the learned checker is not asked by default
+        "interpenetration": [False] * 6,  # the learned checker is not asked by default
         "off-surface": [False, False, False, True, False, True],
         "feasible": [True, False, True, False, True, False],
     }, dict(zip(candidates, zip(*result.values(), strict=True), strict=True))
@@ -202,7 +205,7 @@ def test_the_margin_is_the_room_the_placements_leave() -> None:
     assert run(model, problem, [[(-0.6, -0.4)]]).margin.tolist() == [float("inf")]
     # the learned checker alone measures it only when asked (CemConfig.room)
     model, problem = problem_for([place("box_1", "table")])
-    learned = replace(problem, checker="learned")
+    learned = replace(problem, checker="learned", interpenetration=BoxOverlap())
     params = torch.zeros(1, 1, MAX_PARAMETERS)
     params[0, 0, :2] = torch.tensor([0.07, -0.2])
     assert evaluate(model, "commanded", learned, params).margin.tolist() == [float("inf")]
@@ -224,26 +227,62 @@ def test_preferring_room_ranks_the_roomier_of_two_passing_candidates_first() -> 
     assert by_room.tolist() == pytest.approx(expected, abs=1e-4)
 
 
+class BoxOverlap(InterpenetrationDecoder):
+    """An interpenetration decoder that answers from the pair's boxes alone: certain where the
+    placed object's box overlaps the other's on every axis, else certain not."""
+
+    def __init__(self) -> None:
+        super().__init__(InterpenetrationConfig(ModelConfig.small().latent_dim))
+
+    def forward(self, z_a: Tensor, z_b: Tensor, geometry: Tensor) -> Tensor:
+        overlap = (geometry[..., 9:] < 0).all(-1)  # pair_geometry's gaps along each axis
+        return torch.where(overlap, 10.0, -10.0)
+
+
 @pytest.mark.parametrize("checker", ["geometric", "learned", "both"])
-def test_the_learned_checker_reads_the_decoders_contact_after_the_step(checker: str) -> None:
-    """contact(box_1, box_2) decoded at 0.9 after every step: the learned checker rejects every
-    placement of box_1, the geometric one only the overlapping one; contact with the target
-    (the table) never counts."""
-    relations = blank_relations()
-    set_relation(relations, "contact", "box_1", "box_2", 0.9)
-    set_relation(relations, "contact", "box_1", "table", 0.9)
-    model, problem = problem_for([place("box_1", "table")], relations)
-    problem = replace(problem, checker=checker)
-    result = verdicts(run(model, problem, [[(-0.3, -0.3)], [(0.02, -0.2)]]))
+def test_the_learned_checker_reads_the_interpenetration_decoder_after_the_step(
+    checker: str,
+) -> None:
+    """box_1 placed onto box_2 (and, in the second candidate, beside it with 1 cm to spare):
+    the decoder's verdict after the step is the learned checker's; the target (the table) and
+    the object itself never count."""
+    model, problem = problem_for([place("box_1", "table")])
+    problem = replace(problem, checker=checker, interpenetration=BoxOverlap())
+    result = verdicts(run(model, problem, [[(0.02, -0.2)], [(0.07, -0.2)], [(-0.3, -0.3)]]))
     geometric, learned = checker in ("geometric", "both"), checker in ("learned", "both")
-    assert result["collision"] == [False, geometric]
-    assert result["contact"] == [learned, learned]
-    assert result["feasible"] == [not learned, False]
-    two = replace(problem_for([place("box_1", "table"), place("box_2", "shelf")], relations)[1],
-                  checker=checker)  # fmt: skip
-    evaluation = run(model, two, [[(-0.3, -0.3), (-0.2, 0.15)]])
-    # step 1 is judged from the relations after it, which the rollout decodes before step 2
-    assert evaluation.violations["contact"][0].tolist() == [learned, False]
+    assert result["collision"] == [geometric, False, False]
+    assert result["interpenetration"] == [learned, False, False]
+    assert result["feasible"] == [False, True, True]
+    # each step is judged after it: box_2 then placed where box_1 went collides, box_1 first not
+    two = replace(problem_for([place("box_1", "table"), place("box_2", "table")])[1],
+                  checker=checker, interpenetration=BoxOverlap())  # fmt: skip
+    evaluation = run(model, two, [[(-0.3, -0.3), (-0.3, -0.28)]])
+    assert evaluation.violations["interpenetration"][0].tolist() == [False, learned]
+
+
+def test_the_learned_checker_needs_its_decoder_and_the_rollouts_latents(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """No decoder: refused when the problem is built and when it is evaluated. A rollout
+    strategy (a plugin's) that gives its check no latents: refused, naming it."""
+    model, problem = problem_for([place("box_1", "table")])
+    with pytest.raises(ValueError, match="interpenetration decoder"):
+        run(model, replace(problem, checker="learned"), [[(0.0, -0.3)]])
+    with pytest.raises(ValueError, match="'both' needs the checkpoint's interpenetration"):
+        build_problem(problem.detection, [place("box_1", "table")], [], THRESHOLDS, MOVABLE,
+                      {}, {}, checker="both")  # fmt: skip
+
+    def without_latents(*args: Any) -> RolloutResult:
+        *head, check = args
+        return commanded_rollout(
+            *head, lambda t, rows, rel, moved, z=None: check(t, rows, rel, moved)
+        )
+
+    monkeypatch.setitem(STRATEGIES._entries, "no-latents", without_latents)
+    learned = replace(problem, checker="learned", interpenetration=BoxOverlap())
+    params = torch.zeros(1, 1, MAX_PARAMETERS)
+    with pytest.raises(ValueError, match="'no-latents' gives its check no latents"):
+        evaluate(model, "no-latents", learned, params)
 
 
 def test_placements_on_the_shelf_are_checked_at_the_shelf_height() -> None:

@@ -74,7 +74,7 @@ def test_greedy_places_both_apart_and_counts_rejections(
     model = planner.checkpoint.model
     result = greedy(model, problem, 64, torch.Generator().manual_seed(0))
     assert result.status is OptimiseStatus.SOLVED and result.feasible
-    assert set(result.rejections) == {"blocked", "collision", "contact", "off-surface"}
+    assert set(result.rejections) == {"blocked", "collision", "interpenetration", "off-surface"}
     (x1, y1), (x2, y2) = result.params[0, :2], result.params[1, :2]
     assert np.hypot(x1 - x2, y1 - y2) > 0.04  # two objects 4–9 cm across do not share a spot
     again = greedy(model, problem, 64, torch.Generator().manual_seed(0))

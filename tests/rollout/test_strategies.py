@@ -143,9 +143,12 @@ def test_a_check_stops_rows_and_the_others_roll_on_unchanged(model: RDModel, str
     features = model.encode_features(one, mask)
     seen: list[list[int]] = []
 
-    def stop_first(t: int, rows: Tensor, before: object, moved: Tensor) -> Tensor:
+    def stop_first(
+        t: int, rows: Tensor, before: object, moved: Tensor, z: Tensor | None = None
+    ) -> Tensor:
         seen.append(rows.tolist())
         assert moved.shape == (len(rows), M, 3)
+        assert z is not None and z.shape == (len(rows), M, model.config.latent_dim)
         return rows != 0
 
     full = rollout(strategy, model, wide_points, wide_mask, acts, features=features)

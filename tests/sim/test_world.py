@@ -9,6 +9,7 @@ import pytest
 from p2p_tamp.sim.catalogue import bowl_scene, drawer_scene, shelf_scene
 from p2p_tamp.sim.world import World
 from p2p_tamp.symbolic.records import Fact
+from p2p_tamp.vocabulary import PlanStep
 
 pytestmark = pytest.mark.sim
 
@@ -45,6 +46,25 @@ def test_placing_into_an_occupied_spot_is_reported_unstable() -> None:
         result = world.apply("pick_and_place", "cylinder_1", "shelf_low", (-0.15, 0.07))
         assert result.penetration > 0.005
         assert not result.stable
+
+
+def test_a_probe_measures_the_overlap_and_puts_the_world_back() -> None:
+    """The same occupied spot, probed: the overlap of the pair is the execution's penetration,
+    nothing else overlaps, nothing has moved after it, and only pick_and_place is probed."""
+    with World(shelf_scene()) as world:
+        names, before = world.object_names, _positions(world)
+        overlaps = world.probe(PlanStep("pick_and_place", "cylinder_1", "shelf_low", (-0.15, 0.07)))
+        after = _positions(world)
+        assert all(np.array_equal(before[n], after[n]) for n in names)
+        assert overlaps.shape == (len(names), len(names))
+        np.testing.assert_array_equal(overlaps, overlaps.T)
+        c = names.index("cylinder_1")
+        deepest = int(np.argmax(overlaps[c]))
+        executed = world.apply("pick_and_place", "cylinder_1", "shelf_low", (-0.15, 0.07))
+        assert overlaps[c, deepest] == pytest.approx(executed.penetration, abs=1e-6)
+        np.testing.assert_array_equal(overlaps, executed.overlaps)
+        with pytest.raises(ValueError, match="only pick_and_place is probed"):
+            world.probe(PlanStep("open", "drawer", "drawer", (0.1,)))
 
 
 def test_placing_off_the_edge_falls() -> None:

@@ -20,10 +20,10 @@ from p2p_tamp.model.extent import (
 )
 from p2p_tamp.training.extent import (
     ExtentSamples,
-    ExtentTrainConfig,
     corner_errors,
     train_extent,
 )
+from p2p_tamp.training.heads import HeadTrainConfig
 
 FEATURES = 8
 
@@ -54,7 +54,7 @@ def test_an_untrained_decoder_gives_the_clouds_own_box() -> None:
 
 
 def test_training_learns_boxes_that_stray_points_do_not_grow() -> None:
-    config = ExtentTrainConfig(epochs=30, batch_size=64, lr=3e-3, seed=0)
+    config = HeadTrainConfig(epochs=30, batch_size=64, lr=3e-3, seed=0)
     val = noisy_samples(300, seed=2)
     decoder, report = train_extent(FEATURES, noisy_samples(1500, seed=1), {"val": val}, config)
     cloud, learned = corner_errors(None, val), corner_errors(decoder, val)
@@ -88,4 +88,4 @@ def test_saved_decoders_load_and_wrong_ones_are_refused(tmp_path: Path) -> None:
 
 def test_bad_training_settings_name_themselves() -> None:
     with pytest.raises(ValueError, match="epochs"):
-        ExtentTrainConfig(epochs=0)
+        HeadTrainConfig(epochs=0)

@@ -1,0 +1,118 @@
+"""Interpenetration decoder D_c: whether a placed object interpenetrates another, read from the
+rollout's latents after the placement: the learned placement predicate of the paper's
+constraint checker (Eq. 2), for `--constraints learned`.
+
+The relation decoder's contact ("within 5 mm") says nothing of overlap: a placement snug
+against its neighbour and one a centimetre into it read alike. D_c is taught what the
+simulator knows: how deep the two objects overlap right after the placement's teleport, before
+the physics pushes them apart (`p2p generate --probes`, `World.probe`). It reads the pair's
+latents z^a ⊕ z^b after the step (for the hybrid rollout, the re-encoded translated clouds)
+and the two clouds' boxes after it, and it is trained on masks as a segmenter gives them
+(exact, eroded, dilated), with the rest of the model frozen; it is stored beside the
+checkpoint (`INTERPENETRATION_FILE`), with the threshold calibrated on held-out probes.
+
+Frames: world, metres.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import torch
+from torch import Tensor, nn
+
+from p2p_tamp.model.checkpoint import CheckpointError, load_tensors
+from p2p_tamp.model.decoders import mlp
+
+INTERPENETRATION_FILE: Final = "interpenetration.pt"
+INTERPENETRATION_CONFIG: Final = "interpenetration.json"
+#: The pair's box inputs: both half-extents, the offset between the centres and the gap along
+#: each axis (negative where the boxes overlap), per axis.
+GEOMETRY_DIM: Final = 12
+#: Length scale (m) of the box inputs, so that they are of order one.
+SCALE: Final = 0.1
+
+
+@dataclass(frozen=True)
+class InterpenetrationConfig:
+    """latent_dim: the checkpoint's z size (must match it); hidden: layer widths; threshold:
+    the probability above which a pair interpenetrates (calibrated on held-out probes)."""
+
+    latent_dim: int
+    hidden: tuple[int, ...] = (256, 128)
+    threshold: float = 0.5
+
+
+def pair_geometry(low_a: Tensor, high_a: Tensor, low_b: Tensor, high_b: Tensor) -> Tensor:
+    """Box a (..., 3) against boxes b (..., M, 3) -> (..., M, GEOMETRY_DIM), in SCALE units."""
+    low_a, high_a = low_a.unsqueeze(-2), high_a.unsqueeze(-2)
+    half_a, half_b = (high_a - low_a) / 2, (high_b - low_b) / 2
+    offset = (low_b + high_b) / 2 - (low_a + high_a) / 2
+    gap = torch.maximum(low_b - high_a, low_a - high_b)
+    return torch.cat([half_a.expand_as(half_b), half_b, offset, gap], -1) / SCALE
+
+
+class InterpenetrationDecoder(nn.Module):
+    """D_c: latents z_a (..., D) of the placed object and z_b (..., M, D) of the others, with
+    their clouds' boxes after the step (`pair_geometry`) -> logits (..., M) that a overlaps b
+    by more than the simulator's tolerance."""
+
+    def __init__(self, config: InterpenetrationConfig) -> None:
+        super().__init__()
+        self.config = config
+        self.norm = nn.LayerNorm(config.latent_dim)
+        self.net = mlp([2 * config.latent_dim + GEOMETRY_DIM, *config.hidden, 1])
+
+    def forward(self, z_a: Tensor, z_b: Tensor, geometry: Tensor) -> Tensor:
+        a = self.norm(z_a).unsqueeze(-2).expand_as(z_b)
+        logits: Tensor = self.net(torch.cat([a, self.norm(z_b), geometry], -1))
+        return logits.squeeze(-1)
+
+    def probability(self, z: Tensor, placed: int, low: Tensor, high: Tensor) -> Tensor:
+        """z (K, M, D) after the step, clouds' boxes low, high (K, M, 3) after it ->
+        (K, M) probability that object `placed` interpenetrates each object."""
+        geometry = pair_geometry(low[:, placed], high[:, placed], low, high)
+        return torch.sigmoid(self(z[:, placed], z, geometry))
+
+
+def save_interpenetration_decoder(
+    decoder: InterpenetrationDecoder, directory: str | Path, training: Mapping[str, Any]
+) -> None:
+    """Write INTERPENETRATION_FILE (float32 weights) and INTERPENETRATION_CONFIG (its config
+    with the threshold, and `training`: how it was trained, its held-out figures)."""
+    directory = Path(directory)
+    state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
+    torch.save(state, directory / INTERPENETRATION_FILE)
+    data = {**asdict(decoder.config), "training": dict(training)}
+    (directory / INTERPENETRATION_CONFIG).write_text(json.dumps(data, indent=2) + "\n")
+
+
+def load_interpenetration_decoder(
+    directory: str | Path, latent_dim: int
+) -> InterpenetrationDecoder:
+    """The checkpoint folder's interpenetration decoder in eval mode; CheckpointError when it
+    has none or it was trained on another latent size."""
+    directory = Path(directory)
+    path = directory / INTERPENETRATION_CONFIG
+    if not path.exists():
+        raise CheckpointError(
+            f"{directory} has no interpenetration decoder ({INTERPENETRATION_CONFIG}), which "
+            f"--constraints learned reads; train one with p2p train-interpenetration --model "
+            f"{directory}"
+        )
+    data = json.loads(path.read_text())
+    config = InterpenetrationConfig(
+        int(data["latent_dim"]), tuple(data["hidden"]), float(data["threshold"])
+    )
+    if config.latent_dim != latent_dim:
+        raise CheckpointError(
+            f"{path}: trained on latents of size {config.latent_dim}, the checkpoint's are "
+            f"{latent_dim}"
+        )
+    decoder = InterpenetrationDecoder(config)
+    decoder.load_state_dict(load_tensors(directory / INTERPENETRATION_FILE))
+    return decoder.eval()
