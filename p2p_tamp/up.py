@@ -29,6 +29,7 @@ from unified_planning.model import AbstractProblem, Problem, ProblemKind
 from unified_planning.plans import SequentialPlan
 
 from p2p_tamp.optimise.cem import CemConfig
+from p2p_tamp.optimise.problem import CLEARANCE
 from p2p_tamp.perception.observation import Observation, load_observation
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import PlanningProblem
@@ -104,7 +105,8 @@ class EngineSettings:
     """The engine's params (OneshotPlanner(params=...)). observation: a folder (or .npz) of
     observation files, or an Observation; map: its map file when not beside it; domain: the
     domain file the problem was read from (bindings beside it unless `bindings` is given; without
-    it the problem's own domain is written out and `bindings` is needed)."""
+    it the problem's own domain is written out and `bindings` is needed); constraints, extents,
+    prefer, clearance: as `PlannerConfig`'s (`p2p plan --constraints` …)."""
 
     observation: str | Path | Observation | None = None
     map: str | Path | None = None
@@ -118,6 +120,10 @@ class EngineSettings:
     skeletons: int = 4
     seed: int = 0
     timeout: float = 120.0
+    constraints: str = "geometric"
+    extents: str = "cloud"
+    prefer: str = "first"
+    clearance: float = CLEARANCE
 
     def config(self, timeout: float | None) -> PlannerConfig:
         limit = self.timeout if timeout is None else min(self.timeout, timeout)
@@ -130,15 +136,20 @@ class EngineSettings:
             skeletons=self.skeletons,
             timeout=limit,
             seed=self.seed,
+            clearance=self.clearance,
+            constraints=self.constraints,
+            prefer=self.prefer,
+            extents=self.extents,
         )
 
 
 KNOWN_PARAMS: Final = tuple(EngineSettings.__dataclass_fields__)
 
 
-#: Planners by (checkpoint folder, method): a checkpoint is loaded once per process, however many
-#: engines `OneshotPlanner` makes.
-_PLANNERS: dict[tuple[str, str], Planner] = {}
+#: Planners by (checkpoint folder, method, extents, constraints): a checkpoint (and the side
+#: decoders those two load) is loaded once per process, however many engines `OneshotPlanner`
+#: makes.
+_PLANNERS: dict[tuple[str, str, str, str], Planner] = {}
 
 
 class Points2PlansEngine(Engine, OneshotPlannerMixin):
@@ -155,6 +166,10 @@ class Points2PlansEngine(Engine, OneshotPlannerMixin):
         self.settings = EngineSettings(**params)
         if self.settings.observation is None:
             raise UPUsageError(f"{NAME}: params need an observation (a folder or an Observation)")
+        try:
+            self.settings.config(None)  # the planner's settings, checked before any work
+        except ValueError as error:
+            raise UPUsageError(f"{NAME}: {error}") from None
 
     @property
     def name(self) -> str:
@@ -206,7 +221,7 @@ class Points2PlansEngine(Engine, OneshotPlannerMixin):
     # ---------------------------------------------------------------------------- helpers
     def _planner_for(self, timeout: float | None) -> Planner:
         config = self.settings.config(timeout)
-        key = (str(self.settings.model_dir), config.method)
+        key = (str(self.settings.model_dir), config.method, config.extents, config.constraints)
         planner = _PLANNERS.get(key)
         if planner is None:
             planner = _PLANNERS[key] = Planner(config, self.settings.model_dir)

@@ -139,6 +139,11 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
             "no domains/pantry.pddl beside it or above, and no shipped domain 'pantry'",
         ),
         "negative-threads": (["plan", problem, "--threads", "-2"], "must be at least 0, got -2"),
+        # 0 is allowed: with the extent decoder's true-size boxes no margin is needed
+        "negative-clearance": (
+            ["plan", problem, "--clearance", "-0.01"],
+            "must be at least 0, got -0.01",
+        ),
         "execute-an-observation": (
             ["plan", problem, "--observation", str(tmp), "--execute"],
             "--execute needs a simulator scene; --observation has nothing to execute on",
@@ -192,7 +197,13 @@ def _sweep(problems: Path) -> list[str]:
 
 
 #: cases where argparse prints its usage before the error line
-_USAGE_FIRST = {"unknown-method", "unknown-proposer", "zero-samples", "negative-threads"}
+_USAGE_FIRST = {
+    "unknown-method",
+    "unknown-proposer",
+    "zero-samples",
+    "negative-threads",
+    "negative-clearance",
+}
 #: cases where the progress bar of the trials that ran comes before it
 _PROGRESS_FIRST = {"evaluate-no-domain"}
 

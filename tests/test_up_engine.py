@@ -112,6 +112,12 @@ def test_unknown_params_are_named_with_the_known_ones() -> None:
         OneshotPlanner(name="points2plans", params={"observation": "obs", "nope": 1})
     with pytest.raises(UPUsageError, match="params need an observation"):
         OneshotPlanner(name="points2plans", params={})
+    # the planner's settings are checked when the engine is made, before any work
+    params = {"observation": "obs", "constraints": "magic"}
+    with pytest.raises(UPUsageError, match="constraints: unknown 'magic'; known: geometric"):
+        OneshotPlanner(name="points2plans", params=params)
+    with pytest.raises(UPUsageError, match="clearance: must be ≥ 0 m, got -0.1"):
+        OneshotPlanner(name="points2plans", params={"observation": "obs", "clearance": -0.1})
 
 
 def test_a_numeric_problem_is_unsupported_before_any_work() -> None:

@@ -34,6 +34,7 @@ from p2p_tamp.cli.common import (
     add_llm_arguments,
     emit,
     llm_settings,
+    non_negative,
     non_negative_int,
     positive,
     positive_int,
@@ -110,7 +111,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ev.add_argument("--timeout", type=positive, default=120.0, help="seconds per plan")
     ev.add_argument(
         "--clearance",
-        type=positive,
+        type=non_negative,
         default=None,
         help="gap (m) the optimiser keeps between predicted footprints (default: the planner's, "
         "4 mm)",

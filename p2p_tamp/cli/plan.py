@@ -16,6 +16,7 @@ from p2p_tamp.cli.common import (
     add_llm_arguments,
     emit,
     llm_settings,
+    non_negative,
     non_negative_int,
     positive,
     positive_int,
@@ -83,7 +84,7 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     pl.add_argument("--success", type=float, default=0.9, help="ε_s on the goal score")
     pl.add_argument(
         "--clearance",
-        type=positive,
+        type=non_negative,
         default=None,
         help="gap (m) the optimiser keeps between a placed object's predicted footprint and "
         "the others' (default: PlannerConfig's, 4 mm)",

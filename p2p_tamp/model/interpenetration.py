@@ -6,8 +6,9 @@ The relation decoder's contact ("within 5 mm") says nothing of overlap: a placem
 against its neighbour and one a centimetre into it read alike. D_c is taught what the
 simulator knows: how deep the two objects overlap right after the placement's teleport, before
 the physics pushes them apart (`p2p generate --probes`, `World.probe`). It reads the pair's
-latents z^a ⊕ z^b after the step (for the hybrid rollout, the re-encoded translated clouds)
-and the two clouds' boxes after it, and it is trained on masks as a segmenter gives them
+latents z^a ⊕ z^b after the step (for the hybrid rollout, the re-encoded translated clouds),
+the two clouds' boxes after it and their shapes (`model.extent.cloud_geometry`: where a
+dilated cloud's stray points are), and it is trained on masks as a segmenter gives them
 (exact, eroded, dilated), with the rest of the model frozen; it is stored beside the
 checkpoint (`INTERPENETRATION_FILE`), with the threshold calibrated on held-out probes.
 
@@ -27,12 +28,14 @@ from torch import Tensor, nn
 
 from p2p_tamp.model.checkpoint import CheckpointError, load_tensors
 from p2p_tamp.model.decoders import mlp
+from p2p_tamp.model.extent import GEOMETRY_DIM as SHAPE_DIM
 
 INTERPENETRATION_FILE: Final = "interpenetration.pt"
 INTERPENETRATION_CONFIG: Final = "interpenetration.json"
-#: The pair's box inputs: both half-extents, the offset between the centres and the gap along
-#: each axis (negative where the boxes overlap), per axis.
-GEOMETRY_DIM: Final = 12
+#: The pair's geometry inputs: both clouds' shapes (`cloud_geometry`, which does not change
+#: when a cloud is translated), the offset between their box centres and the boxes' gap along
+#: each axis (negative where they overlap).
+GEOMETRY_DIM: Final = 2 * SHAPE_DIM + 6
 #: Length scale (m) of the box inputs, so that they are of order one.
 SCALE: Final = 0.1
 
@@ -47,13 +50,16 @@ class InterpenetrationConfig:
     threshold: float = 0.5
 
 
-def pair_geometry(low_a: Tensor, high_a: Tensor, low_b: Tensor, high_b: Tensor) -> Tensor:
-    """Box a (..., 3) against boxes b (..., M, 3) -> (..., M, GEOMETRY_DIM), in SCALE units."""
+def pair_geometry(
+    shape_a: Tensor, low_a: Tensor, high_a: Tensor, shape_b: Tensor, low_b: Tensor, high_b: Tensor
+) -> Tensor:
+    """Cloud a's shape (..., SHAPE_DIM) and box (..., 3) against clouds b's (..., M, SHAPE_DIM),
+    (..., M, 3) -> (..., M, GEOMETRY_DIM), in SCALE units."""
     low_a, high_a = low_a.unsqueeze(-2), high_a.unsqueeze(-2)
-    half_a, half_b = (high_a - low_a) / 2, (high_b - low_b) / 2
     offset = (low_b + high_b) / 2 - (low_a + high_a) / 2
     gap = torch.maximum(low_b - high_a, low_a - high_b)
-    return torch.cat([half_a.expand_as(half_b), half_b, offset, gap], -1) / SCALE
+    shape_a = shape_a.unsqueeze(-2).expand_as(shape_b)
+    return torch.cat([shape_a, shape_b, offset, gap], -1) / SCALE
 
 
 class InterpenetrationDecoder(nn.Module):
@@ -72,10 +78,15 @@ class InterpenetrationDecoder(nn.Module):
         logits: Tensor = self.net(torch.cat([a, self.norm(z_b), geometry], -1))
         return logits.squeeze(-1)
 
-    def probability(self, z: Tensor, placed: int, low: Tensor, high: Tensor) -> Tensor:
-        """z (K, M, D) after the step, clouds' boxes low, high (K, M, 3) after it ->
-        (K, M) probability that object `placed` interpenetrates each object."""
-        geometry = pair_geometry(low[:, placed], high[:, placed], low, high)
+    def probability(
+        self, z: Tensor, placed: int, shape: Tensor, low: Tensor, high: Tensor
+    ) -> Tensor:
+        """z (K, M, D) after the step, the clouds' shapes (M, SHAPE_DIM) and boxes low, high
+        (K, M, 3) after it -> (K, M) probability that object `placed` interpenetrates each."""
+        shape = shape.expand(len(z), *shape.shape)
+        geometry = pair_geometry(
+            shape[:, placed], low[:, placed], high[:, placed], shape, low, high
+        )
         return torch.sigmoid(self(z[:, placed], z, geometry))
 
 

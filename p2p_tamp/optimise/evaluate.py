@@ -32,6 +32,7 @@ import torch
 from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
+from p2p_tamp.model.extent import cloud_geometry
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.rollout.strategies import RolloutResult, rollout
@@ -134,7 +135,9 @@ def evaluate(
             "the learned checker needs the checkpoint's interpenetration decoder "
             "(OptimisationProblem.interpenetration)"
         )
-    cloud_low, cloud_high = detection.scene.points[0].amin(1), detection.scene.points[0].amax(1)
+    observed = detection.scene.points[0]
+    cloud_low, cloud_high = observed.amin(1), observed.amax(1)
+    cloud_shape = cloud_geometry(observed)[1] if learned else None  # (M, SHAPE_DIM)
 
     def interpenetration(t: int, rows: Tensor, rel: Relations, moved: Tensor, z: Tensor) -> None:
         """The learned checker for placement step t: the decoder on the latents z (K', M, D)
@@ -149,7 +152,8 @@ def evaluate(
             others[names.index(step.target)] = False
         carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # inside(o, m)
         near = others & ~carried
-        p = decoder.probability(z, m, cloud_low + moved, cloud_high + moved)  # (K', M)
+        assert cloud_shape is not None
+        p = decoder.probability(z, m, cloud_shape, cloud_low + moved, cloud_high + moved)
         threshold = decoder.config.threshold
         violations["interpenetration"][rows, t] = ((p > threshold) & near).any(-1)
         shortfall[rows] += ((p - threshold).clamp(min=0) * near).sum(-1)

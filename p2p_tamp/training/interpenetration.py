@@ -24,6 +24,7 @@ import torch
 from torch import Tensor
 
 from p2p_tamp.data.shards import ShardError, read_dataset
+from p2p_tamp.model.extent import cloud_geometry
 from p2p_tamp.model.interpenetration import (
     InterpenetrationConfig,
     InterpenetrationDecoder,
@@ -42,11 +43,13 @@ _INSIDE = SPATIAL_PREDICATES.index("inside")
 
 @dataclass(frozen=True, eq=False)
 class PlacementSamples:
-    """N probes after their step: z (N, M, D); the clouds' boxes low, high (N, M, 3); placed
-    (N,) slot; pairs (N, M) bool, the objects judged against the placed one; label (N, M)
-    bool, the simulator's overlap beyond the tolerance."""
+    """N probes after their step: z (N, M, D); the clouds' shapes (N, M, SHAPE_DIM,
+    `model.extent.cloud_geometry`) and boxes low, high (N, M, 3); placed (N,) slot; pairs
+    (N, M) bool, the objects judged against the placed one; label (N, M) bool, the
+    simulator's overlap beyond the tolerance."""
 
     z: Tensor
+    shape: Tensor
     low: Tensor
     high: Tensor
     placed: Tensor
@@ -60,8 +63,10 @@ class PlacementSamples:
         """z_a (B, D), z_b (B, M, D), geometry (B, M, G) of probes `index`."""
         placed = self.placed[index]
         n = torch.arange(len(index))
-        low, high = self.low[index], self.high[index]
-        geometry = pair_geometry(low[n, placed], high[n, placed], low, high)
+        shape, low, high = self.shape[index], self.low[index], self.high[index]
+        geometry = pair_geometry(
+            shape[n, placed], low[n, placed], high[n, placed], shape, low, high
+        )
         z = self.z[index]
         return z[n, placed], z, geometry
 
@@ -123,8 +128,9 @@ def roll_probes(
     pairs = movable & ~carried
     pairs[k, placed] = False
     label = torch.from_numpy(arrays["overlap"])[k, placed] > PENETRATION_TOLERANCE
+    _, shape = cloud_geometry(torch.from_numpy(arrays["points"]))
     return PlacementSamples(
-        torch.cat(zs), torch.cat(lows), torch.cat(highs), placed, pairs, label & pairs
+        torch.cat(zs), shape, torch.cat(lows), torch.cat(highs), placed, pairs, label & pairs
     )
 
 
@@ -211,7 +217,7 @@ def train_interpenetration(
     return decoder, report
 
 
-_FIELDS = ("z", "low", "high", "placed", "pairs", "label")
+_FIELDS = ("z", "shape", "low", "high", "placed", "pairs", "label")
 
 
 def _with_threshold(decoder: InterpenetrationDecoder, threshold: float) -> InterpenetrationDecoder:

@@ -235,7 +235,7 @@ class BoxOverlap(InterpenetrationDecoder):
         super().__init__(InterpenetrationConfig(ModelConfig.small().latent_dim))
 
     def forward(self, z_a: Tensor, z_b: Tensor, geometry: Tensor) -> Tensor:
-        overlap = (geometry[..., 9:] < 0).all(-1)  # pair_geometry's gaps along each axis
+        overlap = (geometry[..., -3:] < 0).all(-1)  # pair_geometry's gaps along each axis
         return torch.where(overlap, 10.0, -10.0)
 
 

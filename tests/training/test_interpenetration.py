@@ -13,6 +13,7 @@ import torch
 from p2p_tamp.data.generate import GenerateConfig, generate_shard
 from p2p_tamp.model.checkpoint import CheckpointError
 from p2p_tamp.model.config import ModelConfig
+from p2p_tamp.model.extent import GEOMETRY_DIM as SHAPE_DIM
 from p2p_tamp.model.interpenetration import (
     InterpenetrationConfig,
     InterpenetrationDecoder,
@@ -50,7 +51,9 @@ def dilated_pairs(n: int, seed: int) -> PlacementSamples:
     pairs[:, 1] = True
     z = torch.zeros(n, 2, DIM)  # the latents say nothing here: the boxes must
     placed = torch.zeros(n, dtype=torch.long)
-    return PlacementSamples(z, low - 0.01, high + 0.01, placed, pairs, label)
+    shape = torch.zeros(n, 2, SHAPE_DIM)
+    shape[..., :3] = 0.04  # the grown boxes' half-extents; the clouds' quantiles say nothing
+    return PlacementSamples(z, shape, low - 0.01, high + 0.01, placed, pairs, label)
 
 
 def test_the_decoder_learns_the_overlap_that_grown_boxes_overstate() -> None:
@@ -70,10 +73,12 @@ def test_saved_decoders_load_with_their_threshold(tmp_path: Path) -> None:
     save_interpenetration_decoder(decoder, tmp_path, {"note": "test"})
     loaded = load_interpenetration_decoder(tmp_path, DIM)
     assert loaded.config == decoder.config
-    z = torch.randn(3, 4, DIM)
+    z, shape = torch.randn(3, 4, DIM), torch.randn(4, SHAPE_DIM)
     low = torch.rand(3, 4, 3)
     high = low + 0.05
-    assert torch.equal(loaded.probability(z, 1, low, high), decoder.probability(z, 1, low, high))
+    assert torch.equal(
+        loaded.probability(z, 1, shape, low, high), decoder.probability(z, 1, shape, low, high)
+    )
     with pytest.raises(CheckpointError, match="latents of size 16, the checkpoint's are 32"):
         load_interpenetration_decoder(tmp_path, 32)
     with pytest.raises(CheckpointError, match="p2p train-interpenetration --model"):
@@ -83,8 +88,10 @@ def test_saved_decoders_load_with_their_threshold(tmp_path: Path) -> None:
 def test_pair_geometry_gives_negative_gaps_where_boxes_overlap() -> None:
     low_a, high_a = torch.zeros(3), torch.full((3,), 0.1)
     low_b = torch.tensor([[0.05, 0.05, 0.0], [0.2, 0.0, 0.0]])
-    geometry = pair_geometry(low_a, high_a, low_b, low_b + 0.1)
-    gaps = geometry[:, 9:] * 0.1  # SCALE
+    shape_a, shape_b = torch.zeros(SHAPE_DIM), torch.ones(2, SHAPE_DIM)
+    geometry = pair_geometry(shape_a, low_a, high_a, shape_b, low_b, low_b + 0.1)
+    assert geometry.shape == (2, 2 * SHAPE_DIM + 6)
+    gaps = geometry[:, -3:] * 0.1  # SCALE
     assert torch.allclose(gaps[0], torch.tensor([-0.05, -0.05, -0.1]))
     assert gaps[1, 0] == pytest.approx(0.1)
 
