@@ -99,7 +99,8 @@ def roll_probes(
     chunk: int = 256,
 ) -> PlacementSamples:
     """Placement arrays (`data.shards.PLACEMENT_KEYS`) -> samples: each probe's step rolled out
-    by `model` (`strategy`), the latents and the moved clouds' boxes after it."""
+    by `model` (`strategy`), the latents and the moved clouds' boxes after it. Consecutive
+    probes of one observed state (`p2p generate --probes`) share its encoding."""
     n = len(arrays["mask"])
     mask = torch.from_numpy(arrays["mask"])
     placed = torch.from_numpy(arrays["moved"])
@@ -114,7 +115,13 @@ def roll_probes(
             torch.from_numpy(arrays["surface"][rows])[:, None],
             torch.from_numpy(arrays["params"][rows])[:, None],
         )
-        result = rollout(strategy, model, points, mask[rows], actions)
+        # a state's probes follow each other: encode each state once
+        first = np.ones(len(points), dtype=bool)
+        first[1:] = (arrays["points"][rows][1:] != arrays["points"][rows][:-1]).any((1, 2, 3))
+        state = torch.from_numpy(np.cumsum(first) - 1)
+        with torch.inference_mode():
+            features = model.encode_features(points[first], mask[rows][first])[state]
+        result = rollout(strategy, model, points, mask[rows], actions, features=features)
         after = points if result.points_final is None else result.points_final
         if result.points_final is None:  # a latent rollout: the clouds moved by its prediction
             after = points + result.displacements[:, -1, :, None, :]
