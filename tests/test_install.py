@@ -44,7 +44,8 @@ def test_the_wheel_plans_a_shipped_problem_from_another_folder(tmp_path: Path) -
         "-c",
         "import p2p_tamp, p2p_tamp.shipped as s; print(p2p_tamp.__file__); "
         "print(sorted(p.name for p in s.MODELS.iterdir())); print(s.test_problems()); "
-        "print(sorted(p.name for p in (s.MODELS / 'delta').glob('extent.*')))",
+        "print(sorted(p.name for p in (s.MODELS / 'delta').glob('extent.*'))); "
+        "print(sorted(p.name for p in (s.MODELS / 'delta').glob('interpenetration.*')))",
         cwd=elsewhere,
     ).stdout.splitlines()
     site = tmp_path / "env" / "lib"
@@ -52,6 +53,7 @@ def test_the_wheel_plans_a_shipped_problem_from_another_folder(tmp_path: Path) -
     assert where[1] == "['absolute', 'delta', 'erd', 'pairwise']"
     assert Path(where[2]).is_relative_to(site) and Path(where[2], "packing").is_dir()
     assert where[3] == "['extent.json', 'extent.pt']"  # --extents learned works installed
+    assert where[4] == "['interpenetration.json', 'interpenetration.pt']"  # --constraints learned
     p2p = tmp_path / "env" / "bin" / "p2p"
     planned = run(p2p, "plan", "packing-1-0.pddl", "--execute", "--json", cwd=elsewhere)
     payload = json.loads(planned.stdout)

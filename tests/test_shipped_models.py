@@ -14,6 +14,7 @@ from p2p_tamp.data.generate import GenerateConfig, generate_shard
 from p2p_tamp.evaluation.model_eval import evaluate_single_step
 from p2p_tamp.model.checkpoint import load_checkpoint
 from p2p_tamp.model.extent import load_extent_decoder
+from p2p_tamp.model.interpenetration import load_interpenetration_decoder
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.training.batch import TransitionBatch
 
@@ -34,7 +35,11 @@ pytestmark = [pytest.mark.sim, pytest.mark.slow]
 def held_out() -> TransitionBatch:
     arrays, _ = generate_shard(GenerateConfig(task="mixed", seed=HELD_OUT_SEED), 0, 48)
     return TransitionBatch.from_numpy(
-        {k: v for k, v in arrays.items() if k not in ("stable", "names", "boxes_t", "boxes_t1")}
+        {
+            k: v
+            for k, v in arrays.items()
+            if k not in ("stable", "names", "boxes_t", "boxes_t1", "overlap")
+        }
     )
 
 
@@ -79,3 +84,17 @@ def test_the_shipped_extent_decoder_reads_noisy_clouds_better_than_their_boxes()
     cloud, learned = corner_errors(None, samples), corner_errors(decoder, samples)
     assert float(learned.median()) < 0.6 * float(cloud.median())
     assert float(learned.median()) < 0.01
+
+
+def test_the_shipped_interpenetration_decoder_judges_noisy_placements_better_than_boxes() -> None:
+    """On fresh kernel-5 probes the decoder's F1 beats the clouds' boxes overlapping (on the
+    1,000 held-out probes of the recipe: DECODER_F1 against BOXES_F1)."""
+    from p2p_tamp.training.interpenetration import box_overlap, probabilities, roll_probes, scores
+
+    model = load_checkpoint(ROOT / "delta").model
+    decoder = load_interpenetration_decoder(ROOT / "delta", model.config.latent_dim)
+    config = GenerateConfig(task="mixed", seed=HELD_OUT_SEED, mask_kernel=5, probes=8)
+    samples = roll_probes(model, generate_shard(config, 0, 240)[0])
+    assert int(samples.label.sum()) >= 20  # enough interpenetrating pairs to judge
+    learned = scores(probabilities(decoder, samples) > decoder.config.threshold, samples)
+    assert learned["f1"] > scores(box_overlap(samples), samples)["f1"] + 0.05

@@ -116,7 +116,7 @@ def test_unknown_params_are_named_with_the_known_ones() -> None:
     params = {"observation": "obs", "constraints": "magic"}
     with pytest.raises(UPUsageError, match="constraints: unknown 'magic'; known: geometric"):
         OneshotPlanner(name="points2plans", params=params)
-    with pytest.raises(UPUsageError, match="clearance: must be ≥ 0 m, got -0.1"):
+    with pytest.raises(UPUsageError, match=r"clearance: must be ≥ 0 m, got -0\.1"):
         OneshotPlanner(name="points2plans", params={"observation": "obs", "clearance": -0.1})
 
 

@@ -62,6 +62,21 @@ def pair_geometry(
     return torch.cat([shape_a, shape_b, offset, gap], -1) / SCALE
 
 
+def placed_boxes(
+    low: Tensor, high: Tensor, moved: Tensor, placed: Tensor | int, xy: Tensor
+) -> tuple[Tensor, Tensor]:
+    """The clouds' boxes (K, M, 3) (or (M, 3) for all K) after a placement step, as the learned checker judges them:
+    every cloud moved by the rollout's displacement `moved` (K, M, 3), except the placed one,
+    whose box centre goes to the commanded `xy` (K, 2), where the robot puts the object (the
+    rollout's prediction of it is centimetres off with noisy clouds), at the rollout's height."""
+    low, high = low + moved, high + moved  # (M, 3) boxes broadcast over K
+    k = torch.arange(len(low))
+    shift = xy - (low[k, placed, :2] + high[k, placed, :2]) / 2
+    low[k, placed, :2] += shift
+    high[k, placed, :2] += shift
+    return low, high
+
+
 class InterpenetrationDecoder(nn.Module):
     """D_c: latents z_a (..., D) of the placed object and z_b (..., M, D) of the others, with
     their clouds' boxes after the step (`pair_geometry`) -> logits (..., M) that a overlaps b

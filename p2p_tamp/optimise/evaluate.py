@@ -33,6 +33,7 @@ from torch import Tensor
 
 from p2p_tamp.model.decoders import Relations
 from p2p_tamp.model.extent import cloud_geometry
+from p2p_tamp.model.interpenetration import placed_boxes
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.optimise.problem import OptimisationProblem
 from p2p_tamp.rollout.strategies import RolloutResult, rollout
@@ -141,8 +142,9 @@ def evaluate(
 
     def interpenetration(t: int, rows: Tensor, rel: Relations, moved: Tensor, z: Tensor) -> None:
         """The learned checker for placement step t: the decoder on the latents z (K', M, D)
-        and the clouds' boxes after it, against every other movable object (not the target,
-        nothing inside the placed one)."""
+        and the clouds' boxes after it (`placed_boxes`: the placed one where the robot puts
+        it), against every other movable object (not the target, nothing inside the placed
+        one)."""
         assert decoder is not None
         step = problem.steps[t]
         m = names.index(step.obj)
@@ -153,7 +155,8 @@ def evaluate(
         carried = rel.spatial[:, :, m, _INSIDE] > thresholds.inside  # inside(o, m)
         near = others & ~carried
         assert cloud_shape is not None
-        p = decoder.probability(z, m, cloud_shape, cloud_low + moved, cloud_high + moved)
+        low, high = placed_boxes(cloud_low, cloud_high, moved, m, params[rows, t, :2])
+        p = decoder.probability(z, m, cloud_shape, low, high)  # (K', M)
         threshold = decoder.config.threshold
         violations["interpenetration"][rows, t] = ((p > threshold) & near).any(-1)
         shortfall[rows] += ((p - threshold).clamp(min=0) * near).sum(-1)

@@ -29,6 +29,7 @@ from p2p_tamp.model.interpenetration import (
     InterpenetrationConfig,
     InterpenetrationDecoder,
     pair_geometry,
+    placed_boxes,
 )
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.progress import ProgressBar
@@ -122,12 +123,16 @@ def roll_probes(
         with torch.inference_mode():
             features = model.encode_features(points[first], mask[rows][first])[state]
         result = rollout(strategy, model, points, mask[rows], actions, features=features)
-        after = points if result.points_final is None else result.points_final
-        if result.points_final is None:  # a latent rollout: the clouds moved by its prediction
-            after = points + result.displacements[:, -1, :, None, :]
+        low, high = placed_boxes(
+            points.amin(-2),
+            points.amax(-2),
+            result.displacements[:, -1],
+            placed[rows],
+            actions.params[:, 0, :2],
+        )
         zs.append(result.z_final)
-        lows.append(after.amin(-2))
-        highs.append(after.amax(-2))
+        lows.append(low)
+        highs.append(high)
         progress.update(i // chunk + 1)
     movable = mask & torch.from_numpy(arrays["unary"][..., _MOVABLE] > 0.5)
     k = torch.arange(n)
