@@ -88,7 +88,7 @@ def test_the_shipped_extent_decoder_reads_noisy_clouds_better_than_their_boxes()
 
 def test_the_shipped_interpenetration_decoder_judges_noisy_placements_better_than_boxes() -> None:
     """On fresh kernel-5 probes the decoder's F1 beats the clouds' boxes overlapping (on the
-    1,000 held-out probes of the recipe: DECODER_F1 against BOXES_F1)."""
+    recipe's 1,000 held-out kernel-5 probes: 0.785 against 0.529)."""
     from p2p_tamp.training.interpenetration import box_overlap, probabilities, roll_probes, scores
 
     model = load_checkpoint(ROOT / "delta").model
