@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from p2p_tamp.language.endpoint import LlmSettings
+    from p2p_tamp.training.heads import HeadTrainConfig
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -86,6 +87,36 @@ def add_judging_arguments(parser: argparse.ArgumentParser) -> None:
         help="where the optimiser takes objects' extents (footprints, surface fits) from: cloud "
         "(each cloud's own box), learned (the checkpoint's extent decoder, p2p train-extent: "
         "the object's box read from its encoded cloud, for masks as a segmenter gives them)",
+    )
+
+
+def add_head_arguments(
+    parser: argparse.ArgumentParser, epochs: int, hidden: tuple[int, ...]
+) -> None:
+    """--epochs, --lr, --hidden, --seed, --threads and --json of the commands that train a
+    checkpoint's side decoders (`training.heads`), with these defaults."""
+    parser.add_argument("--epochs", type=positive_int, default=epochs)
+    parser.add_argument("--lr", type=positive, default=1e-3)
+    parser.add_argument(
+        "--hidden", type=positive_int, nargs="+", default=list(hidden), help="layer widths"
+    )
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: torch's default)"
+    )
+    parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
+
+
+def head_config(args: argparse.Namespace) -> HeadTrainConfig:
+    """The `add_head_arguments` as a training config; sets torch's threads when given."""
+    import torch
+
+    from p2p_tamp.training.heads import HeadTrainConfig
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    return HeadTrainConfig(
+        epochs=args.epochs, lr=args.lr, seed=args.seed, hidden=tuple(args.hidden)
     )
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from p2p_tamp.cli.common import EXIT_OK, emit, non_negative_int, positive_int
+from p2p_tamp.cli.common import EXIT_OK, add_head_arguments, emit, head_config
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -20,34 +20,18 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     te.add_argument(
         "--out", help="where extent.pt and extent.json go (default: the checkpoint directory)"
     )
-    te.add_argument("--epochs", type=positive_int, default=40)
-    te.add_argument("--lr", type=float, default=1e-3)
-    te.add_argument(
-        "--hidden", type=positive_int, nargs="+", default=[128, 128], help="layer widths"
-    )
-    te.add_argument("--seed", type=int, default=0)
-    te.add_argument(
-        "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: torch's default)"
-    )
-    te.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_head_arguments(te, epochs=40, hidden=(128, 128))
     te.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    import torch
-
     from p2p_tamp.model.checkpoint import load_checkpoint
     from p2p_tamp.model.extent import save_extent_decoder
     from p2p_tamp.training.extent import extent_samples, train_extent
-    from p2p_tamp.training.heads import HeadTrainConfig
 
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    config = HeadTrainConfig(
-        epochs=args.epochs, lr=args.lr, seed=args.seed, hidden=tuple(args.hidden)
-    )
+    config = head_config(args)
     model = load_checkpoint(args.model).model
     stream = None if args.json else sys.stderr
     train = extent_samples(model, args.data, stream)

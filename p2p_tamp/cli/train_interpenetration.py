@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from p2p_tamp.cli.common import EXIT_OK, emit, non_negative_int, positive_int
+from p2p_tamp.cli.common import EXIT_OK, add_head_arguments, emit, head_config
 
 
 def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -27,34 +27,18 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--out",
         help="where interpenetration.pt and .json go (default: the checkpoint directory)",
     )
-    ti.add_argument("--epochs", type=positive_int, default=30)
-    ti.add_argument("--lr", type=float, default=1e-3)
-    ti.add_argument(
-        "--hidden", type=positive_int, nargs="+", default=[256, 128], help="layer widths"
-    )
-    ti.add_argument("--seed", type=int, default=0)
-    ti.add_argument(
-        "--threads", type=non_negative_int, default=0, help="torch CPU threads (0: torch's default)"
-    )
-    ti.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_head_arguments(ti, epochs=30, hidden=(256, 128))
     ti.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    import torch
-
     from p2p_tamp.model.checkpoint import load_checkpoint
     from p2p_tamp.model.interpenetration import save_interpenetration_decoder
-    from p2p_tamp.training.heads import HeadTrainConfig
     from p2p_tamp.training.interpenetration import placement_samples, train_interpenetration
 
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    config = HeadTrainConfig(
-        epochs=args.epochs, lr=args.lr, seed=args.seed, hidden=tuple(args.hidden)
-    )
+    config = head_config(args)
     model = load_checkpoint(args.model).model
     stream = None if args.json else sys.stderr
     train = placement_samples(model, args.data, stream=stream)
