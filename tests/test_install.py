@@ -59,3 +59,13 @@ def test_the_wheel_plans_a_shipped_problem_from_another_folder(tmp_path: Path) -
     payload = json.loads(planned.stdout)
     assert payload["status"] == "solved" and payload["execution"]["success"], payload
     assert payload["plan"]["method"] == "points2plans"
+
+
+def test_reports_name_the_shipped_checkpoints_by_the_repository_name(tmp_path: Path) -> None:
+    """However the shipped folder is reached (the package's link, the checkout's folder), a
+    report names it `learned_models`; another folder as given."""
+    from p2p_tamp.shipped import MODELS, models_name
+
+    assert models_name(MODELS) == models_name(ROOT / "learned_models") == "learned_models"
+    assert models_name(str(MODELS)) == "learned_models"
+    assert models_name(tmp_path) == str(tmp_path)

@@ -42,7 +42,7 @@ from p2p_tamp.cli.common import (
 from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
 from p2p_tamp.planner.methods import method_names
 from p2p_tamp.proposers import proposer_names
-from p2p_tamp.shipped import MODELS, test_problems
+from p2p_tamp.shipped import MODELS, models_name, test_problems
 
 if TYPE_CHECKING:
     from p2p_tamp.evaluation.runner import PlannerSettings
@@ -474,7 +474,10 @@ def _run_horizon(args: argparse.Namespace, out: Path) -> int:
         reports[name] = {**horizons, "source": str(data)}
         try:
             _, theirs = read_report(directory)
-            shipped[name] = {**theirs, "source": str(directory / "eval.json")}
+            shipped[name] = {
+                **theirs,
+                "source": f"{models_name(args.model_dir)}/{name}/eval.json",
+            }
         except (ValueError, OSError):
             pass
     plots = [plot_horizons(reports, out / "horizons.png").name]
@@ -483,7 +486,7 @@ def _run_horizon(args: argparse.Namespace, out: Path) -> int:
     command = (
         f"p2p generate --task mixed --transitions {args.trials} --horizon {HORIZON_STEPS} "
         f"--seed {seed} --out {data}; then per checkpoint: p2p eval-model --model "
-        f"{args.model_dir}/NAME --data {data}"
+        f"{models_name(args.model_dir)}/NAME --data {data}"
     )
     results = {
         "schema": 1,
@@ -494,7 +497,11 @@ def _run_horizon(args: argparse.Namespace, out: Path) -> int:
             "machine": _machine(),
             "elapsed_seconds": round(time.perf_counter() - start, 1),
         },
-        "settings": {"trajectories": args.trials, "seed": seed, "model_dir": args.model_dir},
+        "settings": {
+            "trajectories": args.trials,
+            "seed": seed,
+            "model_dir": models_name(args.model_dir),
+        },
         "notes": [
             f"equivalent commands: {command}",
             "rollouts: hybrid (solid) and latent (dashed) for every checkpoint; the methods use "

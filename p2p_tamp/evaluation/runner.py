@@ -48,7 +48,7 @@ from p2p_tamp.evaluation.suites import PLANNER_SKELETONS, SEARCH_SKELETONS, Cell
 from p2p_tamp.files import atomic_write_bytes
 from p2p_tamp.processes import die_with_parent
 from p2p_tamp.progress import ProgressBar
-from p2p_tamp.shipped import MODELS
+from p2p_tamp.shipped import MODELS, models_name
 
 if TYPE_CHECKING:
     from p2p_tamp.cluster import Bundle
@@ -92,9 +92,8 @@ class PlannerSettings:
         llm = None if self.llm is None else {"base_url": self.llm.base_url, "model": self.llm.model}
         # the shipped checkpoints by the name the repository gives them: reports and run.json
         # name no machine's paths, and an installed package's run resumes from a checkout
-        shipped = Path(self.model_dir).resolve() == MODELS.resolve()
         return {
-            "model_dir": "learned_models" if shipped else self.model_dir,
+            "model_dir": models_name(self.model_dir),
             "samples": self.samples,
             "iterations": self.iterations,
             "timeout": self.timeout,

@@ -19,6 +19,12 @@ TEST_PROBLEMS: Final = ROOT / "problems" / "test"
 GOAL_PHRASINGS: Final = ROOT / "problems" / "goal_phrasings.json"
 
 
+def models_name(model_dir: str | Path) -> str:
+    """How reports name a checkpoint folder: the shipped one by the name the repository gives
+    it, `learned_models` (reports name no machine's paths), any other as given."""
+    return "learned_models" if Path(model_dir).resolve() == MODELS.resolve() else str(model_dir)
+
+
 def shipped_domain(name: str) -> Path | None:
     """The shipped `<name>.pddl` (its bindings beside it), or None when none is shipped."""
     path = DOMAINS / f"{name}.pddl"
