@@ -273,10 +273,10 @@ def test_the_learned_checker_needs_its_decoder_and_the_rollouts_latents(
                       {}, {}, checker="both")  # fmt: skip
 
     def without_latents(*args: Any) -> RolloutResult:
+        """The commanded rollout, whose check is called as a plugin's might: four arguments."""
         *head, check = args
-        return commanded_rollout(
-            *head, lambda t, rows, rel, moved, z=None: check(t, rows, rel, moved)
-        )
+        four: Any = commanded_rollout
+        return four(*head, lambda t, rows, rel, moved, z=None: check(t, rows, rel, moved))
 
     monkeypatch.setitem(STRATEGIES._entries, "no-latents", without_latents)
     learned = replace(problem, checker="learned", interpenetration=BoxOverlap())
