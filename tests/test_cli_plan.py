@@ -166,7 +166,7 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
         "no-interpenetration-decoder": (
             ["plan", problem, "--method", "points2plans-delta", "--constraints", "learned"],
             "has no interpenetration decoder (interpenetration.json), which --constraints "
-            "learned reads; train one with p2p train-interpenetration --model",
+            "learned and both read; train one with p2p train-interpenetration --model",
         ),
         "closed-loop-without-execute": (
             ["plan", problem, "--closed-loop"],

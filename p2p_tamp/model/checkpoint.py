@@ -20,12 +20,12 @@ from __future__ import annotations
 import json
 import pickle
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import torch
-from torch import Tensor
+from torch import Tensor, nn
 
 from p2p_tamp.files import atomic_write, atomic_write_bytes
 from p2p_tamp.model.config import ModelConfig
@@ -238,4 +238,30 @@ def load_tensors(path: Path) -> dict[str, Tensor]:
         isinstance(k, str) and isinstance(v, Tensor) for k, v in data.items()
     ):
         raise CheckpointError(f"{path} must hold a dict of str -> Tensor")
+    return data
+
+
+def save_side_decoder(
+    decoder: nn.Module,
+    config: Any,
+    directory: str | Path,
+    files: tuple[str, str],
+    training: Mapping[str, Any],
+) -> None:
+    """Write a decoder trained beside a checkpoint (extent, interpenetration): its float32
+    weights to files[0] and its config (a dataclass) with `training` (how it was trained, its
+    held-out figures) to files[1], in the checkpoint's folder."""
+    directory = Path(directory)
+    torch.save({k: v.detach().cpu() for k, v in decoder.state_dict().items()}, directory / files[0])
+    data = {**asdict(config), "training": dict(training)}
+    (directory / files[1]).write_text(json.dumps(data, indent=2) + "\n")
+
+
+def read_side_config(directory: str | Path, name: str, missing: str) -> dict[str, Any]:
+    """A side decoder's config file `name` in a checkpoint's folder; CheckpointError saying
+    `missing` (what it is and how to train one) when there is none."""
+    path = Path(directory) / name
+    if not path.exists():
+        raise CheckpointError(f"{directory} has no {missing}")
+    data: dict[str, Any] = json.loads(path.read_text())
     return data

@@ -14,16 +14,20 @@ moves with the cloud when a rollout translates the cloud.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
 
 import torch
 from torch import Tensor, nn
 
-from p2p_tamp.model.checkpoint import CheckpointError, load_tensors
+from p2p_tamp.model.checkpoint import (
+    CheckpointError,
+    load_tensors,
+    read_side_config,
+    save_side_decoder,
+)
 from p2p_tamp.model.decoders import mlp
 
 EXTENT_FILE: Final = "extent.pt"
@@ -89,30 +93,23 @@ def save_extent_decoder(
 ) -> None:
     """Write EXTENT_FILE (float32 weights) and EXTENT_CONFIG (its config and `training`: how it
     was trained, its validation figures) into a checkpoint folder."""
-    directory = Path(directory)
-    state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
-    torch.save(state, directory / EXTENT_FILE)
-    data = {**asdict(decoder.config), "training": dict(training)}
-    (directory / EXTENT_CONFIG).write_text(json.dumps(data, indent=2) + "\n")
+    save_side_decoder(decoder, decoder.config, directory, (EXTENT_FILE, EXTENT_CONFIG), training)
 
 
 def load_extent_decoder(directory: str | Path, feature_dim: int) -> ExtentDecoder:
     """The checkpoint folder's extent decoder in eval mode; CheckpointError when it has none or
     it was trained on another encoder size."""
-    directory = Path(directory)
-    path = directory / EXTENT_CONFIG
-    if not path.exists():
-        raise CheckpointError(
-            f"{directory} has no extent decoder ({EXTENT_CONFIG}); train one with "
-            f"p2p train-extent --model {directory}"
-        )
-    data = json.loads(path.read_text())
+    data = read_side_config(
+        directory,
+        EXTENT_CONFIG,
+        f"extent decoder ({EXTENT_CONFIG}); train one with p2p train-extent --model {directory}",
+    )
     config = ExtentConfig(int(data["feature_dim"]), tuple(data["hidden"]))
     if config.feature_dim != feature_dim:
         raise CheckpointError(
-            f"{path}: trained on features of size {config.feature_dim}, the checkpoint's encoder "
-            f"gives {feature_dim}"
+            f"{Path(directory) / EXTENT_CONFIG}: trained on features of size "
+            f"{config.feature_dim}, the checkpoint's encoder gives {feature_dim}"
         )
     decoder = ExtentDecoder(config)
-    decoder.load_state_dict(load_tensors(directory / EXTENT_FILE))
+    decoder.load_state_dict(load_tensors(Path(directory) / EXTENT_FILE))
     return decoder.eval()

@@ -17,16 +17,20 @@ Frames: world, metres.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
 
 import torch
 from torch import Tensor, nn
 
-from p2p_tamp.model.checkpoint import CheckpointError, load_tensors
+from p2p_tamp.model.checkpoint import (
+    CheckpointError,
+    load_tensors,
+    read_side_config,
+    save_side_decoder,
+)
 from p2p_tamp.model.decoders import mlp
 from p2p_tamp.model.extent import GEOMETRY_DIM as SHAPE_DIM
 
@@ -110,11 +114,8 @@ def save_interpenetration_decoder(
 ) -> None:
     """Write INTERPENETRATION_FILE (float32 weights) and INTERPENETRATION_CONFIG (its config
     with the threshold, and `training`: how it was trained, its held-out figures)."""
-    directory = Path(directory)
-    state = {k: v.detach().cpu() for k, v in decoder.state_dict().items()}
-    torch.save(state, directory / INTERPENETRATION_FILE)
-    data = {**asdict(decoder.config), "training": dict(training)}
-    (directory / INTERPENETRATION_CONFIG).write_text(json.dumps(data, indent=2) + "\n")
+    files = (INTERPENETRATION_FILE, INTERPENETRATION_CONFIG)
+    save_side_decoder(decoder, decoder.config, directory, files, training)
 
 
 def load_interpenetration_decoder(
@@ -122,23 +123,20 @@ def load_interpenetration_decoder(
 ) -> InterpenetrationDecoder:
     """The checkpoint folder's interpenetration decoder in eval mode; CheckpointError when it
     has none or it was trained on another latent size."""
-    directory = Path(directory)
-    path = directory / INTERPENETRATION_CONFIG
-    if not path.exists():
-        raise CheckpointError(
-            f"{directory} has no interpenetration decoder ({INTERPENETRATION_CONFIG}), which "
-            f"--constraints learned reads; train one with p2p train-interpenetration --model "
-            f"{directory}"
-        )
-    data = json.loads(path.read_text())
+    data = read_side_config(
+        directory,
+        INTERPENETRATION_CONFIG,
+        f"interpenetration decoder ({INTERPENETRATION_CONFIG}), which --constraints learned "
+        f"and both read; train one with p2p train-interpenetration --model {directory}",
+    )
     config = InterpenetrationConfig(
         int(data["latent_dim"]), tuple(data["hidden"]), float(data["threshold"])
     )
     if config.latent_dim != latent_dim:
         raise CheckpointError(
-            f"{path}: trained on latents of size {config.latent_dim}, the checkpoint's are "
-            f"{latent_dim}"
+            f"{Path(directory) / INTERPENETRATION_CONFIG}: trained on latents of size "
+            f"{config.latent_dim}, the checkpoint's are {latent_dim}"
         )
     decoder = InterpenetrationDecoder(config)
-    decoder.load_state_dict(load_tensors(directory / INTERPENETRATION_FILE))
+    decoder.load_state_dict(load_tensors(Path(directory) / INTERPENETRATION_FILE))
     return decoder.eval()
