@@ -9,7 +9,6 @@ smooth-L1 distance of the six corner coordinates (m).
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,12 +111,9 @@ def train_extent(
     """Adam with a cosine-annealed learning rate; returns the decoder and a report: per
     validation set, the median and 90th-percentile corner error (cm) of the clouds' boxes and
     of the decoder's."""
-    torch.manual_seed(config.seed)
-    decoder = ExtentDecoder(ExtentConfig(feature_dim, config.hidden))
-    start = time.perf_counter()
-    history = fit(
-        decoder,
-        lambda rows: _loss(decoder, train, rows),
+    decoder, history, seconds = fit(
+        lambda: ExtentDecoder(ExtentConfig(feature_dim, config.hidden)),
+        lambda d, rows: _loss(d, train, rows),
         len(train),
         config,
         "extent decoder",
@@ -125,7 +121,7 @@ def train_extent(
     )
     report: dict[str, Any] = {
         "samples": len(train),
-        "seconds": round(time.perf_counter() - start, 1),
+        "seconds": round(seconds, 1),
         "loss": history,
         "median_corner_error_cm": {
             name: {

@@ -4,14 +4,17 @@ interpenetration decoders (`training.extent`, `training.interpenetration`) share
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TextIO
+from typing import TextIO, TypeVar
 
 import torch
 from torch import Tensor, nn
 
 from p2p_tamp.progress import ProgressBar
+
+Decoder = TypeVar("Decoder", bound=nn.Module)
 
 
 @dataclass(frozen=True)
@@ -34,15 +37,19 @@ class HeadTrainConfig:
 
 
 def fit(
-    decoder: nn.Module,
-    loss: Callable[[Tensor], Tensor],
+    make: Callable[[], Decoder],
+    loss: Callable[[Decoder, Tensor], Tensor],
     samples: int,
     config: HeadTrainConfig,
     what: str,
     stream: TextIO | None = None,
-) -> list[float]:
-    """Train `decoder` in place on `samples` samples, `loss(rows)` the loss of the samples
-    `rows`; the mean loss of every epoch. Leaves it in eval mode."""
+) -> tuple[Decoder, list[float], float]:
+    """A decoder from `make()` (seeded by `config.seed`) trained on `samples` samples,
+    `loss(decoder, rows)` the loss of the samples `rows`, in eval mode; the mean loss of every
+    epoch; the seconds it took."""
+    torch.manual_seed(config.seed)
+    decoder = make()
+    start = time.perf_counter()
     generator = torch.Generator().manual_seed(config.seed)
     optimiser = torch.optim.Adam(decoder.parameters(), lr=config.lr)
     steps = math.ceil(samples / config.batch_size)
@@ -54,7 +61,7 @@ def fit(
         order = torch.randperm(samples, generator=generator)
         total = 0.0
         for i in range(steps):
-            value = loss(order[i * config.batch_size : (i + 1) * config.batch_size])
+            value = loss(decoder, order[i * config.batch_size : (i + 1) * config.batch_size])
             optimiser.zero_grad()
             value.backward()
             optimiser.step()
@@ -63,4 +70,4 @@ def fit(
         history.append(round(total / steps, 6))
         progress.update(epoch + 1, f"loss {history[-1]:.5f}")
     decoder.eval()
-    return history
+    return decoder, history, time.perf_counter() - start

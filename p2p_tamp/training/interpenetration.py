@@ -13,7 +13,6 @@ on the held-out sets, pooled.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -194,12 +193,9 @@ def train_interpenetration(
     held-out sets (on the training set when there are none). Returns the decoder, its threshold
     set, and a report: per held-out set, pairs, positives, and precision / recall / F1 of the
     decoder and of the clouds' boxes overlapping (`box_overlap`)."""
-    torch.manual_seed(config.seed)
-    decoder = InterpenetrationDecoder(InterpenetrationConfig(latent_dim, config.hidden))
-    start = time.perf_counter()
-    history = fit(
-        decoder,
-        lambda rows: _loss(decoder, train, rows),
+    decoder, history, seconds = fit(
+        lambda: InterpenetrationDecoder(InterpenetrationConfig(latent_dim, config.hidden)),
+        lambda d, rows: _loss(d, train, rows),
         len(train),
         config,
         "interpenetration decoder",
@@ -213,7 +209,7 @@ def train_interpenetration(
         "probes": len(train),
         "pairs": int(train.pairs.sum()),
         "positives": int(train.label.sum()),
-        "seconds": round(time.perf_counter() - start, 1),
+        "seconds": round(seconds, 1),
         "loss": history,
         "threshold": threshold,
         "held_out": {
