@@ -37,6 +37,12 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "probabilities the planner's goal score multiplies, store it in config.json",
     )
     ev.add_argument(
+        "--crop",
+        action="store_true",
+        help="cut every movable object's cloud to the box the checkpoint's extent decoder reads "
+        "from it first, as p2p plan --extents crop does (single-step transitions only)",
+    )
+    ev.add_argument(
         "--card", action="store_true", help="write MODEL_CARD.md + eval.json beside the weights"
     )
     ev.add_argument(
@@ -71,12 +77,23 @@ def run(args: argparse.Namespace) -> int:
         loaded = load_checkpoint(args.model)
     thresholds = loaded.config.thresholds or None
     report: dict[str, Any] = {"status": "ok", "model": args.model, "variant": loaded.model.variant}
+    crop = None
+    if args.crop:
+        from p2p_tamp.model.extent import load_extent_decoder
+
+        crop = load_extent_decoder(args.model, loaded.model.config.feature_dim)
+        report["crop"] = True
     lines = [f"{args.model} ({loaded.model.variant})"]
     for directory in args.data:
         if read_manifest(directory).kind == "transitions":
-            single = evaluate_single_step(
-                loaded.model, load_transitions(directory), thresholds=thresholds
-            )
+            data = load_transitions(directory)
+            if crop is not None:
+                import numpy as np
+
+                from p2p_tamp.evaluation.model_eval import crop_transitions
+
+                data = crop_transitions(loaded.model, crop, data, np.random.default_rng(0))
+            single = evaluate_single_step(loaded.model, data, thresholds=thresholds)
             report.setdefault("single_step", {})[directory] = single
             pose = single["pose_error_cm"]["moved_object"]
             lines.append(
@@ -88,6 +105,8 @@ def run(args: argparse.Namespace) -> int:
                 + _commanded_note(single["pose_error_cm"]["commanded_offset"])
             )
         else:
+            if crop is not None:
+                raise ValueError(f"{directory}: --crop takes single-step transitions only")
             _, arrays = read_dataset(directory)
             horizons = evaluate_horizons(loaded.model, arrays, strategies=args.rollout)
             report.setdefault("multi_step", {})[directory] = horizons

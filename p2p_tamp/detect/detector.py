@@ -33,7 +33,10 @@ class Detection:
 
     scene: the clouds as the model takes them (K = 1); features (1, M, F) PointConv features of
     the present clouds (zero where absent); relations: decoded probabilities (M, ...); facts: those
-    above threshold, with probabilities, over present objects only.
+    above threshold, with probabilities, over present objects only; boxes: (M, 2, 3) lower and
+    upper corners, world frame, that an extent decoder read from the clouds as observed, before
+    they were cut to them (`detect.state.crop_to_extents`; the cloud's own box where it read
+    none), or None.
     """
 
     scene: SceneTensors
@@ -41,6 +44,7 @@ class Detection:
     relations: RelationArrays
     facts: tuple[ScoredFact, ...]
     seconds: float
+    boxes: Tensor | None = None
 
     @property
     def names(self) -> tuple[str, ...]:

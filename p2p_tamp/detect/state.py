@@ -4,7 +4,9 @@ detected facts → the symbolic state the proposers plan from, in memory.
 * the clouds: an observation's segments in its order, then each object of the problem that it
   does not name: a shelf board of the map with a cloud of its top face, a movable object as not
   seen; clouds remembered from earlier (`memory`) stand in for
-  objects not seen now; a shelf board the view shows only in part is completed from the map;
+  objects not seen now; with an extent decoder, each movable object's cloud is cut to the box
+  the decoder reads from it (:func:`crop_to_extents`) and each support surface's to its map box
+  (:func:`crop_to_map`); a shelf board the view shows only in part is completed from the map;
 * the detected facts: the model's relations above the checkpoint's thresholds
   (:func:`~p2p_tamp.detect.detector.detect`);
 * the map's facts: on(x, s) for a map surface s that no cloud shows (the table in the largest
@@ -16,14 +18,16 @@ detected facts → the symbolic state the proposers plan from, in memory.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Final
 
 import numpy as np
+import torch
 
 from p2p_tamp.detect.detector import Detection, detect
+from p2p_tamp.model.extent import ExtentDecoder
 from p2p_tamp.model.rd_model import RDModel
-from p2p_tamp.perception.clouds import SceneClouds
+from p2p_tamp.perception.clouds import SceneClouds, sample_points
 from p2p_tamp.perception.completion import complete_surface, surface_cloud
 from p2p_tamp.perception.scene_map import SceneMap
 from p2p_tamp.symbolic.facts import FactThresholds
@@ -32,6 +36,13 @@ from p2p_tamp.translate import SceneTensors
 
 #: A cloud whose lowest point is this close to a map surface's top rests on it (m).
 SUPPORT_GAP: Final = 0.02
+#: How far (m) outside the extent decoder's box a cloud's points are kept by `crop_to_extents`.
+CROP_MARGIN: Final = 0.005
+#: A crop that would keep fewer points than this keeps the whole cloud: the box missed it.
+MIN_CROPPED: Final = 8
+#: How far (m) outside its map box a support surface's cloud is kept by `crop_to_map` (an exact
+#: shelf board's cloud reaches 3 mm above its box, the table's 5 mm).
+MAP_MARGIN: Final = 0.01
 
 
 def type_masks(names: tuple[str, ...], objects: Mapping[str, str]) -> tuple[np.ndarray, np.ndarray]:
@@ -77,6 +88,75 @@ def with_unnamed(
     )
 
 
+def crop_to_extents(
+    model: RDModel,
+    decoder: ExtentDecoder,
+    points: np.ndarray,
+    use: np.ndarray,
+    rng: np.random.Generator,
+    margin: float = CROP_MARGIN,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clouds (M, P, 3) world frame with each `use` (M,) bool one cut to the box the extent
+    decoder reads from it, grown by `margin` (m), and resampled to P points
+    (`perception.clouds.sample_points`), and the boxes (M, 2, 3) lower and upper corners: the
+    decoder's where `use`, each cloud's own elsewhere.
+
+    A dilated mask's cloud takes in the table and the wall behind the object and a neighbour's
+    side, which the relation decoder and the dynamics misread (the shipped delta's predicted
+    feasibility F1 on held-out kernel-5 transitions rises from 0.52 to 0.86 with it:
+    `p2p eval-model --crop`); the decoder was trained on such clouds to find the object's box in
+    them. An eroded cloud lies inside its box and is kept whole. The boxes are the decoder's
+    reading of the clouds as observed, the kind it was trained on: read again from the cut
+    clouds they come out centimetres larger."""
+    boxes = np.stack([points.min(1), points.max(1)], 1)
+    rows = np.flatnonzero(use)
+    if not len(rows):
+        return points.copy(), boxes
+    clouds = torch.from_numpy(np.ascontiguousarray(points[rows]))
+    with torch.inference_mode():
+        low, high = decoder(model.encode_clouds(clouds), clouds)
+    boxes[rows, 0], boxes[rows, 1] = low.numpy(), high.numpy()
+    return _crop(points, rows, low.numpy() - margin, high.numpy() + margin, rng), boxes
+
+
+def crop_to_map(
+    points: np.ndarray,
+    use: np.ndarray,
+    names: tuple[str, ...],
+    scene_map: SceneMap,
+    rng: np.random.Generator,
+    margin: float = MAP_MARGIN,
+) -> np.ndarray:
+    """Clouds (M, P, 3) world frame with each `use` (M,) bool one that the map knows as a
+    support surface (a shelf board, the table) cut to its map box grown by `margin` (m), and
+    resampled to P points. A dilated shelf's cloud takes in the table below it and the wall
+    behind, which the relation decoder reads as the objects on the table being on the
+    shelf."""
+    boxes = {b.name: b for b in scene_map.supports()}
+    rows = np.array([i for i in np.flatnonzero(use) if names[i] in boxes], np.int64)
+    centre = np.array([boxes[names[i]].centre for i in rows], np.float32).reshape(-1, 3)
+    half = np.array([boxes[names[i]].size for i in rows], np.float32).reshape(-1, 3) / 2
+    return _crop(points, rows, centre - half - margin, centre + half + margin, rng)
+
+
+def _crop(
+    points: np.ndarray,
+    rows: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """`points` (M, P, 3) with each of `rows` (R,) cut to its box `low`, `high` (R, 3) and
+    resampled to P points; a cloud all inside, or with fewer than MIN_CROPPED points inside,
+    is kept as it is."""
+    out = points.copy()
+    for k, i in enumerate(rows):
+        kept = points[i][((points[i] >= low[k]) & (points[i] <= high[k])).all(-1)]
+        if MIN_CROPPED <= len(kept) < len(points[i]):
+            out[i] = sample_points(kept, points.shape[1], rng)
+    return out
+
+
 def detect_scene(
     model: RDModel,
     thresholds: FactThresholds,
@@ -85,22 +165,30 @@ def detect_scene(
     objects: Mapping[str, str],
     rng: np.random.Generator,
     memory: Mapping[str, np.ndarray] | None = None,
+    crop: ExtentDecoder | None = None,
 ) -> Detection:
     """Encode `clouds` once and detect facts. memory: clouds (P, 3) of objects seen earlier,
-    used where `clouds` does not show them now; rng: for completing shelf boards."""
+    used where `clouds` does not show them now; rng: for completing shelf boards and cropping;
+    crop: an extent decoder that cuts each movable object's cloud to its box first
+    (`crop_to_extents`), and then the support surfaces' to their map boxes (`crop_to_map`)."""
     clouds = with_unnamed(clouds, scene_map, objects, rng)
     points, present = clouds.points.copy(), clouds.valid.copy()
     for i, name in enumerate(clouds.names):
         if not present[i] and memory is not None and name in memory:
             points[i], present[i] = memory[name], True
     movable, drawers = type_masks(clouds.names, objects)
+    boxes = None
+    if crop is not None:
+        points, boxes = crop_to_extents(model, crop, points, present & movable, rng)
+        points = crop_to_map(points, present & ~movable, clouds.names, scene_map, rng)
     object_points = points[present & movable].reshape(-1, 3)
     shelves = scene_map.shelf_footprints()
     for i, name in enumerate(clouds.names):
         if present[i] and name in shelves:
             points[i] = complete_surface(points[i], *shelves[name], object_points, rng)
     scene = SceneTensors.from_clouds(clouds.names, points, present)
-    return detect(model, thresholds, scene, movable, drawers)
+    detection = detect(model, thresholds, scene, movable, drawers)
+    return detection if boxes is None else replace(detection, boxes=torch.from_numpy(boxes))
 
 
 def map_support_facts(

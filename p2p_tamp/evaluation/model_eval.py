@@ -18,6 +18,7 @@ the spatial + feasibility predicates decoded at step h (the paper's results figu
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,9 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
+from p2p_tamp.detect.state import crop_to_extents
 from p2p_tamp.model.decoders import Relations
+from p2p_tamp.model.extent import ExtentDecoder
 from p2p_tamp.model.metrics import PredicateCounts, merge_counts, pair_mask, predicate_counts
 from p2p_tamp.model.rd_model import RDModel, action_input, is_translation, target_offset
 from p2p_tamp.rollout import ActionSequence, rollout
@@ -57,6 +60,31 @@ def _f1_table(counts: Mapping[str, PredicateCounts]) -> dict[str, Any]:
         "per_predicate": {name: round(c.f1, 4) for name, c in counts.items()},
         "per_group": {g: round(group_f1(counts, names), 4) for g, names in GROUPS.items()},
     }
+
+
+def crop_transitions(
+    model: RDModel,
+    decoder: ExtentDecoder,
+    data: TransitionBatch,
+    rng: np.random.Generator,
+    batch_size: int = 64,
+) -> TransitionBatch:
+    """`data` with every movable object's cloud at t and t+1 (by its `movable` label) cut to the
+    box `decoder` reads from it, as the planner's ``--extents crop`` does
+    (`detect.state.crop_to_extents`)."""
+    movable = UNARY_PREDICATES.index("movable")
+    cropped = {}
+    for when in ("t", "t1"):
+        points = getattr(data, f"points_{when}").numpy()
+        use = (data.mask & (getattr(data, f"unary_{when}")[..., movable] > 0.5)).numpy()
+        out = np.empty_like(points)
+        for start in range(0, len(points), batch_size):
+            rows = slice(start, start + batch_size)
+            flat = points[rows].reshape(-1, *points.shape[2:])
+            cut, _ = crop_to_extents(model, decoder, flat, use[rows].reshape(-1), rng)
+            out[rows] = cut.reshape(points[rows].shape)
+        cropped[f"points_{when}"] = torch.from_numpy(out)
+    return replace(data, **cropped)
 
 
 def evaluate_single_step(

@@ -67,8 +67,10 @@ CLEARANCE: Final = 0.004
 #: Where the optimiser's object extents come from: "cloud", each cloud's own box and
 #: minimum-area rectangle; "learned", the movable objects' from the checkpoint's extent decoder
 #: (`model.extent`: the object's box read from its encoded cloud, for masks as a segmenter
-#: gives them) and the surfaces' tops from the map (`learned_extents`).
-EXTENTS: Final = ("cloud", "learned")
+#: gives them) and the surfaces' tops from the map (`learned_extents`); "crop", as "learned",
+#: and each movable object's cloud is cut to the decoder's box before the model reads it
+#: (`detect.state.crop_to_extents`).
+EXTENTS: Final = ("cloud", "learned", "crop")
 #: Angle step (degrees) of the footprint rectangles' orientation search.
 FOOTPRINT_STEP: Final = 5.0
 #: How placements' collisions are judged: "geometric", the predicted footprints' gap against
@@ -141,7 +143,7 @@ def learned_extents(
     tops: Mapping[str, float],
 ) -> Extents:
     """The extent decoder's boxes of the present movable objects, read from the detection's
-    encoded clouds, each side where it differs from the cloud's box by more than TRIM; the
+    encoded clouds (or as `detection.boxes` were, before the clouds were cut), each side where it differs from the cloud's box by more than TRIM; the
     other objects keep their clouds' boxes, with the top the map gives
     (`tops`: name → z, m) where it knows the surface (a dilated shelf's cloud reaches up to
     the objects on it and the wall behind).
@@ -153,8 +155,11 @@ def learned_extents(
     eroded mask, the side a partial view does not show)."""
     points, present = detection.scene.points[0], detection.scene.mask[0]
     cloud = cloud_extents(points, present)
-    with torch.inference_mode():
-        low, high = decoder(detection.features[0], points)
+    if detection.boxes is not None:  # read before the clouds were cut to them
+        low, high = detection.boxes[:, 0], detection.boxes[:, 1]
+    else:
+        with torch.inference_mode():
+            low, high = decoder(detection.features[0], points)
     # Where the two agree within TRIM the cloud's side stands: an exact cloud is right to the
     # millimetre, which tight packings need, and the decoder is not.
     low = torch.where((low - cloud.low).abs() <= TRIM, cloud.low, low)

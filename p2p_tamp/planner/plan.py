@@ -92,7 +92,8 @@ class PlannerConfig:
     placements' collisions are judged (`optimise.problem.CHECKERS`: the footprints' gap, the
     checkpoint's interpenetration decoder, or both); prefer: which skeleton is planned (`PREFERENCES`);
     extents: where the optimiser takes objects' extents from (`optimise.problem.EXTENTS`: the
-    clouds, or the checkpoint's extent decoder)."""
+    clouds, or the checkpoint's extent decoder, which with "crop" also cuts each movable
+    object's cloud to its box before the model reads it)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
@@ -150,7 +151,7 @@ class Planner:
             self.checkpoint.config.extra, f"{directory}/config.json"
         )
         self.extent_decoder: ExtentDecoder | None = None
-        if config.extents == "learned":
+        if config.extents != "cloud":
             self.extent_decoder = load_extent_decoder(
                 directory, self.checkpoint.model.config.feature_dim
             )
@@ -191,6 +192,7 @@ class Planner:
             problem.task.objects(),
             np.random.default_rng(seed),
             memory,
+            self.extent_decoder if self.config.extents == "crop" else None,
         )
 
     def estimate(

@@ -1,0 +1,111 @@
+"""`--extents crop`: each movable object's cloud is cut to the box the extent decoder reads from
+it before the model reads the scene (`detect.state.crop_to_extents`)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import torch
+
+from p2p_tamp.data.problems import load_problem_scene
+from p2p_tamp.detect.state import CROP_MARGIN, MAP_MARGIN, crop_to_extents, crop_to_map
+from p2p_tamp.model.checkpoint import load_checkpoint
+from p2p_tamp.model.extent import SCALE, ExtentConfig, ExtentDecoder
+from p2p_tamp.perception.scene_map import MapBox, SceneMap
+from p2p_tamp.planner.plan import Planner, PlannerConfig
+from p2p_tamp.planner.problem import load_planning_problem
+from p2p_tamp.sim.robot import SimRobot
+from tests.conftest import PROBLEMS
+
+ROOT = PROBLEMS.parent
+PACKING = PROBLEMS / "test" / "packing" / "packing-4-0.pddl"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_thread() -> Iterator[None]:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # the machine's cores are shared
+    yield
+    torch.set_num_threads(threads)
+
+
+def decoder_shifting(feature_dim: int, centre: float, half: float) -> ExtentDecoder:
+    """A decoder that reads every cloud's own box, moved by `centre` and grown by `half` (m) on
+    each axis: its last layer's bias alone (the weights are zero)."""
+    decoder = ExtentDecoder(ExtentConfig(feature_dim)).eval()
+    last = decoder.net[-1]
+    assert isinstance(last, torch.nn.Linear)
+    with torch.no_grad():
+        last.bias[:3] = centre / SCALE
+        last.bias[3:] = half / SCALE
+    return decoder
+
+
+def test_crop_cuts_a_cloud_to_its_box_and_keeps_what_the_box_misses() -> None:
+    model = load_checkpoint(ROOT / "learned_models" / "delta").model
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.05, 0.05, (3, 128, 3)).astype(np.float32)
+    points[2] += 0.5  # another object, not to be cut
+    use = np.array([True, True, False])
+    dim = model.config.feature_dim
+
+    # The cloud's own box: every point inside, nothing changes.
+    same, boxes = crop_to_extents(model, decoder_shifting(dim, 0.0, 0.0), points, use, rng)
+    np.testing.assert_array_equal(same, points)
+    np.testing.assert_allclose(boxes[:, 0], points.min(1), atol=1e-6)
+    np.testing.assert_allclose(boxes[:, 1], points.max(1), atol=1e-6)
+
+    # A box 2 cm smaller on each side: the cut clouds keep their number of points, all inside.
+    cut, boxes = crop_to_extents(model, decoder_shifting(dim, 0.0, -0.02), points, use, rng)
+    assert cut.shape == points.shape
+    for i in (0, 1):
+        assert np.abs(cut[i]).max() <= 0.03 + CROP_MARGIN + 1e-6
+        assert len(np.unique(cut[i], axis=0)) < 128  # fewer points, repeated
+    np.testing.assert_array_equal(cut[2], points[2])
+    # the boxes are the decoder's reading of the clouds as given, not of the cut ones
+    np.testing.assert_allclose(boxes[:2, 1], points[:2].max(1) - 0.02, atol=1e-6)
+    np.testing.assert_allclose(boxes[2, 1], points[2].max(0))
+
+    # A box 1 m away misses the cloud: it is kept whole.
+    missed, _ = crop_to_extents(model, decoder_shifting(dim, 1.0, 0.0), points, use, rng)
+    np.testing.assert_array_equal(missed, points)
+
+
+def test_crop_cuts_a_support_surface_to_its_map_box() -> None:
+    """A dilated shelf's cloud that took in the table below: cut to the board; a movable
+    object's cloud and a segment the map does not know are left alone."""
+    rng = np.random.default_rng(0)
+    board = MapBox("shelf_low", "shelf", (0.0, 0.0, 0.28), (0.18, 0.28, 0.02))
+    scene_map = SceneMap((board, MapBox("bin_1", "bin", (0.5, 0.0, 0.05), (0.3, 0.3, 0.1))))
+    shelf = rng.uniform((-0.09, -0.14, 0.27), (0.09, 0.14, 0.29), (128, 3))
+    shelf[:40, 2] = rng.uniform(0.0, 0.2, 40)  # the table and the wall below the board
+    points = np.stack([shelf, shelf, shelf, shelf]).astype(np.float32)
+    names = ("shelf_low", "cup_1", "bin_1", "other")
+    cut = crop_to_map(points, np.array([True, False, True, True]), names, scene_map, rng)
+    assert cut[0, :, 2].min() >= 0.27 - MAP_MARGIN
+    assert len(np.unique(cut[0], axis=0)) <= 88
+    np.testing.assert_array_equal(cut[1:], points[1:])
+
+
+@pytest.mark.sim
+def test_crop_brings_a_dilated_scene_closer_to_the_objects_boxes() -> None:
+    """packing-4-0 at mask kernel 10: the detected movable clouds' boxes, cut to the decoder's
+    boxes, lie nearer the simulator's exact ones than the clouds the masks give (mean corner
+    error measured 1.8 cm against 2.9: the eroded masks' clouds lie inside their boxes and
+    stay as they are)."""
+    problem, scene = load_planning_problem(PACKING), load_problem_scene(PACKING)
+    errors = {}
+    for extents in ("learned", "crop"):
+        planner = Planner(PlannerConfig(extents=extents, mask_kernel=10), ROOT / "learned_models")
+        with SimRobot(scene) as robot:
+            observation = robot.observe()
+            detection = planner.detect(problem, observation, seed=0)
+            movable = [n for n, t in problem.task.objects().items() if t == "movable"]
+            low, high = robot.world.aabbs(tuple(movable))
+        rows = [detection.names.index(n) for n in movable]
+        points = detection.scene.points[0, rows].numpy()
+        corners = np.concatenate([points.min(1) - low, points.max(1) - high], -1)
+        errors[extents] = float(np.abs(corners).mean())
+    assert errors["crop"] < 0.75 * errors["learned"]
