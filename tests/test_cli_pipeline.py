@@ -21,7 +21,7 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     data, traj, model = tmp_path / "data", tmp_path / "traj", tmp_path / "model"
     tuned, frozen = tmp_path / "tuned", tmp_path / "frozen"
     probes = tmp_path / "probes"
-    made, traj_made, trained, again, evaluated, tune, tuned_eval, freeze, frozen_eval, alone, other, extent, no_boxes, probed, penetration, no_probes = _run(
+    made, traj_made, trained, again, evaluated, tune, tuned_eval, freeze, frozen_eval, alone, other, extent, no_boxes, cropped, no_crop, probed, penetration, no_probes = _run(
         tmp_path / "runs",
         ["generate", "--transitions", "16", "--shard-size", "8", "--seed", "4", "--out", str(data), "--json"],
         ["generate", "--transitions", "4", "--horizon", "2", "--seed", "5", "--out", str(traj), "--json"],
@@ -39,6 +39,9 @@ def test_generate_train_eval(tmp_path: Path) -> None:
         # The extent decoder, trained on the frozen encoder, stored beside the checkpoint.
         ["train-extent", "--model", str(model), "--data", str(data), "--val", str(data), "--epochs", "2", "--json"],
         ["train-extent", "--model", str(model), "--data", str(traj)],
+        # The clouds cut to that decoder's boxes first, as p2p plan --extents crop does.
+        ["eval-model", "--model", str(model), "--data", str(data), "--crop", "--json"],
+        ["eval-model", "--model", str(model), "--data", str(traj), "--crop"],
         # The interpenetration decoder, on placement probes rolled out by the frozen model.
         ["generate", "--task", "packing", "--transitions", "24", "--probes", "6", "--seed", "6", "--out", str(probes), "--json"],
         ["train-interpenetration", "--model", str(model), "--data", str(probes), "--val", str(probes), "--epochs", "2", "--json"],
@@ -102,6 +105,11 @@ def test_generate_train_eval(tmp_path: Path) -> None:
     assert (
         no_boxes.returncode == 2 and "single-step transitions with exact boxes" in no_boxes.stderr
     )
+
+    assert cropped.returncode == 0, cropped.stderr
+    report = json.loads(cropped.stdout)
+    assert report["crop"] is True and str(data) in report["single_step"]
+    assert no_crop.returncode == 2 and "--crop takes single-step transitions" in no_crop.stderr
 
     assert probed.returncode == 0, probed.stderr
     assert json.loads(probed.stdout)["kind"] == "placements"

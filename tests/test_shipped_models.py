@@ -31,16 +31,16 @@ MOVED_ERROR_CM_CEILING = 1.5
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
 
+def fresh_transitions(config: GenerateConfig) -> TransitionBatch:
+    """48 transitions generated with `config`, as the model reads them."""
+    arrays, _ = generate_shard(config, 0, 48)
+    extra = ("stable", "names", "boxes_t", "boxes_t1", "overlap")
+    return TransitionBatch.from_numpy({k: v for k, v in arrays.items() if k not in extra})
+
+
 @pytest.fixture(scope="module")
 def held_out() -> TransitionBatch:
-    arrays, _ = generate_shard(GenerateConfig(task="mixed", seed=HELD_OUT_SEED), 0, 48)
-    return TransitionBatch.from_numpy(
-        {
-            k: v
-            for k, v in arrays.items()
-            if k not in ("stable", "names", "boxes_t", "boxes_t1", "overlap")
-        }
-    )
+    return fresh_transitions(GenerateConfig(task="mixed", seed=HELD_OUT_SEED))
 
 
 def test_the_delta_model_is_shipped() -> None:
@@ -84,6 +84,27 @@ def test_the_shipped_extent_decoder_reads_noisy_clouds_better_than_their_boxes()
     cloud, learned = corner_errors(None, samples), corner_errors(decoder, samples)
     assert float(learned.median()) < 0.6 * float(cloud.median())
     assert float(learned.median()) < 0.01
+
+
+def test_cutting_noisy_clouds_to_the_extent_decoders_boxes_lifts_the_models_reading() -> None:
+    """On fresh kernel-5 transitions the shipped delta's predicted feasibility and spatial F1
+    rise when each movable cloud is cut to its decoded box (`--extents crop`; on the 600
+    held-out kernel-5 transitions 0.518 → 0.861 and 0.842 → 0.963)."""
+    import numpy as np
+
+    from p2p_tamp.evaluation.model_eval import crop_transitions
+
+    loaded = load_checkpoint(ROOT / "delta")
+    decoder = load_extent_decoder(ROOT / "delta", loaded.model.config.feature_dim)
+    data = fresh_transitions(GenerateConfig(task="mixed", seed=HELD_OUT_SEED, mask_kernel=5))
+    cut = crop_transitions(loaded.model, decoder, data, np.random.default_rng(0))
+    thresholds = loaded.config.thresholds or None
+    given, cropped = (
+        evaluate_single_step(loaded.model, d, thresholds=thresholds)["predicted"]["per_group"]
+        for d in (data, cut)
+    )
+    assert cropped["feasibility"] > given["feasibility"] + 0.1
+    assert cropped["spatial"] > given["spatial"] + 0.03
 
 
 def test_the_shipped_interpenetration_decoder_judges_noisy_placements_better_than_boxes() -> None:

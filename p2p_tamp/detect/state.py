@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 from p2p_tamp.detect.detector import Detection, detect
-from p2p_tamp.model.extent import ExtentDecoder
+from p2p_tamp.model.extent import ExtentDecoder, snap_to_cloud
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.perception.clouds import SceneClouds, sample_points
 from p2p_tamp.perception.completion import complete_surface, surface_cloud
@@ -97,17 +97,19 @@ def crop_to_extents(
     margin: float = CROP_MARGIN,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clouds (M, P, 3) world frame with each `use` (M,) bool one cut to the box the extent
-    decoder reads from it, grown by `margin` (m), and resampled to P points
-    (`perception.clouds.sample_points`), and the boxes (M, 2, 3) lower and upper corners: the
-    decoder's where `use`, each cloud's own elsewhere.
+    decoder reads from it (snapped to the cloud's own sides within TRIM,
+    `model.extent.snap_to_cloud`), grown by `margin` (m), and resampled to P points
+    (`perception.clouds.sample_points`), and the boxes (M, 2, 3) lower and upper corners: those
+    where `use`, each cloud's own elsewhere.
 
     A dilated mask's cloud takes in the table and the wall behind the object and a neighbour's
     side, which the relation decoder and the dynamics misread (the shipped delta's predicted
     feasibility F1 on held-out kernel-5 transitions rises from 0.52 to 0.86 with it:
     `p2p eval-model --crop`); the decoder was trained on such clouds to find the object's box in
-    them. An eroded cloud lies inside its box and is kept whole. The boxes are the decoder's
-    reading of the clouds as observed, the kind it was trained on: read again from the cut
-    clouds they come out centimetres larger."""
+    them. An eroded cloud lies inside its box and is kept whole, and so is an exact one. The
+    boxes are the decoder's reading of the clouds as observed, the kind it was trained on: read
+    again from the cut clouds they come out centimetres larger, and the cut clouds' sides lie up
+    to `margin` outside them."""
     boxes = np.stack([points.min(1), points.max(1)], 1)
     rows = np.flatnonzero(use)
     if not len(rows):
@@ -115,6 +117,8 @@ def crop_to_extents(
     clouds = torch.from_numpy(np.ascontiguousarray(points[rows]))
     with torch.inference_mode():
         low, high = decoder(model.encode_clouds(clouds), clouds)
+    raw = torch.from_numpy(boxes[rows])
+    low, high = snap_to_cloud(low, high, raw[:, 0], raw[:, 1])
     boxes[rows, 0], boxes[rows, 1] = low.numpy(), high.numpy()
     return _crop(points, rows, low.numpy() - margin, high.numpy() + margin, rng), boxes
 

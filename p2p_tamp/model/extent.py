@@ -42,6 +42,9 @@ GEOMETRY_DIM: Final = 3 * (2 + len(QUANTILES))
 SCALE: Final = 0.1
 #: The smallest half-extent (m) predicted.
 MIN_HALF: Final = 0.001
+#: How far (m) a decoded box's side may lie from its cloud's and leave the cloud's standing
+#: (`snap_to_cloud`).
+TRIM: Final = 0.005
 
 
 @dataclass(frozen=True)
@@ -63,6 +66,17 @@ def cloud_geometry(points: Tensor) -> tuple[Tensor, Tensor]:
     quantiles = torch.quantile(points, q, dim=-2)  # (Q, ..., 3)
     offsets = (quantiles - centre).movedim(0, -2).flatten(-2)  # (..., Q·3)
     return centre, torch.cat([(high - low) / 2, points.mean(-2) - centre, offsets], -1)
+
+
+def snap_to_cloud(
+    low: Tensor, high: Tensor, cloud_low: Tensor, cloud_high: Tensor
+) -> tuple[Tensor, Tensor]:
+    """Decoded box corners (..., 3) with each side that lies within TRIM of its cloud's box
+    (`cloud_low`, `cloud_high`, the same shape) put at the cloud's: an exact cloud is right to
+    the millimetre, which tight packings need, and the decoder is not."""
+    low = torch.where((low - cloud_low).abs() <= TRIM, cloud_low, low)
+    high = torch.where((high - cloud_high).abs() <= TRIM, cloud_high, high)
+    return low, high
 
 
 class ExtentDecoder(nn.Module):

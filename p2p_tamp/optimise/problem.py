@@ -19,7 +19,7 @@ import torch
 from torch import Tensor
 
 from p2p_tamp.detect.detector import Detection
-from p2p_tamp.model.extent import ExtentDecoder
+from p2p_tamp.model.extent import TRIM, ExtentDecoder, snap_to_cloud
 from p2p_tamp.model.interpenetration import InterpenetrationDecoder
 from p2p_tamp.model.scaling import ScoreScaling
 from p2p_tamp.symbolic.bindings import PrimitiveStep
@@ -131,9 +131,41 @@ def box_extents(low: Tensor, high: Tensor) -> Extents:
     return Extents(low, high, middle, axes, ((high - low) / 2)[:, :2], middle)
 
 
-#: How far (m) the extent decoder's box side may lie from its cloud's and leave the cloud's
-#: standing, and how far outside the box a cloud's point may lie and still shape the footprint.
-TRIM: Final = 0.005
+def least_growth(reach: Tensor, half: Tensor, short: Tensor) -> Tensor:
+    """The growth g (M, 2) ≥ 0 of footprint rectangles' half-extents `half` (M, 2) that
+    lengthens their axis-aligned halves by at least `short` (M, 2) ≥ 0 and leaves the least
+    area: reach (M, 2, 2) is |axes| (an axis-aligned half is reach @ half). Tried: all of it on
+    one axis, or on both solving reach @ g = short; reachᵀ @ short, always enough, is the
+    fallback (on a rectangle turned 45° it grows both axes by √2 times what one needs)."""
+    per_axis = short[..., :, None] / reach.clamp(min=1e-9)  # (M, 2 rows, 2 axes)
+    one = per_axis.amax(1)  # (M, 2): the growth of axis j alone
+    zero = torch.zeros_like(one[:, 0])
+    (a, b), (c, d) = reach[:, 0].unbind(-1), reach[:, 1].unbind(-1)
+    det = a * d - b * c
+    flat = det.abs() < 1e-6  # turned 45°: the two axes grow the halves alike
+    det = torch.where(flat, 1.0, det)
+    both = torch.stack([d * short[:, 0] - b * short[:, 1], a * short[:, 1] - c * short[:, 0]], -1)
+    both = torch.where(flat[:, None], torch.inf, both / det[:, None])
+    candidates = torch.stack(
+        [
+            torch.stack([one[:, 0], zero], -1),
+            torch.stack([zero, one[:, 1]], -1),
+            both,
+            (reach.transpose(1, 2) @ short[..., None])[..., 0],
+        ],
+        1,
+    )  # (M, 4, 2)
+    enough = (torch.einsum("mij,mcj->mci", reach, candidates) >= short[:, None] - 1e-7).all(-1)
+    enough &= (candidates >= 0).all(-1) & candidates.isfinite().all(-1)
+    area = torch.where(enough, (half[:, None] + candidates).prod(-1), torch.inf)
+    return candidates[torch.arange(len(short)), area.argmin(-1)]
+
+
+#: Points this close (m) above the extent decoder's box bottom do not shape the footprint: a
+#: dilated mask's ring of table around the object's base lies there, and it fills the corners
+#: of a turned object's axis-aligned box, so its rectangle came out as that box (packing-4-17
+#: at kernel 5: 86 and 89 cm² for two boxes of 58 and 44).
+RIM: Final = 0.01
 
 
 def learned_extents(
@@ -143,37 +175,38 @@ def learned_extents(
     tops: Mapping[str, float],
 ) -> Extents:
     """The extent decoder's boxes of the present movable objects, read from the detection's
-    encoded clouds (or as `detection.boxes` were, before the clouds were cut), each side where it differs from the cloud's box by more than TRIM; the
+    encoded clouds (or as `detection.boxes` were, before the clouds were cut), each side where
+    it differs from the cloud's box by more than TRIM (`model.extent.snap_to_cloud`); the
     other objects keep their clouds' boxes, with the top the map gives
     (`tops`: name → z, m) where it knows the surface (a dilated shelf's cloud reaches up to
     the objects on it and the wall behind).
 
     A movable object's footprint rectangle keeps its cloud's orientation (a box standing
     diagonally takes less room than its axis-aligned box): the minimum-area rectangle of the
-    cloud's points within TRIM of the decoded box (a dilated mask's stray points left out),
+    cloud's points within TRIM of the decoded box and more than RIM above its bottom (a dilated
+    mask's stray points and the table around the object's base left out),
     centred on the box and grown where its axis-aligned extent falls short of the box's (an
     eroded mask, the side a partial view does not show)."""
     points, present = detection.scene.points[0], detection.scene.mask[0]
     cloud = cloud_extents(points, present)
-    if detection.boxes is not None:  # read before the clouds were cut to them
+    if detection.boxes is not None:  # read, and snapped, before the clouds were cut to them
         low, high = detection.boxes[:, 0], detection.boxes[:, 1]
     else:
         with torch.inference_mode():
-            low, high = decoder(detection.features[0], points)
-    # Where the two agree within TRIM the cloud's side stands: an exact cloud is right to the
-    # millimetre, which tight packings need, and the decoder is not.
-    low = torch.where((low - cloud.low).abs() <= TRIM, cloud.low, low)
-    high = torch.where((high - cloud.high).abs() <= TRIM, cloud.high, high)
+            low, high = snap_to_cloud(
+                *decoder(detection.features[0], points), cloud.low, cloud.high
+            )
     use = present & torch.as_tensor(movable)
     xy = points[..., :2]
     kept = ((xy >= low[:, None, :2] - TRIM) & (xy <= high[:, None, :2] + TRIM)).all(-1)
+    above = kept & (points[..., 2] > low[:, None, 2] + RIM)
+    kept = torch.where(above.any(-1, keepdim=True), above, kept)  # a flat object: all of it
     kept |= ~kept.any(-1, keepdim=True)  # a box that misses its cloud: the whole cloud
     # Left-out points move to the kept ones' mean, inside their hull: the rectangle is theirs.
     mean = (xy * kept[..., None]).sum(1) / kept.sum(1, keepdim=True)
     _, axes, half = footprints(torch.where(kept[..., None], xy, mean[:, None]))
     reach = (axes.abs() @ half[..., None])[..., 0]  # (M, 2) the rectangle's axis-aligned half
-    short = ((high - low)[:, :2] / 2 - reach).clamp(min=0)
-    half = half + (axes.abs().transpose(1, 2) @ short[..., None])[..., 0]
+    half = half + least_growth(axes.abs(), half, ((high - low)[:, :2] / 2 - reach).clamp(min=0))
     centre = (low + high)[:, :2] / 2  # the rectangle's, and the anchor
     pick = use[:, None]
     high = torch.where(pick, high, cloud.high)
