@@ -193,9 +193,8 @@ def learned_extents(
         low, high = detection.boxes[:, 0], detection.boxes[:, 1]
     else:
         with torch.inference_mode():
-            low, high = snap_to_cloud(
-                *decoder(detection.features[0], points), cloud.low, cloud.high
-            )
+            low, high = decoder(detection.features[0], points)
+        low, high = snap_to_cloud(low, high, cloud.low, cloud.high)
     use = present & torch.as_tensor(movable)
     xy = points[..., :2]
     kept = ((xy >= low[:, None, :2] - TRIM) & (xy <= high[:, None, :2] + TRIM)).all(-1)
