@@ -18,6 +18,7 @@ from p2p_tamp.optimise.problem import (
     build_problem,
     cloud_extents,
     learned_extents,
+    least_growth,
 )
 from p2p_tamp.translate import SceneTensors
 from p2p_tamp.vocabulary import MAX_PARAMETERS
@@ -102,3 +103,52 @@ def test_the_model_is_told_the_displacement_the_robot_makes() -> None:
     assert torch.allclose(shifted[:, 0, 1], params[:, 0, 1] + gap)
     assert torch.allclose(shifted[:, 0, 0], params[:, 0, 0], atol=1e-6)  # box_2's x: unchanged
     assert torch.allclose(shifted[:, 1], params[:, 1], atol=1e-6)  # box_1's cloud is exact
+
+
+def turned_box_cloud(rng: np.random.Generator, ring: int) -> np.ndarray:
+    """(128, 3): the two faces a camera in −y sees of a 6 × 3 × 5 cm box turned 45° about z at
+    the origin, standing on z = 0, and `ring` of them replaced by table points around its base
+    inside its axis-aligned box (what a dilated mask takes in there)."""
+    turn = np.array([[1.0, -1.0], [1.0, 1.0]]) / np.sqrt(2.0)
+    u = rng.uniform(-1.0, 1.0, 128)
+    face = rng.random(128) < 0.5
+    local = np.where(face[:, None], np.stack([u * 0.03, -np.full(128, 0.015)], 1),
+                     np.stack([np.full(128, 0.03), u * 0.015], 1))  # fmt: skip
+    points = np.concatenate([local @ turn.T, rng.uniform(0.0, 0.05, (128, 1))], 1)
+    reach = np.abs(turn) @ np.array([0.03, 0.015])
+    points[:ring, :2] = rng.uniform(-reach, reach, (ring, 2))
+    points[:ring, 2] = rng.uniform(0.0, 0.004, ring)
+    return points.astype(np.float32)
+
+
+def test_a_turned_objects_footprint_leaves_out_the_table_at_its_base() -> None:
+    """The rectangle comes from the points more than RIM above the box's bottom; with the
+    table ring it would be nearly the axis-aligned box (32 cm² against the box's 18)."""
+    rng = np.random.default_rng(0)
+    model = FixedRelationsModel(blank_relations())
+    points = np.stack([box_cloud(*BOXES[n], seed=i) for i, n in enumerate(NAMES)])
+    points[BOX_2] = turned_box_cloud(rng, ring=30)
+    scene = SceneTensors.from_clouds(NAMES, points, None)
+    detection = Detection(scene, torch.zeros(1, len(NAMES), 8), model.fixed, (), 0.0)
+    decoder = ExtentDecoder(ExtentConfig(8))  # reads each cloud's own box
+    learned = learned_extents(decoder, detection, MOVABLE, {})
+    cloud = cloud_extents(detection.scene.points[0], detection.scene.mask[0])
+    area = float(4 * learned.half[BOX_2].prod()) * 1e4
+    assert area == pytest.approx(18.0, rel=0.15)
+    assert float(4 * cloud.half[BOX_2].prod()) * 1e4 > 28.0
+
+
+@pytest.mark.parametrize("degrees", [0.0, 30.0, 45.0, 80.0])
+def test_footprints_grow_by_the_least_area_that_reaches_the_box(degrees: float) -> None:
+    """A rectangle whose axis-aligned halves fall short of the decoded box by 1 cm and 4 mm
+    grows to reach it, by no more area than growing along |axes|ᵀ short does."""
+    t = np.radians(degrees)
+    reach = torch.tensor([[[abs(np.cos(t)), abs(np.sin(t))], [abs(np.sin(t)), abs(np.cos(t))]]])
+    half, short = torch.tensor([[0.03, 0.02]]), torch.tensor([[0.01, 0.004]])
+    growth = least_growth(reach.float(), half, short)
+    assert bool((growth >= 0).all())
+    assert bool(((reach.float() @ growth[..., None])[..., 0] >= short - 1e-6).all())
+    fallback = (reach.float().transpose(1, 2) @ short[..., None])[..., 0]
+    assert float((half + growth).prod()) <= float((half + fallback).prod()) + 1e-9
+    if degrees == 45.0:  # one axis suffices
+        assert float((half + growth).prod()) < float((half + fallback).prod()) - 1e-5
