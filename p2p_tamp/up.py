@@ -121,7 +121,7 @@ class EngineSettings:
     seed: int = 0
     timeout: float = 120.0
     constraints: str = "geometric"
-    extents: str = "cloud"
+    extents: str = "crop"
     prefer: str = "first"
     clearance: float = CLEARANCE
 

@@ -115,6 +115,10 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
     (models / "delta").mkdir(parents=True)
     shutil.copy(ROOT / "learned_models" / "delta" / "config.json", models / "delta")
     (models / "delta" / "weights.pt").write_bytes(b"not a checkpoint\n" * 20)
+    bare = tmp / "bare"  # learned_models/ with a delta checkpoint and no side decoders
+    (bare / "delta").mkdir(parents=True)
+    for name in ("config.json", "weights.pt"):
+        shutil.copy(ROOT / "learned_models" / "delta" / name, bare / "delta")
 
     problem = str(PACKING)
     return {
@@ -158,10 +162,11 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
             f"{models / 'delta' / 'weights.pt'} is not a plain tensor file",
         ),
         "unknown-goal-object": (["plan", str(ghost), "--domain", str(KITCHEN)], "ghost_1"),
-        # absolute's checkpoint has no extent decoder
+        # a checkpoint without an extent decoder, with the default extents (crop)
         "no-extent-decoder": (
-            ["plan", problem, "--method", "points2plans-delta", "--extents", "learned"],
-            "has no extent decoder (extent.json); train one with p2p train-extent --model",
+            ["plan", problem, "--model-dir", str(bare)],
+            "has no extent decoder (extent.json); train one with p2p train-extent --model "
+            f"{bare / 'delta'}, or plan with --extents cloud",
         ),
         "no-interpenetration-decoder": (
             ["plan", problem, "--method", "points2plans-delta", "--constraints", "learned"],

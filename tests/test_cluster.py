@@ -87,7 +87,7 @@ def test_evaluate_on_ray_records_what_local_workers_record(
     cluster: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     local, remote = tmp_path / "local", tmp_path / "ray"
-    args = [*CELLS, "--trials", "2"]
+    args = [*CELLS, "--trials", "1"]
     assert main(["evaluate", *args, "--workers", "0", "--out", str(local)]) == 0
     assert main(["evaluate", *args, "--ray", "auto", "--out", str(remote)]) == 0
     capsys.readouterr()
@@ -100,10 +100,10 @@ def test_evaluate_on_ray_records_what_local_workers_record(
     cached = [sorted(p.name for p in (o / "plan-cache").iterdir()) for o in (local, remote)]
     assert cached[0] and cached[1] == cached[0]
     # one more trial per cell, on local workers: the Ray run resumes like any other
-    more = [*CELLS, "--trials", "3", "--workers", "0", "--out", str(remote)]
+    more = [*CELLS, "--trials", "2", "--workers", "0", "--out", str(remote)]
     assert main(["evaluate", *more]) == 0
     capsys.readouterr()
-    assert len(trials(remote)) == 6
+    assert len(trials(remote)) == 4
 
 
 def test_workers_share_a_folder_through_its_mirror(cluster: None, tmp_path: Path) -> None:

@@ -83,12 +83,13 @@ def add_judging_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--extents",
         choices=EXTENTS,
-        default="cloud",
+        default="crop",
         help="where the optimiser takes objects' extents (footprints, surface fits) from: cloud "
         "(each cloud's own box), learned (the checkpoint's extent decoder, p2p train-extent: "
         "the object's box read from its encoded cloud, for masks as a segmenter gives them), "
-        "crop (learned, and each movable object's cloud cut to that box before the model "
-        "reads it: what a dilated mask took in of the table, the wall or a neighbour)",
+        "crop (the default: learned, and each movable object's cloud cut to that box and each "
+        "support surface's to its map box before the model reads them: what a dilated mask "
+        "took in of the table, the wall or a neighbour)",
     )
 
 

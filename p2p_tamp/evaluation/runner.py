@@ -76,7 +76,7 @@ class PlannerSettings:
     clearance: float | None = None  # PlannerConfig.clearance (m); None: the planner's
     constraints: str = "geometric"  # PlannerConfig.constraints
     prefer: str = "first"  # PlannerConfig.prefer
-    extents: str = "cloud"  # PlannerConfig.extents
+    extents: str = "crop"  # PlannerConfig.extents
     #: ProposerConfig.plan_cache: the workers share the planner's outcomes through it (the
     #: methods of a scene mostly detect the same state); not part of the fingerprint, since
     #: it changes timings only.
@@ -103,6 +103,7 @@ class PlannerSettings:
             **({"clearance": self.clearance} if self.clearance is not None else {}),
             **({"constraints": self.constraints} if self.constraints != "geometric" else {}),
             **({"prefer": self.prefer} if self.prefer != "first" else {}),
+            # "cloud", the default before 2026-12-24, only when set: older runs still resume
             **({"extents": self.extents} if self.extents != "cloud" else {}),
             **({"domain": self.domain} if self.domain is not None else {}),
         }

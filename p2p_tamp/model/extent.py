@@ -116,7 +116,8 @@ def load_extent_decoder(directory: str | Path, feature_dim: int) -> ExtentDecode
     data = read_side_config(
         directory,
         EXTENT_CONFIG,
-        f"extent decoder ({EXTENT_CONFIG}); train one with p2p train-extent --model {directory}",
+        f"extent decoder ({EXTENT_CONFIG}); train one with p2p train-extent --model {directory}, "
+        "or plan with --extents cloud",
     )
     config = ExtentConfig(int(data["feature_dim"]), tuple(data["hidden"]))
     if config.feature_dim != feature_dim:

@@ -110,7 +110,7 @@ class PlannerConfig:
     clearance: float = CLEARANCE
     constraints: str = "geometric"
     prefer: str = "first"
-    extents: str = "cloud"
+    extents: str = "crop"
 
     def __post_init__(self) -> None:
         get_method(self.method)
