@@ -3,8 +3,6 @@ it before the model reads the scene (`detect.state.crop_to_extents`)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 import torch
@@ -22,13 +20,7 @@ from tests.conftest import PROBLEMS
 ROOT = PROBLEMS.parent
 PACKING = PROBLEMS / "test" / "packing" / "packing-4-0.pddl"
 
-
-@pytest.fixture(scope="module", autouse=True)
-def _one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # the machine's cores are shared
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def decoder_shifting(feature_dim: int, centre: float, half: float) -> ExtentDecoder:
