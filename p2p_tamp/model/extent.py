@@ -43,7 +43,8 @@ SCALE: Final = 0.1
 #: The smallest half-extent (m) predicted.
 MIN_HALF: Final = 0.001
 #: How far (m) a decoded box's side may lie from its cloud's and leave the cloud's standing
-#: (`snap_to_cloud`).
+#: (`snap_to_cloud`), and how far outside the box a cloud's point may lie and still shape the
+#: object's footprint (`optimise.problem.learned_extents`).
 TRIM: Final = 0.005
 
 
