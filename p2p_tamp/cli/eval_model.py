@@ -79,6 +79,9 @@ def run(args: argparse.Namespace) -> int:
     report: dict[str, Any] = {"status": "ok", "model": args.model, "variant": loaded.model.variant}
     crop = None
     if args.crop:
+        import numpy as np
+
+        from p2p_tamp.evaluation.model_eval import crop_transitions
         from p2p_tamp.model.extent import load_extent_decoder
 
         crop = load_extent_decoder(args.model, loaded.model.config.feature_dim)
@@ -88,10 +91,6 @@ def run(args: argparse.Namespace) -> int:
         if read_manifest(directory).kind == "transitions":
             data = load_transitions(directory)
             if crop is not None:
-                import numpy as np
-
-                from p2p_tamp.evaluation.model_eval import crop_transitions
-
                 data = crop_transitions(loaded.model, crop, data, np.random.default_rng(0))
             single = evaluate_single_step(loaded.model, data, thresholds=thresholds)
             report.setdefault("single_step", {})[directory] = single

@@ -92,8 +92,9 @@ class PlannerConfig:
     placements' collisions are judged (`optimise.problem.CHECKERS`: the footprints' gap, the
     checkpoint's interpenetration decoder, or both); prefer: which skeleton is planned (`PREFERENCES`);
     extents: where the optimiser takes objects' extents from (`optimise.problem.EXTENTS`: the
-    clouds, or the checkpoint's extent decoder, which with "crop" also cuts each movable
-    object's cloud to its box before the model reads it)."""
+    clouds, or the checkpoint's extent decoder; with "crop", the default, each movable object's
+    cloud is also cut to its decoded box and each support surface's to its map box before the
+    model reads them)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
