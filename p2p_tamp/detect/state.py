@@ -25,15 +25,17 @@ import numpy as np
 import torch
 
 from p2p_tamp.detect.detector import Detection, detect
-from p2p_tamp.model.extent import ExtentDecoder, snap_to_cloud
+from p2p_tamp.model.extent import TRIM, ExtentDecoder, snap_to_cloud
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.perception.clouds import SceneClouds, sample_points
 from p2p_tamp.perception.completion import complete_surface, surface_cloud
 from p2p_tamp.perception.scene_map import SceneMap
-from p2p_tamp.symbolic.facts import FactThresholds
+from p2p_tamp.symbolic.facts import FactThresholds, fact_value
 from p2p_tamp.symbolic.records import Fact, SymbolicState
 from p2p_tamp.translate import SceneTensors
 
+#: The predicates that say what an object rests on or in.
+SUPPORTS: Final = ("on", "inside")
 #: A cloud whose lowest point is this close to a map surface's top rests on it (m).
 SUPPORT_GAP: Final = 0.02
 #: How far (m) outside the extent decoder's box a cloud's points are kept by `crop_to_extents`.
@@ -106,7 +108,7 @@ def crop_to_extents(
     side, which the relation decoder and the dynamics misread (the shipped delta's predicted
     feasibility F1 on held-out kernel-5 transitions rises from 0.52 to 0.86 with it:
     `p2p eval-model --crop`); the decoder was trained on such clouds to find the object's box in
-    them. An eroded cloud lies inside its box and is kept whole, and so is an exact one. The
+    them. An eroded cloud lies inside its box: it is stretched to fill it (`_fill_box`). The
     boxes are the decoder's reading of the clouds as observed, the kind it was trained on: read
     again from the cut clouds they come out centimetres larger, and the cut clouds' sides lie up
     to `margin` outside them."""
@@ -120,7 +122,38 @@ def crop_to_extents(
     raw = torch.from_numpy(boxes[rows])
     low, high = snap_to_cloud(low, high, raw[:, 0], raw[:, 1])
     boxes[rows, 0], boxes[rows, 1] = low.numpy(), high.numpy()
-    return _crop(points, rows, low.numpy() - margin, high.numpy() + margin, rng), boxes
+    cut = _crop(points, rows, low.numpy() - margin, high.numpy() + margin, rng)
+    return _fill_box(cut, rows, boxes[rows, 0], boxes[rows, 1], margin), boxes
+
+
+def _fill_box(
+    points: np.ndarray, rows: np.ndarray, low: np.ndarray, high: np.ndarray, margin: float
+) -> np.ndarray:
+    """`points` (M, P, 3) with each of `rows` (R,) that lies inside its box `low`, `high`
+    (R, 3) grown by `margin` (m) stretched along each axis whose sides lie more than TRIM inside
+    the box until they reach it (the other sides stay where they are).
+
+    An eroded mask keeps a sliver of the object: at kernel 10 a box's cloud can start 5 cm
+    above the table and be 1 cm wide. The relation decoder reads support from the base, so it
+    found the object on nothing (no skeleton could move it); a placement that puts the
+    decoder's box on a shelf left the cloud floating above it (on(·, shelf) never scored as
+    reached); and the footprint rectangle, fitted to the sliver, was grown to the box without
+    its orientation. An exact cloud's sides lie within TRIM of its box but for the back a
+    partial view leaves out (under 1.1 cm in nine objects of ten on packing-4)."""
+    out = points.copy()
+    for k, i in enumerate(rows):
+        v_low, v_high = out[i].min(0), out[i].max(0)
+        if (v_low < low[k] - margin).any() or (v_high > high[k] + margin).any():
+            continue  # the box missed the cloud (`_crop` kept it whole)
+        span = v_high - v_low
+        grow_low, grow_high = v_low - low[k] > TRIM, high[k] - v_high > TRIM
+        stretch = (grow_low | grow_high) & (span > 0)  # (3,) the axes to stretch along
+        if stretch.any():
+            new_low = np.where(grow_low, low[k], v_low)
+            new_high = np.where(grow_high, high[k], v_high)
+            scale = (new_high - new_low) / np.where(stretch, span, 1.0)
+            out[i] = np.where(stretch, new_low + (out[i] - v_low) * scale, out[i])
+    return out
 
 
 def crop_to_map(
@@ -176,14 +209,15 @@ def detect_scene(
     crop: an extent decoder that cuts each movable object's cloud to its box first
     (`crop_to_extents`), and then the support surfaces' to their map boxes (`crop_to_map`)."""
     clouds = with_unnamed(clouds, scene_map, objects, rng)
-    points, present = clouds.points.copy(), clouds.valid.copy()
+    points, seen = clouds.points.copy(), clouds.valid.copy()
+    present = seen.copy()
     for i, name in enumerate(clouds.names):
         if not present[i] and memory is not None and name in memory:
             points[i], present[i] = memory[name], True
     movable, drawers = type_masks(clouds.names, objects)
     boxes = None
-    if crop is not None:
-        points, boxes = crop_to_extents(model, crop, points, present & movable, rng)
+    if crop is not None:  # a remembered cloud was cut when it was seen
+        points, boxes = crop_to_extents(model, crop, points, seen & movable, rng)
         points = crop_to_map(points, present & ~movable, clouds.names, scene_map, rng)
     object_points = points[present & movable].reshape(-1, 3)
     shelves = scene_map.shelf_footprints()
@@ -207,7 +241,7 @@ def map_support_facts(
     `facts` whose cloud's bottom lies within SUPPORT_GAP of s's top and whose centre is over s's
     footprint (the table the camera does not segment in the largest scenes).
     points (M, P, 3) world frame; present (M,) bool."""
-    supported = {f.args[0] for f in facts if f.predicate in ("on", "inside")}
+    supported = {f.args[0] for f in facts if f.predicate in SUPPORTS}
     movable, _ = type_masks(names, objects)
     out: set[Fact] = set()
     for box in scene_map.supports():
@@ -219,6 +253,31 @@ def map_support_facts(
             near = abs(float(points[i, :, 2].min()) - box.top) <= SUPPORT_GAP
             if near and np.all(centre[:2] >= lo) and np.all(centre[:2] <= hi):
                 out.add(Fact("on", (name, box.name)))
+    return out
+
+
+def likeliest_support(
+    detection: Detection, objects: Mapping[str, str], facts: set[Fact]
+) -> set[Fact]:
+    """For each present movable object with no support in `facts` (detected or the map's), its
+    most probable on/inside fact over the other present objects, below threshold as it is: an
+    object the camera sees rests on something, and a proposer cannot move one that rests on
+    nothing. The mask of an object half hidden behind another, or one eroded to a sliver above
+    its base, can leave every support below threshold."""
+    names, present = detection.names, detection.scene.mask[0].numpy()
+    supported = {f.args[0] for f in facts if f.predicate in SUPPORTS}
+    movable, _ = type_masks(names, objects)
+    chances = {p: fact_value(p, detection.relations.relation) for p in SUPPORTS}  # (M, M) each
+    out: set[Fact] = set()
+    for a in np.flatnonzero(present & movable):
+        if names[a] in supported:
+            continue
+        others = [b for b in np.flatnonzero(present) if b != a]
+        if others:
+            p, b = max(
+                ((p, b) for p in SUPPORTS for b in others), key=lambda pb: chances[pb[0]][a, pb[1]]
+            )
+            out.add(Fact(p, (names[a], names[b])))
     return out
 
 
@@ -275,6 +334,7 @@ def symbolic_state(
         facts = {f.fact for f in detection.facts}
         points = detection.scene.points[0].numpy()
         facts |= map_support_facts(names, points, present, scene_map, objects, facts)
+        facts |= likeliest_support(detection, objects, facts)
         facts |= hidden_object_facts(names, present, objects, facts)
     if not feasibility_facts:
         facts = {f for f in facts if f.predicate != "blocking"}

@@ -10,7 +10,7 @@ import torch
 from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.detect.state import CROP_MARGIN, MAP_MARGIN, crop_to_extents, crop_to_map
 from p2p_tamp.model.checkpoint import load_checkpoint
-from p2p_tamp.model.extent import SCALE, ExtentConfig, ExtentDecoder
+from p2p_tamp.model.extent import SCALE, TRIM, ExtentConfig, ExtentDecoder
 from p2p_tamp.perception.scene_map import MapBox, SceneMap
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import load_planning_problem
@@ -23,15 +23,17 @@ PACKING = PROBLEMS / "test" / "packing" / "packing-4-0.pddl"
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
-def decoder_shifting(feature_dim: int, centre: float, half: float) -> ExtentDecoder:
-    """A decoder that reads every cloud's own box, moved by `centre` and grown by `half` (m) on
-    each axis: its last layer's bias alone (the weights are zero)."""
+def decoder_shifting(
+    feature_dim: int, centre: float | tuple[float, ...], half: float | tuple[float, ...]
+) -> ExtentDecoder:
+    """A decoder that reads every cloud's own box, moved by `centre` and grown by `half` (m,
+    on each axis or per axis): its last layer's bias alone (the weights are zero)."""
     decoder = ExtentDecoder(ExtentConfig(feature_dim)).eval()
     last = decoder.net[-1]
     assert isinstance(last, torch.nn.Linear)
     with torch.no_grad():
-        last.bias[:3] = centre / SCALE
-        last.bias[3:] = half / SCALE
+        last.bias[:3] = torch.as_tensor(centre) / SCALE
+        last.bias[3:] = torch.as_tensor(half) / SCALE
     return decoder
 
 
@@ -65,6 +67,26 @@ def test_crop_cuts_a_cloud_to_its_box_and_keeps_what_the_box_misses() -> None:
     np.testing.assert_array_equal(missed, points)
 
 
+def test_crop_stretches_an_eroded_cloud_to_fill_its_box() -> None:
+    """An eroded mask's cloud whose sides lie inside its box is stretched to reach them (here
+    its base, 2 cm below, and one side, 1 cm out), the other sides kept; a side within TRIM is
+    left where it is."""
+    model = load_checkpoint(ROOT / "learned_models" / "delta").model
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.05, 0.05, (2, 128, 3)).astype(np.float32)
+    dim = model.config.feature_dim
+    for drop, side, filled in ((0.02, 0.01, True), (TRIM / 2, TRIM / 2, False)):
+        # the box's bottom `drop` and its low x side `side` out of the cloud's, the rest on it
+        decoder = decoder_shifting(dim, (-side / 2, 0.0, -drop / 2), (side / 2, 0.0, drop / 2))
+        out, boxes = crop_to_extents(model, decoder, points, np.array([True, False]), rng)
+        np.testing.assert_array_equal(out[1], points[1])
+        np.testing.assert_array_equal(out[0, :, 1], points[0, :, 1])
+        np.testing.assert_allclose(out[0].max(0), points[0].max(0), atol=1e-6)
+        reached = boxes[0, 0] if filled else points[0].min(0)
+        np.testing.assert_allclose(out[0].min(0), reached, atol=1e-6)
+        assert (np.argsort(out[0, :, 2]) == np.argsort(points[0, :, 2])).all()  # the order kept
+
+
 def test_crop_cuts_a_support_surface_to_its_map_box() -> None:
     """A dilated shelf's cloud that took in the table below: cut to the board; a movable
     object's cloud and a segment the map does not know are left alone."""
@@ -83,10 +105,10 @@ def test_crop_cuts_a_support_surface_to_its_map_box() -> None:
 
 @pytest.mark.sim
 def test_crop_brings_a_dilated_scene_closer_to_the_objects_boxes() -> None:
-    """packing-4-0 at mask kernel 10: the detected movable clouds' boxes, cut to the decoder's
-    boxes, lie nearer the simulator's exact ones than the clouds the masks give (mean corner
-    error measured 1.8 cm against 2.9: the eroded masks' clouds lie inside their boxes and
-    stay as they are)."""
+    """packing-4-0 at mask kernel 10: the detected movable clouds' boxes, cut (the dilated
+    masks') or stretched (the eroded masks') to the decoder's boxes, lie nearer the simulator's
+    exact ones than the clouds the masks give (mean corner error measured 0.4 cm against 2.9;
+    1.8 when the eroded clouds were left as they are)."""
     problem, scene = load_planning_problem(PACKING), load_problem_scene(PACKING)
     errors = {}
     for extents in ("learned", "crop"):
@@ -100,4 +122,4 @@ def test_crop_brings_a_dilated_scene_closer_to_the_objects_boxes() -> None:
         points = detection.scene.points[0, rows].numpy()
         corners = np.concatenate([points.min(1) - low, points.max(1) - high], -1)
         errors[extents] = float(np.abs(corners).mean())
-    assert errors["crop"] < 0.75 * errors["learned"]
+    assert errors["crop"] < 0.3 * errors["learned"]

@@ -5,7 +5,7 @@ support was not detected."""
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -13,7 +13,7 @@ import torch
 
 from p2p_tamp.data.problems import load_problem_scene
 from p2p_tamp.detect.detector import Detection
-from p2p_tamp.detect.state import map_support_facts
+from p2p_tamp.detect.state import likeliest_support, map_support_facts
 from p2p_tamp.perception.scene_map import SceneMap
 from p2p_tamp.planner.plan import Planner, PlannerConfig
 from p2p_tamp.planner.problem import PlanningProblem, load_planning_problem
@@ -161,3 +161,27 @@ def test_the_map_needs_the_cloud_on_the_surface(retrieval: Seen) -> None:
     lifted[names.index("cup_1"), :, 2] += 0.05  # its bottom 5 cm above the shelf's top
     facts = s.facts - {Fact("on", ("cup_1", SHELF_LOW))}
     assert s.map_facts(lifted, s.present, facts) == set()
+
+
+# ----------------------------------------------------------------------------- likeliest support
+def test_an_object_left_with_no_support_gets_its_likeliest(packing: Seen) -> None:
+    """A movable object with no support above threshold (an eroded mask's sliver) gets the
+    support the model finds most probable: here the table each was detected on. Objects with a
+    support, and absent ones, get nothing."""
+    s = packing
+    objects = s.problem.task.objects()
+    supports = {f for f in s.facts if f.predicate == "on"}
+    assert len(supports) == len(s.scene.objects)
+    assert likeliest_support(s.detection, objects, s.facts) == set()
+    for support in sorted(supports):
+        assert likeliest_support(s.detection, objects, s.facts - {support}) == {support}
+    # with no support left at all, each object still gets its own
+    assert likeliest_support(s.detection, objects, s.facts - supports) == supports
+    names = s.detection.names
+    hidden = replace(
+        s.detection,
+        scene=replace(s.detection.scene, mask=s.detection.scene.mask.clone()),
+    )
+    hidden.scene.mask[0, names.index("mug_1")] = False
+    got = likeliest_support(hidden, objects, s.facts - supports)
+    assert got == {f for f in supports if f.args[0] != "mug_1"}

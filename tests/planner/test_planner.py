@@ -725,6 +725,11 @@ def test_the_training_view_of_the_shelves_is_not_completed(planner: Planner, nam
     clouds = planner.clouds(problem, view, seed=0)
     detection = planner.detect(problem, view, seed=0)
     seen = detection.scene.mask[0].numpy()
+    # the movable objects' clouds are the extent decoder's to cut or fill (`crop_to_extents`)
+    movable = np.array([problem.task.objects().get(n) == "movable" for n in detection.names])
+    surfaces = np.array([n in clouds.names and not m for n, m in zip(detection.names, movable)])
+    assert surfaces.sum() >= 3  # the table and both boards
     np.testing.assert_array_equal(
-        detection.scene.points[0].numpy()[seen], clouds.points[clouds.valid]
+        detection.scene.points[0].numpy()[seen & surfaces],
+        clouds.points[[clouds.names.index(n) for n in np.array(detection.names)[seen & surfaces]]],
     )
