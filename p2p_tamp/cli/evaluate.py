@@ -39,7 +39,7 @@ from p2p_tamp.cli.common import (
     positive,
     positive_int,
 )
-from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, suite_names
+from p2p_tamp.evaluation.suites import DEFAULT_TRIALS, NOISE_KERNELS, NOISE_MASKS, suite_names
 from p2p_tamp.planner.methods import method_names
 from p2p_tamp.proposers import proposer_names
 from p2p_tamp.shipped import MODELS, models_name, test_problems
@@ -92,6 +92,20 @@ def add(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         choices=proposer_names(),
         metavar="PROPOSER",
         help="only these proposers (suites that compare them)",
+    )
+    ev.add_argument(
+        "--mask-kernels",
+        nargs="+",
+        type=int,
+        choices=NOISE_KERNELS,
+        metavar="K",
+        help=f"noise: only these mask kernels (of {', '.join(map(str, NOISE_KERNELS))})",
+    )
+    ev.add_argument(
+        "--masks",
+        nargs="+",
+        choices=NOISE_MASKS,
+        help="noise: only masks as given or only cleaned ones",
     )
     ev.add_argument(
         "--problems", help="catalogue folder (default: problems/test here, else the shipped one)"
@@ -280,6 +294,8 @@ def _run_trials(args: argparse.Namespace, out: Path) -> int:
         objects=tuple(args.objects) if args.objects else None,
         proposers=tuple(args.limit_proposers) if args.limit_proposers else None,
         llm=llm is not None,
+        kernels=tuple(args.mask_kernels) if args.mask_kernels else None,
+        masks=tuple(args.masks) if args.masks else None,
     )
     problems = args.problems if args.problems is not None else str(test_problems())
     specs = trial_specs(args.suite, options, problems, out)

@@ -142,8 +142,9 @@ class TrialSpec:
 
 @dataclass(frozen=True)
 class SuiteOptions:
-    """What a run restricts: trials per cell, the suite seed, methods / sizes / proposers to
-    keep (None: all), and whether the llm proposer has an endpoint."""
+    """What a run restricts: trials per cell, the suite seed, methods / sizes / proposers (and
+    the noise suite's kernels and masks) to keep (None: all), and whether the llm proposer has
+    an endpoint."""
 
     trials: int = DEFAULT_TRIALS
     seed: int = 0
@@ -151,6 +152,9 @@ class SuiteOptions:
     objects: tuple[int, ...] | None = None
     proposers: tuple[str, ...] | None = None
     llm: bool = False
+    #: the noise suite's mask kernels and masks ("given", "cleaned") to keep (None: all)
+    kernels: tuple[int, ...] | None = None
+    masks: tuple[str, ...] | None = None
 
 
 #: The planner's default skeleton budget per proposer (`PlannerConfig.skeletons`), the suites'.
@@ -271,10 +275,16 @@ def _appendix(option: str, values: Sequence[Any], options: SuiteOptions) -> list
     ]
 
 
+#: The noise suite's masks: as the noise model gives them, and cleaned by the planner.
+NOISE_MASKS: Final = ("given", "cleaned")
+
+
 def _noise(options: SuiteOptions) -> list[Cell]:
     """The noise table's cells, each also with the planner cleaning its masks."""
-    cells = _appendix("mask_kernel", NOISE_KERNELS, options)
-    return cells + [replace(c, clean_masks=True) for c in cells]
+    kernels = [k for k in NOISE_KERNELS if options.kernels is None or k in options.kernels]
+    cells = _appendix("mask_kernel", kernels, options)
+    masks = _keep(NOISE_MASKS, options.masks)
+    return [replace(c, clean_masks=m == "cleaned") for m in masks for c in cells]
 
 
 def _memory(options: SuiteOptions) -> list[Cell]:
@@ -384,8 +394,11 @@ def trial_specs(
     if not cells:
         raise ValueError(
             f"suite {suite}: no cells left after the restrictions (methods "
-            f"{options.methods}, objects {options.objects}, proposers {options.proposers})"
+            f"{options.methods}, objects {options.objects}, proposers {options.proposers}, "
+            f"kernels {options.kernels}, masks {options.masks})"
         )
+    if suite != "noise" and (options.kernels is not None or options.masks is not None):
+        raise ValueError(f"suite {suite}: --mask-kernels and --masks restrict the noise suite")
     specs = [
         TrialSpec(
             suite,

@@ -125,6 +125,13 @@ def test_restrictions_and_suite_names(tmp_path: Path) -> None:
         "points2plans|pddl|packing-4|mask-kernel=5,chain=pddl+enumerate",
         "points2plans|pddl|packing-4|mask-kernel=5,clean-masks,chain=pddl+enumerate",
     } <= {c.key for c in noise}
+    # --mask-kernels and --masks keep part of the noise suite, with the same cells' keys
+    part = SuiteOptions(trials=1, methods=("points2plans",), kernels=(5, 10), masks=("given",))
+    kept = {s.cell for s in trial_specs("noise", part, TEST_PROBLEMS, tmp_path)}
+    assert {(c.mask_kernel, c.clean_masks) for c in kept} == {(5, False), (10, False)}
+    assert kept < noise
+    with pytest.raises(ValueError, match="restrict the noise suite"):
+        trial_specs("packing", SuiteOptions(kernels=(5,)), TEST_PROBLEMS, tmp_path)
     with pytest.raises(ValueError, match="no cells left"):
         trial_specs("packing", SuiteOptions(objects=(7,)), TEST_PROBLEMS, tmp_path)
     with pytest.raises(ValueError, match="unknown suite"):
