@@ -42,6 +42,10 @@ SUPPORT_GAP: Final = 0.02
 CROP_MARGIN: Final = 0.005
 #: A crop that would keep fewer points than this keeps the whole cloud: the box missed it.
 MIN_CROPPED: Final = 8
+#: Least share of a shelf board's top that its cloud's xy box covers for `crop_to_map` to keep
+#: it (exact clouds cover 0.90–0.98 on packing, retrieval and multi-retrieval scenes; eroded
+#: ones at kernel 5 from 0.64, at kernel 10 from 0.33).
+SHOWN_SHARE: Final = 0.8
 #: How far (m) outside its map box a support surface's cloud is kept by `crop_to_map` (an exact
 #: shelf board's cloud reaches 3 mm above its box, the table's 5 mm).
 MAP_MARGIN: Final = 0.01
@@ -166,14 +170,31 @@ def crop_to_map(
 ) -> np.ndarray:
     """Clouds (M, P, 3) world frame with each `use` (M,) bool one that the map knows as a
     support surface (a shelf board, the table) cut to its map box grown by `margin` (m), and
-    resampled to P points. A dilated shelf's cloud takes in the table below it and the wall
-    behind, which the relation decoder reads as the objects on the table being on the
-    shelf."""
+    resampled to P points; a shelf board's cut cloud whose xy box covers less than SHOWN_SHARE
+    of the board is replaced by the board's top face from the map
+    (`perception.completion.surface_cloud`).
+
+    A dilated shelf's cloud takes in the table below it and the wall behind, which the relation
+    decoder reads as the objects on the table being on the shelf. An eroded one keeps a patch
+    of the board's top without its front edge, on which the decoder finds nothing placed on
+    the shelf: packing-4-16 at kernel 10 had no plan scoring ε_s, and planned at 0.97 with the
+    board's exact cloud or its top face from the map."""
     boxes = {b.name: b for b in scene_map.supports()}
     rows = np.array([i for i in np.flatnonzero(use) if names[i] in boxes], np.int64)
     centre = np.array([boxes[names[i]].centre for i in rows], np.float32).reshape(-1, 3)
     half = np.array([boxes[names[i]].size for i in rows], np.float32).reshape(-1, 3) / 2
-    return _crop(points, rows, centre - half - margin, centre + half + margin, rng)
+    out = _crop(points, rows, centre - half - margin, centre + half + margin, rng)
+    for i in rows:
+        board = boxes[names[i]]
+        if board.cls != "shelf":
+            continue
+        low, high = board.footprint()
+        shown = np.clip(
+            np.minimum(out[i, :, :2].max(0), high) - np.maximum(out[i, :, :2].min(0), low), 0, None
+        )
+        if shown.prod() < SHOWN_SHARE * (high - low).prod():
+            out[i] = surface_cloud(low, high, board.top, out.shape[1], rng)
+    return out
 
 
 def _crop(

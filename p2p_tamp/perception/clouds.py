@@ -70,6 +70,23 @@ def sample_points(points: np.ndarray, n: int, rng: np.random.Generator) -> np.nd
     return np.ascontiguousarray(points[idx], dtype=np.float32)
 
 
+def _perturbed(
+    mask: np.ndarray,
+    kernel: int,
+    rng: np.random.Generator,
+    valid_depth: np.ndarray,
+    min_points: int,
+) -> np.ndarray:
+    """The noise model's mask (`perception.noise.perturb_mask`) of `mask` (H, W) bool, on valid
+    depth; an erosion that leaves fewer than `min_points` valid pixels is undone, as one that
+    erases the mask is: the noise degrades masks, it does not delete an object (a thin or
+    half-hidden one eroded by 10 pixels can keep 1 or 2)."""
+    noisy = perturb_mask(mask, kernel, rng) & valid_depth
+    if np.count_nonzero(noisy) < min_points:
+        return mask & valid_depth
+    return noisy
+
+
 def segment_clouds(
     depth: np.ndarray,
     seg: np.ndarray,
@@ -114,7 +131,7 @@ def segment_clouds(
     # the order the shipped datasets were generated in.
     masks: list[np.ndarray] = []
     if cleaning is not None:
-        masks = [perturb_mask(seg == i, mask_kernel, rng) & valid_depth for i in range(m)]
+        masks = [_perturbed(seg == i, mask_kernel, rng, valid_depth, min_points) for i in range(m)]
         every_pixel = np.arange(z.size)
         points_map = backproject(z, every_pixel, intrinsics, world_from_camera).reshape(*z.shape, 3)
         kind_of = [kinds.get(name, "") if kinds is not None else "object" for name in names]
@@ -123,7 +140,7 @@ def segment_clouds(
         if masks:
             pixels = np.flatnonzero(masks[i])
         elif mask_kernel > 1:
-            pixels = np.flatnonzero(perturb_mask(seg == i, mask_kernel, rng) & valid_depth)
+            pixels = np.flatnonzero(_perturbed(seg == i, mask_kernel, rng, valid_depth, min_points))
         else:
             pixels = np.flatnonzero(flat_seg == i)
             pixels = pixels[valid_depth.reshape(-1)[pixels]]

@@ -126,3 +126,20 @@ def test_depth_noise_perturbs_points() -> None:
         depth, seg, INTR, pose, ("a", "b"), np.random.default_rng(0), depth_noise_std=0.01
     )
     assert 0.001 < np.std(noisy.cloud("a")[:, 2]) < 0.03
+
+
+def test_mask_noise_does_not_erode_an_object_below_the_points_a_segment_needs() -> None:
+    """An 11 × 11 segment eroded by a 10-pixel kernel keeps 4 pixels: with a segment needing 5
+    the object would vanish, so the erosion is undone and it keeps all 121."""
+    depth = np.full((48, 64), 1.5, dtype=np.float32)
+    seg = np.full((48, 64), -1, dtype=np.int64)
+    seg[10:21, 10:21] = 0
+    pose = _camera_looking_down(1.5)
+    assert erode(seg == 0, 10).sum() == 4
+    kept = {
+        segment_clouds(
+            depth, seg, INTR, pose, ("a",), np.random.default_rng(s), mask_kernel=10, min_points=5
+        ).visible_pixels[0]
+        for s in range(8)
+    }
+    assert kept == {121, dilate(seg == 0, 10).sum()}  # undone erosions, and dilations

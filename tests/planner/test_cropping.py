@@ -103,6 +103,27 @@ def test_crop_cuts_a_support_surface_to_its_map_box() -> None:
     np.testing.assert_array_equal(cut[1:], points[1:])
 
 
+def test_crop_gives_an_eroded_shelf_board_its_top_face_from_the_map() -> None:
+    """A board's cloud that an eroded mask left as a patch of its top (under SHOWN_SHARE of the
+    board) becomes the board's top face from the map; a table's patch is only cut."""
+    rng = np.random.default_rng(0)
+    board = MapBox("shelf_low", "shelf", (0.0, 0.0, 0.28), (0.18, 0.28, 0.02))
+    table = MapBox("table", "table", (0.0, 0.0, -0.025), (3.0, 3.0, 0.05))
+    scene_map = SceneMap((board, table))
+    patch = rng.uniform((-0.03, -0.05, 0.289), (0.03, 0.05, 0.29), (2, 128, 3)).astype(np.float32)
+    patch[1, :, 2] = 0.0
+    cut = crop_to_map(patch, np.array([True, True]), ("shelf_low", "table"), scene_map, rng)
+    np.testing.assert_allclose(cut[0, :, 2], board.top)
+    low, high = board.footprint()
+    assert (cut[0, :, :2].min(0) < low + 0.01).all() and (cut[0, :, :2].max(0) > high - 0.01).all()
+    np.testing.assert_array_equal(cut[1], patch[1])
+    # a board's cloud that covers most of it is kept as seen
+    seen = rng.uniform((-0.085, -0.13, 0.289), (0.085, 0.13, 0.29), (1, 128, 3)).astype(np.float32)
+    np.testing.assert_array_equal(
+        crop_to_map(seen, np.array([True]), ("shelf_low",), scene_map, rng), seen
+    )
+
+
 @pytest.mark.sim
 def test_crop_brings_a_dilated_scene_closer_to_the_objects_boxes() -> None:
     """packing-4-0 at mask kernel 10: the detected movable clouds' boxes, cut (the dilated
