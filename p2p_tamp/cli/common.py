@@ -87,9 +87,10 @@ def add_judging_arguments(parser: argparse.ArgumentParser) -> None:
         help="where the optimiser takes objects' extents (footprints, surface fits) from: cloud "
         "(each cloud's own box), learned (the checkpoint's extent decoder, p2p train-extent: "
         "the object's box read from its encoded cloud, for masks as a segmenter gives them), "
-        "crop (the default: learned, and each movable object's cloud cut to that box and each "
-        "support surface's to its map box before the model reads them: what a dilated mask "
-        "took in of the table, the wall or a neighbour)",
+        "crop (the default: learned, and before the model reads the clouds each movable "
+        "object's is cut to that box, or stretched to fill it, and each support surface's cut "
+        "to its map box: what a dilated mask took in of the table, the wall or a neighbour, and "
+        "what an eroded one left out; an eroded shelf board's becomes its top face from the map)",
     )
 
 

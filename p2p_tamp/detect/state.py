@@ -5,13 +5,17 @@ detected facts → the symbolic state the proposers plan from, in memory.
   does not name: a shelf board of the map with a cloud of its top face, a movable object as not
   seen; clouds remembered from earlier (`memory`) stand in for
   objects not seen now; with an extent decoder, each movable object's cloud is cut to the box
-  the decoder reads from it (:func:`crop_to_extents`) and each support surface's to its map box
-  (:func:`crop_to_map`); a shelf board the view shows only in part is completed from the map;
+  the decoder reads from it, or stretched to fill it (:func:`crop_to_extents`), and each
+  support surface's cut to its map box, an eroded shelf board's replaced by its top face from
+  the map (:func:`crop_to_map`); a shelf board the view shows only in part is completed from
+  the map;
 * the detected facts: the model's relations above the checkpoint's thresholds
   (:func:`~p2p_tamp.detect.detector.detect`);
 * the map's facts: on(x, s) for a map surface s that no cloud shows (the table in the largest
   scenes), and inside(x, d) + hidden(x) for a movable object no cloud shows when exactly one
   drawer is detected (the one place it can be out of sight);
+* a movable object that the detected and the map's facts leave resting on nothing: its
+  likeliest support (:func:`likeliest_support`);
 * the problem's static facts (hand-empty, container), which no camera shows.
 """
 
@@ -227,8 +231,9 @@ def detect_scene(
 ) -> Detection:
     """Encode `clouds` once and detect facts. memory: clouds (P, 3) of objects seen earlier,
     used where `clouds` does not show them now; rng: for completing shelf boards and cropping;
-    crop: an extent decoder that cuts each movable object's cloud to its box first
-    (`crop_to_extents`), and then the support surfaces' to their map boxes (`crop_to_map`)."""
+    crop: an extent decoder that cuts each movable object's cloud seen now to its box, or
+    stretches it to fill it, first (`crop_to_extents`; a remembered cloud was when it was
+    seen), and then the support surfaces' to their map boxes (`crop_to_map`)."""
     clouds = with_unnamed(clouds, scene_map, objects, rng)
     points, seen = clouds.points.copy(), clouds.valid.copy()
     present = seen.copy()

@@ -70,7 +70,7 @@ def crop_transitions(
     batch_size: int = 64,
 ) -> TransitionBatch:
     """`data` with every movable object's cloud at t and t+1 (by its `movable` label) cut to the
-    box `decoder` reads from it, as the planner's ``--extents crop`` does
+    box `decoder` reads from it (or stretched to fill it), as the planner's ``--extents crop`` does
     (`detect.state.crop_to_extents`)."""
     movable = UNARY_PREDICATES.index("movable")
     cropped = {}

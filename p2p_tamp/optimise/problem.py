@@ -68,8 +68,9 @@ CLEARANCE: Final = 0.004
 #: minimum-area rectangle; "learned", the movable objects' from the checkpoint's extent decoder
 #: (`model.extent`: the object's box read from its encoded cloud, for masks as a segmenter
 #: gives them) and the surfaces' tops from the map (`learned_extents`); "crop", as "learned",
-#: and each movable object's cloud is cut to the decoder's box before the model reads it
-#: (`detect.state.crop_to_extents`), and each support surface's to its map box: the default.
+#: and each movable object's cloud is cut to the decoder's box, or stretched to fill it, before
+#: the model reads it (`detect.state.crop_to_extents`), and each support surface's cut to its
+#: map box (`crop_to_map`): the default.
 EXTENTS: Final = ("cloud", "learned", "crop")
 #: Angle step (degrees) of the footprint rectangles' orientation search.
 FOOTPRINT_STEP: Final = 5.0

@@ -93,8 +93,8 @@ class PlannerConfig:
     checkpoint's interpenetration decoder, or both); prefer: which skeleton is planned (`PREFERENCES`);
     extents: where the optimiser takes objects' extents from (`optimise.problem.EXTENTS`: the
     clouds, or the checkpoint's extent decoder; with "crop", the default, each movable object's
-    cloud is also cut to its decoded box and each support surface's to its map box before the
-    model reads them)."""
+    cloud is also cut to its decoded box or stretched to fill it, and each support surface's
+    cut to its map box, before the model reads them: `detect.state.crop_to_extents`)."""
 
     method: str = "points2plans"
     proposers: tuple[str, ...] = FALLBACK
