@@ -726,8 +726,8 @@ def test_the_training_view_of_the_shelves_is_not_completed(planner: Planner, nam
     detection = planner.detect(problem, view, seed=0)
     seen = detection.scene.mask[0].numpy()
     # the movable objects' clouds are the extent decoder's to cut or fill (`crop_to_extents`)
-    movable = np.array([problem.task.objects().get(n) == "movable" for n in detection.names])
-    surfaces = np.array([n in clouds.names and not m for n, m in zip(detection.names, movable)])
+    kinds = problem.task.objects()
+    surfaces = np.array([n in clouds.names and kinds.get(n) != "movable" for n in detection.names])
     assert surfaces.sum() >= 3  # the table and both boards
     np.testing.assert_array_equal(
         detection.scene.points[0].numpy()[seen & surfaces],
