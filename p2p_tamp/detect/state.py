@@ -21,7 +21,7 @@ detected facts → the symbolic state the proposers plan from, in memory.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Final
 
@@ -33,7 +33,7 @@ from p2p_tamp.model.extent import TRIM, ExtentDecoder, snap_to_cloud
 from p2p_tamp.model.rd_model import RDModel
 from p2p_tamp.perception.clouds import SceneClouds, sample_points
 from p2p_tamp.perception.completion import complete_surface, surface_cloud
-from p2p_tamp.perception.scene_map import SceneMap
+from p2p_tamp.perception.scene_map import MapBox, SceneMap
 from p2p_tamp.symbolic.facts import FactThresholds, fact_value
 from p2p_tamp.symbolic.records import Fact, SymbolicState
 from p2p_tamp.translate import SceneTensors
@@ -105,12 +105,14 @@ def crop_to_extents(
     use: np.ndarray,
     rng: np.random.Generator,
     margin: float = CROP_MARGIN,
+    surfaces: Sequence[MapBox] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clouds (M, P, 3) world frame with each `use` (M,) bool one cut to the box the extent
     decoder reads from it (snapped to the cloud's own sides within TRIM,
     `model.extent.snap_to_cloud`), grown by `margin` (m), and resampled to P points
     (`perception.clouds.sample_points`), and the boxes (M, 2, 3) lower and upper corners: those
-    where `use`, each cloud's own elsewhere.
+    where `use`, each cloud's own elsewhere. surfaces: stretch only the clouds whose box stands
+    on one of these (`standing_on`; None: every one).
 
     A dilated mask's cloud takes in the table and the wall behind the object and a neighbour's
     side, which the relation decoder and the dynamics misread (the shipped delta's predicted
@@ -131,7 +133,26 @@ def crop_to_extents(
     low, high = snap_to_cloud(low, high, raw[:, 0], raw[:, 1])
     boxes[rows, 0], boxes[rows, 1] = low.numpy(), high.numpy()
     cut = _crop(points, rows, low.numpy() - margin, high.numpy() + margin, rng)
+    if surfaces is not None:
+        rows = rows[[standing_on(boxes[i], surfaces) for i in rows]]
     return _fill_box(cut, rows, boxes[rows, 0], boxes[rows, 1], margin), boxes
+
+
+def standing_on(box: np.ndarray, surfaces: Sequence[MapBox]) -> bool:
+    """Whether `box` (2, 3) lower and upper corners, world frame, stands on one of `surfaces`:
+    its bottom within SUPPORT_GAP of the surface's top, its centre over the surface.
+
+    Only such an object's cloud is stretched to its box: a drawer's or a bin's walls hide the
+    sides of what is inside, as they did in the training data (an object in an open drawer
+    shows its top alone), and a cloud of the top stretched down to the drawer's floor misled the
+    dynamics by 9.5 cm on drawer-4-44."""
+    centre = box.mean(0)
+    for surface in surfaces:
+        low, high = surface.footprint()
+        over = bool(np.all(centre[:2] >= low) and np.all(centre[:2] <= high))
+        if over and abs(float(box[0, 2]) - surface.top) <= SUPPORT_GAP:
+            return True
+    return False
 
 
 def _fill_box(
@@ -243,7 +264,8 @@ def detect_scene(
     movable, drawers = type_masks(clouds.names, objects)
     boxes = None
     if crop is not None:  # a remembered cloud was cut when it was seen
-        points, boxes = crop_to_extents(model, crop, points, seen & movable, rng)
+        surfaces = scene_map.supports()
+        points, boxes = crop_to_extents(model, crop, points, seen & movable, rng, surfaces=surfaces)
         points = crop_to_map(points, present & ~movable, clouds.names, scene_map, rng)
     object_points = points[present & movable].reshape(-1, 3)
     shelves = scene_map.shelf_footprints()

@@ -8,7 +8,13 @@ import pytest
 import torch
 
 from p2p_tamp.data.problems import load_problem_scene
-from p2p_tamp.detect.state import CROP_MARGIN, MAP_MARGIN, crop_to_extents, crop_to_map
+from p2p_tamp.detect.state import (
+    CROP_MARGIN,
+    MAP_MARGIN,
+    crop_to_extents,
+    crop_to_map,
+    standing_on,
+)
 from p2p_tamp.model.checkpoint import load_checkpoint
 from p2p_tamp.model.extent import SCALE, TRIM, ExtentConfig, ExtentDecoder
 from p2p_tamp.perception.scene_map import MapBox, SceneMap
@@ -85,6 +91,26 @@ def test_crop_stretches_an_eroded_cloud_to_fill_its_box() -> None:
         reached = boxes[0, 0] if filled else points[0].min(0)
         np.testing.assert_allclose(out[0].min(0), reached, atol=1e-6)
         assert (np.argsort(out[0, :, 2]) == np.argsort(points[0, :, 2])).all()  # the order kept
+
+
+def test_crop_stretches_only_what_stands_on_a_mapped_surface() -> None:
+    """An object in an open drawer shows its top alone, as in the training data: with the map's
+    surfaces given, only a box that stands on one of them is filled."""
+    table = MapBox("table", "table", (0.0, 0.0, -0.025), (3.0, 3.0, 0.05))
+    on_table = np.array([[0.0, 0.0, 0.001], [0.05, 0.05, 0.1]])
+    assert standing_on(on_table, (table,))
+    assert not standing_on(np.add(on_table, (0.0, 0.0, 0.04)), (table,))  # a drawer's floor
+    assert not standing_on(np.add(on_table, (2.0, 0.0, 0.0)), (table,))  # beside the table
+    model = load_checkpoint(ROOT / "learned_models" / "delta").model
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.05, 0.05, (1, 128, 3)).astype(np.float32)
+    decoder = decoder_shifting(model.config.feature_dim, (0.0, 0.0, -0.01), (0.0, 0.0, 0.01))
+    use = np.array([True])
+    for bottom, filled in ((0.45, False), (0.07, True)):  # the box's bottom 2 cm under the cloud's
+        raised = points + np.float32(bottom)
+        out, boxes = crop_to_extents(model, decoder, raised, use, rng, surfaces=(table,))
+        assert boxes[0, 0, 2] == pytest.approx(raised[0, :, 2].min() - 0.02, abs=1e-5)
+        assert (out[0, :, 2].min() < raised[0, :, 2].min() - 0.01) == filled
 
 
 def test_crop_cuts_a_support_surface_to_its_map_box() -> None:
