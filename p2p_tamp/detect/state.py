@@ -252,9 +252,10 @@ def detect_scene(
 ) -> Detection:
     """Encode `clouds` once and detect facts. memory: clouds (P, 3) of objects seen earlier,
     used where `clouds` does not show them now; rng: for completing shelf boards and cropping;
-    crop: an extent decoder that cuts each movable object's cloud seen now to its box, or
-    stretches it to fill it, first (`crop_to_extents`; a remembered cloud was when it was
-    seen), and then the support surfaces' to their map boxes (`crop_to_map`)."""
+    crop: an extent decoder; with it each movable object's cloud seen now is first cut to its
+    box, and stretched to fill it if it stands on a surface of the map (`crop_to_extents`; a
+    remembered cloud went through this when it was seen), then each support surface's cloud is
+    cut to its map box (`crop_to_map`)."""
     clouds = with_unnamed(clouds, scene_map, objects, rng)
     points, seen = clouds.points.copy(), clouds.valid.copy()
     present = seen.copy()
