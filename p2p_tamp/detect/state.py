@@ -294,13 +294,10 @@ def map_support_facts(
     movable, _ = type_masks(names, objects)
     out: set[Fact] = set()
     for box in scene_map.supports():
-        lo, hi = box.footprint()
         for i, name in enumerate(names):
             if not (present[i] and movable[i]) or name in supported:
                 continue
-            centre = (points[i].max(0) + points[i].min(0)) / 2
-            near = abs(float(points[i, :, 2].min()) - box.top) <= SUPPORT_GAP
-            if near and np.all(centre[:2] >= lo) and np.all(centre[:2] <= hi):
+            if standing_on(np.stack([points[i].min(0), points[i].max(0)]), (box,)):
                 out.add(Fact("on", (name, box.name)))
     return out
 
