@@ -12,9 +12,9 @@ outline lies on the object's own smooth surface. :func:`clean_masks` uses that i
    with nothing of the object above it.
 2. **Cut** at depth jumps and keep the mask's main piece (:func:`drop_depth_edges`): removes the
    background a dilated mask took in, and what was joined to the object only through the rim.
-3. **Regrow** a mask that looks eroded (:func:`looks_eroded`: its outline, cut or as given, is
-   almost all smooth surface nobody else claims) by up to ``grow`` pixels over that surface
-   (:func:`grow_along_depth`), and cut it again.
+3. **Regrow** a mask whose outline is then almost all smooth surface nobody else claims (an
+   eroded mask) by up to ``grow`` pixels over that surface (:func:`grow_along_depth`), and cut
+   it again.
 
 Only depth and the masks themselves are used, never the true segmentation.
 """
@@ -98,36 +98,6 @@ def smooth_outline_fraction(
             outline[here] |= edge
             smooth[here] |= edge & free[there] & (np.abs(depth[here] - depth[there]) <= jump)
     return float(smooth.sum()) / max(int(outline.sum()), 1)
-
-
-def looks_eroded(
-    raw: np.ndarray,
-    rimless: np.ndarray,
-    cut: np.ndarray,
-    depth: np.ndarray,
-    free: np.ndarray,
-    cleaning: MaskCleaning,
-) -> bool:
-    """Whether an object's mask looks eroded, so that regrowing it is worth the risk.
-
-    raw: the mask as given (H, W bool, valid depth); rimless: less its support rim; cut: less
-    its depth jumps too (:func:`drop_depth_edges`). It looks eroded when the cut's outline lies
-    on smooth ``free`` surface (:func:`smooth_outline_fraction`), or when the raw outline does
-    and is the object's own: clear of the rim and within ``depth_margin`` of the cut's median
-    depth. The cut alone can hide an eroded outline: it drops a small piece within the margin,
-    a mug's inside seen over its eroded rim, and leaves its seam. A dilated mask's raw outline
-    lies on smooth background too, but that background is the rim or lies behind the margin.
-    """
-    if smooth_outline_fraction(cut, depth, free, cleaning.jump) >= cleaning.smooth_outline:
-        return True
-    if not cut.any() or (
-        smooth_outline_fraction(raw, depth, free, cleaning.jump) < cleaning.smooth_outline
-    ):
-        return False
-    outline = raw & ~ndimage.binary_erosion(raw, np.ones((3, 3), dtype=bool), border_value=1)
-    with np.errstate(invalid="ignore"):
-        own = rimless & (np.abs(depth - np.median(depth[cut])) <= cleaning.depth_margin)
-    return int((outline & own).sum()) >= cleaning.smooth_outline * int(outline.sum())
 
 
 def surface_normals(points: np.ndarray) -> np.ndarray:
@@ -297,39 +267,30 @@ def clean_masks(
     normals = surface_normals(points)
     links = smooth_links(depth, normals, cleaning.jump, cleaning.crease)
 
-    def rimless(mask: np.ndarray) -> np.ndarray:
-        return drop_support_rim(mask & valid, points, cleaning.rim_height, cleaning.rim_reach)
-
     def cut(mask: np.ndarray) -> np.ndarray:
-        return drop_depth_edges(mask, depth, cleaning.jump, cleaning.depth_margin, cleaning.grow)
+        rimless = drop_support_rim(mask & valid, points, cleaning.rim_height, cleaning.rim_reach)
+        return drop_depth_edges(rimless, depth, cleaning.jump, cleaning.depth_margin, cleaning.grow)
 
-    rimlesses = [
-        rimless(m) if kind == "object" else m for m, kind in zip(masks, kinds, strict=True)
-    ]
     first = [
-        cut(r) if kind == "object" else r & valid for r, kind in zip(rimlesses, kinds, strict=True)
+        cut(m) if kind == "object" else m & valid for m, kind in zip(masks, kinds, strict=True)
     ]
     objects = np.sum([m for m, kind in zip(first, kinds, strict=True) if kind == "object"], axis=0)
     out = []
     upward = np.abs(normals[..., 2]) >= math.cos(cleaning.crease)
-    for raw, rim_free, mask, kind in zip(masks, rimlesses, first, kinds, strict=True):
+    for mask, kind in zip(first, kinds, strict=True):
         if kind == "object":
             free = valid & (objects == mask)  # claimed by no other object
             room = free
-            eroded = looks_eroded(raw & valid, rim_free, mask, depth, free, cleaning)
         elif kind == "surface":
             slab = surface_slab(mask, points, cleaning.slab_below, cleaning.slab_above)
             free = valid & (objects == 0) & slab
             mask = mask & free
             room = free & upward  # not along a front edge into the cabinet's walls
-            eroded = smooth_outline_fraction(mask, depth, free, cleaning.jump) >= (
-                cleaning.smooth_outline
-            )
         else:
             out.append(mask)
             continue
-        if eroded:
+        if smooth_outline_fraction(mask, depth, free, cleaning.jump) >= cleaning.smooth_outline:
             mask = grow_along_depth(mask, links, room, cleaning.grow)
-            mask = cut(rimless(mask)) if kind == "object" else mask
+            mask = cut(mask) if kind == "object" else mask
         out.append(mask)
     return out

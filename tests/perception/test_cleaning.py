@@ -83,35 +83,6 @@ def test_clean_masks_regrows_only_masks_that_look_eroded() -> None:
     assert not (mine & other).any() and mine.sum() < exact.sum()
 
 
-def _mug_on_wall() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A 20 × 20 object at 1.0 m whose inside, seen over its rim, lies 7 cm behind its front
-    (rows 20–25 of columns 26–34), in front of a wall at 1.5 m: (depth, exact mask, points
-    all at one height, so that no support rim is dropped)."""
-    depth, mask = _block_on_wall()
-    depth[20:26, 26:35] = 1.07
-    rows, cols = np.indices(depth.shape) * 0.01
-    return depth, mask, np.stack([cols, rows, np.zeros_like(depth)], axis=-1)
-
-
-def test_an_eroded_mask_is_regrown_though_its_cut_drops_the_inside() -> None:
-    depth, exact, points = _mug_on_wall()
-    valid = np.ones_like(exact)
-    eroded = erode(exact, 10)
-    inside = exact & (depth > 1.05)
-    assert (eroded & inside).any()
-    # The cut drops the small piece of inside the erosion left, and its seam hides the smooth
-    # outline: judged on the cut alone, the mask would not look eroded.
-    cut = drop_depth_edges(eroded, depth, CLEAN.jump, CLEAN.depth_margin, CLEAN.grow)
-    assert not (cut & inside).any()
-    assert smooth_outline_fraction(cut, depth, ~cut, CLEAN.jump) < CLEAN.smooth_outline
-    cleaned = clean_masks([eroded], depth, points, valid, CLEAN, ["object"])[0]
-    body = exact & ~inside
-    assert not (cleaned & ~body).any() and cleaned.sum() >= 0.95 * body.sum() > 2 * cut.sum()
-    # Dilated, the same object's mask is cut back to its body and not regrown over the wall.
-    dilated = clean_masks([dilate(exact, 10)], depth, points, valid, CLEAN, ["object"])[0]
-    np.testing.assert_array_equal(dilated, body)
-
-
 def test_the_table_around_a_base_is_dropped_and_the_base_kept() -> None:
     side = np.linspace(-0.04, 0.04, 9)
     x, z = np.meshgrid(side, np.linspace(0.0, 0.08, 17))
